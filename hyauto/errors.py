@@ -1,0 +1,97 @@
+"""The one error root of hyauto, and source positions.
+
+Every error about a model names the file, line and column of the thing at fault and can
+show the source line with a caret under it (``HyautoError.context``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Span:
+    """A region of a source text: 1-based line and column of its start and end."""
+
+    file: str
+    line: int
+    column: int
+    end_line: int
+    end_column: int
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}"
+
+
+class HyautoError(Exception):
+    """An error in a model or in how hyauto was asked to use it.
+
+    ``span`` locates it in the source (``None`` for errors with no place, such as a
+    missing file); ``source`` is the text the span points into, used for the caret.
+    """
+
+    severity = "error"
+
+    def __init__(self, message: str, span: Span | None = None, source: str | None = None):
+        super().__init__(message)
+        self.message = message
+        self.span = span
+        self.source = source
+
+    @property
+    def line(self) -> int | None:
+        return self.span.line if self.span else None
+
+    @property
+    def column(self) -> int | None:
+        return self.span.column if self.span else None
+
+    def context(self) -> str:
+        """The source line of the span with a caret (and tildes) under the fault."""
+        if self.span is None or self.source is None:
+            return ""
+        lines = self.source.splitlines()
+        if not 1 <= self.span.line <= len(lines):
+            return ""
+        text = lines[self.span.line - 1].expandtabs(1)
+        start = self.span.column - 1
+        if self.span.end_line == self.span.line and self.span.end_column > self.span.column:
+            width = self.span.end_column - self.span.column
+        else:
+            width = 1
+        width = max(1, min(width, len(text) - start)) if start < len(text) else 1
+        return f"{text}\n{' ' * start}^{'~' * (width - 1)}"
+
+    def __str__(self) -> str:
+        head = f"{self.span}: {self.message}" if self.span else self.message
+        ctx = self.context()
+        return f"{head}\n{ctx}" if ctx else head
+
+    def to_dict(self) -> dict:
+        return {
+            "file": self.span.file if self.span else None,
+            "line": self.line,
+            "column": self.column,
+            "severity": self.severity,
+            "message": self.message,
+        }
+
+
+class HyautoWarning(HyautoError):
+    """A finding that does not stop the model from being used (exit code 0)."""
+
+    severity = "warning"
+
+
+class ModelErrors(HyautoError):
+    """Several errors found in one pass; the first one is the headline."""
+
+    def __init__(self, errors: list[HyautoError]):
+        if not errors:
+            raise ValueError("ModelErrors needs at least one error")
+        first = errors[0]
+        super().__init__(first.message, first.span, first.source)
+        self.errors = list(errors)
+
+    def __str__(self) -> str:
+        return "\n".join(str(e) for e in self.errors)

@@ -1,0 +1,1 @@
+"""The .ha language: grammar, parser, checks and printer."""

@@ -1,0 +1,59 @@
+"""The public entry points: text or file in, checked model out."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping
+
+from hyauto.errors import HyautoError, HyautoWarning, ModelErrors
+from hyauto.lang.check import check_model
+from hyauto.lang.params import override_params
+from hyauto.lang.parser import parse_tree
+from hyauto.lang.syntax import to_model
+from hyauto.model.ir import Model
+
+
+def analyse(text: str, filename: str = "<string>") -> tuple[Model | None, list[HyautoError]]:
+    """Parse and check ``text``; return the model (None on a syntax error) and every finding.
+
+    Findings are errors and :class:`HyautoWarning` s, in source order. This is what
+    ``hyauto check`` reports; :func:`loads` raises on the first error instead.
+    """
+    try:
+        tree = parse_tree(text, filename)
+    except HyautoError as err:
+        return None, [err]
+    model, problems = to_model(tree, filename, text)
+    findings = problems + check_model(model)
+    findings.sort(key=lambda f: (f.line or 0, f.column or 0))
+    return model, findings
+
+
+def loads(text: str, filename: str = "<string>", params: Mapping[str, object] | None = None) -> Model:
+    """Parse and check a model from text; raise :class:`HyautoError` on any error.
+
+    ``params`` overrides the model's ``param`` declarations by name.
+    """
+    model, findings = analyse(text, filename)
+    errors = [f for f in findings if not isinstance(f, HyautoWarning)]
+    if errors:
+        raise errors[0] if len(errors) == 1 else ModelErrors(errors)
+    if params:
+        model = override_params(model, params)
+    return model
+
+
+def read_source(path: str | Path) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise HyautoError(f"{path}: no such file") from None
+    except UnicodeDecodeError as err:
+        raise HyautoError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start})") from None
+    except OSError as err:
+        raise HyautoError(f"{path}: cannot read ({err.strerror})") from None
+
+
+def load(path: str | Path, params: Mapping[str, object] | None = None) -> Model:
+    """Load and check the model in the file at ``path``; see :func:`loads`."""
+    return loads(read_source(path), filename=str(path), params=params)

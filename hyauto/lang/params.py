@@ -1,0 +1,77 @@
+"""Overriding a model's ``param`` declarations from outside (CLI ``--param``, API ``params=``)."""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import replace
+from typing import Mapping
+
+from hyauto.errors import HyautoError, HyautoWarning, ModelErrors
+from hyauto.lang.check import check_model
+from hyauto.model import expr as E
+from hyauto.model.ir import Model
+
+
+def parse_value(text: str, name: str = "value") -> int | float | bool:
+    """A parameter value written on a command line: an int, a real, true or false."""
+    t = text.strip()
+    if t in ("true", "false"):
+        return t == "true"
+    try:
+        return int(t)
+    except ValueError:
+        pass
+    try:
+        value = float(t)
+    except ValueError:
+        raise HyautoError(f"--param {name}: '{text}' is not a number (nor true/false)") from None
+    if math.isnan(value):
+        raise HyautoError(f"--param {name}: NaN is not a valid value")
+    return value
+
+
+def literal(value: object, name: str) -> E.Expr:
+    if isinstance(value, bool):
+        return E.BoolLit(value)
+    if isinstance(value, str):
+        return literal(parse_value(value, name), name)
+    if isinstance(value, int):
+        return E.Num(value) if value >= 0 else E.Unary("-", E.Num(-value))
+    if isinstance(value, float):
+        if math.isnan(value):
+            raise HyautoError(f"parameter '{name}': NaN is not a valid value")
+        if math.isinf(value):
+            inf = E.Name("inf")
+            return inf if value > 0 else E.Unary("-", inf)
+        return E.Num(value) if value >= 0 else E.Unary("-", E.Num(-value))
+    try:
+        as_float = float(value)  # numpy scalars
+    except (TypeError, ValueError):
+        raise HyautoError(f"parameter '{name}': {value!r} is not a number or bool") from None
+    return literal(int(as_float) if as_float.is_integer() and "int" in type(value).__name__ else as_float, name)
+
+
+def override_params(model: Model, params: Mapping[str, object]) -> Model:
+    """A copy of ``model`` with the named params set; unknown names are errors.
+
+    The new model is checked again, since a param may size arrays or bound indices.
+    """
+    declared = {p.name for p in model.params}
+    for name in params:
+        if name not in declared:
+            consts = {c.name for c in model.consts}
+            if name in consts:
+                raise HyautoError(f"'{name}' is a const, not a param: declare it 'param {name} = ...' to override it")
+            close = difflib.get_close_matches(name, sorted(declared), n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            known = f"; the model's params are {', '.join(sorted(declared))}" if declared else "; the model declares no params"
+            raise HyautoError(f"unknown parameter '{name}'{hint}{known}")
+    new_params = tuple(
+        replace(p, value=literal(params[p.name], p.name)) if p.name in params else p for p in model.params
+    )
+    updated = replace(model, params=new_params)
+    errors = [f for f in check_model(updated) if not isinstance(f, HyautoWarning)]
+    if errors:
+        raise errors[0] if len(errors) == 1 else ModelErrors(errors)
+    return updated

@@ -1,0 +1,367 @@
+"""From lark's parse tree to the model (IR), keeping a source span on every node.
+
+This pass only builds; it never rejects a model on meaning (that is ``check.py``).
+Structural slips that the grammar lets through, such as two ``when`` clauses on one
+edge, are collected in ``problems`` instead of raised, because exceptions raised inside
+a lark ``Transformer`` come out wrapped in ``VisitError``.
+"""
+
+from __future__ import annotations
+
+from lark import Token, Transformer, Tree, v_args
+
+from hyauto.errors import HyautoError, Span
+from hyauto.lang.parser import scan_comments
+from hyauto.model import expr as E
+from hyauto.model import ir
+
+_EDGE_CLAUSES = ("selects", "guard", "sync", "resets", "priority", "kind")
+
+
+class _Clause:
+    """An edge clause on its way into an Edge: which one, its value and its span."""
+
+    __slots__ = ("kind", "value", "span")
+
+    def __init__(self, kind: str, value, span: Span):
+        self.kind, self.value, self.span = kind, value, span
+
+
+class _ModeItem:
+    __slots__ = ("kind", "value", "span")
+
+    def __init__(self, kind: str, value, span: Span):
+        self.kind, self.value, self.span = kind, value, span
+
+
+@v_args(meta=True)
+class ToModel(Transformer):
+    def __init__(self, filename: str, source: str):
+        super().__init__()
+        self.filename = filename
+        self.source = source
+        self.problems: list[HyautoError] = []
+
+    # ---- positions
+    def _span(self, meta) -> Span:
+        if getattr(meta, "empty", False) or not hasattr(meta, "line"):
+            return Span(self.filename, 1, 1, 1, 1)
+        return Span(self.filename, meta.line, meta.column, meta.end_line, meta.end_column)
+
+    def _tok(self, tok: Token) -> Span:
+        return Span(self.filename, tok.line, tok.column, tok.end_line, tok.end_column)
+
+    def _problem(self, message: str, span: Span) -> None:
+        self.problems.append(HyautoError(message, span, self.source))
+
+    # ---- expressions
+    def number(self, meta, children):
+        (tok,) = children
+        text = str(tok)
+        value = float(text) if any(c in text for c in ".eE") else int(text)
+        return E.Num(value, self._span(meta))
+
+    def true_(self, meta, children):
+        return E.BoolLit(True, self._span(meta))
+
+    def false_(self, meta, children):
+        return E.BoolLit(False, self._span(meta))
+
+    def name(self, meta, children):
+        (tok,) = children
+        return E.Name(str(tok), self._span(meta))
+
+    def call(self, meta, children):
+        func, *args = children
+        args = tuple(a for a in args if a is not None)
+        return E.Call(str(func), args, self._span(meta))
+
+    def array(self, meta, children):
+        return E.ArrayLit(tuple(c for c in children if c is not None), self._span(meta))
+
+    def index(self, meta, children):
+        base, idx = children
+        return E.Index(base, idx, self._span(meta))
+
+    def member(self, meta, children):
+        base, name = children
+        return E.Member(base, str(name), self._span(meta))
+
+    def sign(self, meta, children):
+        op, operand = children
+        return E.Unary("-", operand, self._span(meta)) if str(op) == "-" else operand
+
+    def not_(self, meta, children):
+        (operand,) = children
+        return E.Unary("not", operand, self._span(meta))
+
+    def pow_(self, meta, children):
+        left, right = children
+        return E.Binary("^", left, right, self._span(meta))
+
+    def binop(self, meta, children):
+        left, op, right = children
+        return E.Binary(str(op), left, right, self._span(meta))
+
+    compare = binop
+
+    def and_(self, meta, children):
+        left, right = children
+        return E.Binary("and", left, right, self._span(meta))
+
+    def or_(self, meta, children):
+        left, right = children
+        return E.Binary("or", left, right, self._span(meta))
+
+    def if_expr(self, meta, children):
+        test, then, other = children
+        return E.Cond(test, then, other, self._span(meta))
+
+    def quant(self, meta, children):
+        kind, var, lo, hi, body = children
+        return E.Quant(str(kind), str(var), lo, hi, body, self._span(meta))
+
+    # ---- top-level declarations
+    def binding(self, meta, children):
+        name, value = children
+        return (str(name), value, self._span(meta))
+
+    def const_decl(self, meta, children):
+        return [ir.Const(n, v, s) for n, v, s in children]
+
+    def param_decl(self, meta, children):
+        return [ir.Param(n, v, s) for n, v, s in children]
+
+    def vt_continuous(self, meta, children):
+        return ("continuous", "real")
+
+    def vt_clock(self, meta, children):
+        return ("clock", "real")
+
+    def vt_value(self, meta, children):
+        return ("discrete", str(children[-1]))
+
+    def interval_cc(self, meta, children):
+        return ir.Domain(children[0], children[1], True, True, self._span(meta))
+
+    def interval_co(self, meta, children):
+        return ir.Domain(children[0], children[1], True, False, self._span(meta))
+
+    def interval_oc(self, meta, children):
+        return ir.Domain(children[0], children[1], False, True, self._span(meta))
+
+    def interval_oo(self, meta, children):
+        return ir.Domain(children[0], children[1], False, False, self._span(meta))
+
+    def int_range(self, meta, children):
+        lo, hi = children
+        return ir.Domain(lo, hi, True, True, self._span(meta))
+
+    def declarator(self, meta, children):
+        name, size, domain, init = children
+        return (str(name), size, domain, init, self._span(meta))
+
+    def _variables(self, children, shared: bool):
+        (kind, vtype), *decls = children
+        return [
+            ir.Variable(n, kind, vtype, size, dom, init, shared, span)
+            for n, size, dom, init, span in decls
+        ]
+
+    def shared_decl(self, meta, children):
+        return self._variables(children, shared=True)
+
+    def var_decl(self, meta, children):
+        return self._variables(children, shared=False)
+
+    def chan_declarator(self, meta, children):
+        name, size = children
+        return (str(name), size, self._span(meta))
+
+    def channel_decl(self, meta, children):
+        broadcast = bool(children) and isinstance(children[0], Token) and children[0].type == "BROADCAST"
+        decls = children[1:] if broadcast else children
+        return [ir.Channel(n, broadcast, size, s) for n, size, s in decls]
+
+    def fun_decl(self, meta, children):
+        name, *rest = children
+        body = rest[-1]
+        params = tuple(str(p) for p in rest[:-1] if p is not None)
+        return ir.Function(str(name), params, body, self._span(meta))
+
+    # ---- automata
+    def tparam(self, meta, children):
+        name, lo, hi, default = children
+        return ir.TemplateParam(str(name), default, lo, hi, self._span(meta))
+
+    def flow_eq(self, meta, children):
+        target, rhs = children
+        return ir.Flow(target, rhs, self._span(meta))
+
+    def flows(self, meta, children):
+        return _ModeItem("flows", tuple(children), self._span(meta))
+
+    def invariant(self, meta, children):
+        return _ModeItem("invariant", children[0], self._span(meta))
+
+    def mode(self, meta, children):
+        markers = [str(c) for c in children if isinstance(c, Token) and c.type == "MODE_MARKER"]
+        name = next(c for c in children if isinstance(c, Token) and c.type == "NAME")
+        span = self._span(meta)
+        for marker in set(markers):
+            if markers.count(marker) > 1:
+                self._problem(f"mode '{name}' is marked '{marker}' twice", span)
+        flows: list[ir.Flow] = []
+        invariant = None
+        for item in children:
+            if not isinstance(item, _ModeItem):
+                continue
+            if item.kind == "flows":
+                flows.extend(item.value)
+            elif invariant is None:
+                invariant = item.value
+            else:
+                invariant = E.Binary("and", invariant, item.value, item.value.span)
+        return ir.Mode(
+            str(name), tuple(flows), invariant,
+            initial="initial" in markers, final="final" in markers, urgent="urgent" in markers,
+            span=span,
+        )
+
+    def select_item(self, meta, children):
+        var, lo, hi = children
+        return ir.Select(str(var), lo, hi, self._span(meta))
+
+    def selects(self, meta, children):
+        return _Clause("selects", tuple(children), self._span(meta))
+
+    def guard(self, meta, children):
+        return _Clause("guard", children[0], self._span(meta))
+
+    def sync(self, meta, children):
+        target, direction = children
+        if isinstance(target, E.Index):
+            channel, index = target.base, target.index
+        else:
+            channel, index = target, None
+        if not isinstance(channel, E.Name):
+            self._problem("a sync names one channel, indexed at most once: 'on c[i]!'", self._span(meta))
+            channel = E.Name("?", channel.span)
+        value = ir.Sync(channel.id, str(direction), index, channel.span)
+        return _Clause("sync", value, self._span(meta))
+
+    def assign(self, meta, children):
+        target, value = children
+        return ir.Assign(target, value, self._span(meta))
+
+    def resets(self, meta, children):
+        return _Clause("resets", tuple(children), self._span(meta))
+
+    def priority(self, meta, children):
+        return _Clause("priority", children[0], self._span(meta))
+
+    def kind(self, meta, children):
+        (tok,) = children
+        if str(tok) not in ir.EDGE_KINDS:
+            self._problem(
+                f"unknown edge kind '{tok}': use one of {', '.join(ir.EDGE_KINDS)}", self._tok(tok)
+            )
+        return _Clause("kind", str(tok), self._tok(tok))
+
+    def edge(self, meta, children):
+        name, source, target, *clauses = children
+        fields: dict[str, object] = {}
+        for clause in clauses:
+            if clause.kind in fields:
+                word = {"selects": "select", "guard": "when", "sync": "on", "resets": "do"}.get(
+                    clause.kind, clause.kind
+                )
+                self._problem(f"edge has a second '{word}' clause", clause.span)
+                continue
+            fields[clause.kind] = clause.value
+        return ir.Edge(
+            str(source), str(target),
+            name=str(name) if name is not None else None,
+            selects=fields.get("selects", ()), guard=fields.get("guard"), sync=fields.get("sync"),
+            resets=fields.get("resets", ()), priority=fields.get("priority"), kind=fields.get("kind"),
+            span=self._span(meta), source_span=self._tok(source), target_span=self._tok(target),
+        )
+
+    def automaton(self, meta, children):
+        name, *rest = children
+        params, members = [], []
+        for item in rest:
+            if item is None:
+                continue
+            if isinstance(item, ir.TemplateParam):
+                params.append(item)
+            elif isinstance(item, list):
+                members.extend(item)
+            else:
+                members.append(item)
+        return ir.Automaton(
+            str(name),
+            tuple(params),
+            tuple(m for m in members if isinstance(m, ir.Variable)),
+            tuple(m for m in members if isinstance(m, ir.Mode)),
+            tuple(m for m in members if isinstance(m, ir.Edge)),
+            self._span(meta),
+        )
+
+    # ---- system
+    def arg(self, meta, children):
+        if len(children) == 2:
+            return ir.Arg(children[1], str(children[0]), self._span(meta))
+        return ir.Arg(children[0], None, self._span(meta))
+
+    def instance(self, meta, children):
+        name, template, count, *rest = children
+        args = tuple(a for a in rest if a is not None)
+        return ir.Instance(str(name), str(template), args, count, self._span(meta))
+
+    def goal(self, meta, children):
+        return ("goal", children[0], self._span(meta))
+
+    def property(self, meta, children):
+        name, e = children
+        return ir.Property(str(name), e, self._span(meta))
+
+    def system(self, meta, children):
+        instances, props, goals = [], [], []
+        for item in children:
+            if isinstance(item, ir.Instance):
+                instances.append(item)
+            elif isinstance(item, ir.Property):
+                props.append(item)
+            else:
+                goals.append(item)
+        for _, _, span in goals[1:]:
+            self._problem("the system declares a second 'goal'", span)
+        goal = goals[0][1] if goals else None
+        return ir.System(tuple(instances), goal, tuple(props), self._span(meta))
+
+    def start(self, meta, children):
+        groups: dict[type, list] = {k: [] for k in (ir.Const, ir.Param, ir.Variable, ir.Channel, ir.Function, ir.Automaton, ir.System)}
+        for item in children:
+            for node in item if isinstance(item, list) else [item]:
+                groups[type(node)].append(node)
+        for extra in groups[ir.System][1:]:
+            self._problem("a model has one 'system' block; this is a second one", extra.span)
+        return ir.Model(
+            consts=tuple(groups[ir.Const]),
+            params=tuple(groups[ir.Param]),
+            shared=tuple(groups[ir.Variable]),
+            channels=tuple(groups[ir.Channel]),
+            functions=tuple(groups[ir.Function]),
+            automata=tuple(groups[ir.Automaton]),
+            system=groups[ir.System][0] if groups[ir.System] else None,
+            filename=self.filename,
+            source=self.source,
+            comments=scan_comments(self.source),
+        )
+
+
+def to_model(tree: Tree, filename: str, source: str) -> tuple[ir.Model, list[HyautoError]]:
+    builder = ToModel(filename, source)
+    model = builder.transform(tree)
+    return model, builder.problems

@@ -1,0 +1,404 @@
+"""Compile IR expressions into Python closures.
+
+The model text never reaches ``eval``/``exec``: each node of the checked tree becomes a
+small closure.  Closures accept scalars and numpy arrays alike, so a family of N
+instances can be evaluated at once (``and``/``or``/``if`` switch to their element-wise
+numpy forms when an operand is an array).
+
+Names are resolved at compile time through a :class:`Scope`; the compiled function
+takes one argument, ``env``, which the scope's getters know how to read.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from hyauto.errors import HyautoError
+from hyauto.model import expr as E
+from hyauto.model.ir import Function
+
+Getter = Callable[[Any], Any]
+
+
+class Scope:
+    """Resolves names for the compiler.  Subclass and override what a context allows."""
+
+    def name(self, node: E.Name) -> Getter:
+        raise HyautoError(f"'{node.id}' cannot be used here", node.span)
+
+    def member(self, node: E.Member) -> Getter:
+        raise HyautoError("instance members can only be read in the system's goal and properties", node.span)
+
+    def random(self, node: E.Call, args: list[Getter]) -> Getter:
+        raise HyautoError(f"random draw '{node.func}' is only allowed in initial values and resets", node.span)
+
+    def function(self, name: str) -> Function | None:
+        return None
+
+
+class MappingScope(Scope):
+    """Names looked up in a fixed mapping of values (constants, parameters)."""
+
+    def __init__(self, values: Mapping[str, Any], functions: Mapping[str, Function] | None = None):
+        self.values = values
+        self.functions = functions or {}
+
+    def name(self, node: E.Name) -> Getter:
+        if node.id not in self.values:
+            raise HyautoError(f"'{node.id}' is not a constant here", node.span)
+        value = self.values[node.id]
+        return lambda env: value
+
+    def function(self, name: str) -> Function | None:
+        return self.functions.get(name)
+
+
+class _Cell:
+    """A compile-time slot for a bound variable (quantifier or function parameter)."""
+
+    __slots__ = ("value",)
+
+    def __init__(self):
+        self.value = None
+
+
+class _Bound(Scope):
+    """A scope that adds bound names (cells) in front of another scope."""
+
+    def __init__(self, parent: Scope, cells: Mapping[str, _Cell]):
+        self.parent = parent
+        self.cells = cells
+
+    def name(self, node: E.Name) -> Getter:
+        cell = self.cells.get(node.id)
+        if cell is not None:
+            return lambda env: cell.value
+        return self.parent.name(node)
+
+    def member(self, node):
+        return self.parent.member(node)
+
+    def random(self, node, args):
+        return self.parent.random(node, args)
+
+    def function(self, name):
+        return self.parent.function(name)
+
+
+def _is_array(x) -> bool:
+    return isinstance(x, np.ndarray) and x.ndim > 0
+
+
+def _unary_math(scalar, vector):
+    def apply(x):
+        return vector(x) if _is_array(x) else scalar(x)
+
+    return apply
+
+
+def _safe_log(x):
+    return math.log(x) if x > 0 else (-math.inf if x == 0 else math.nan)
+
+
+def _safe_sqrt(x):
+    return math.sqrt(x) if x >= 0 else math.nan
+
+
+def _min(*xs):
+    if any(_is_array(x) for x in xs):
+        return np.minimum.reduce(np.broadcast_arrays(*xs))
+    return min(xs)
+
+
+def _max(*xs):
+    if any(_is_array(x) for x in xs):
+        return np.maximum.reduce(np.broadcast_arrays(*xs))
+    return max(xs)
+
+
+def _clip(x, lo, hi):
+    if _is_array(x) or _is_array(lo) or _is_array(hi):
+        return np.clip(x, lo, hi)
+    return min(max(x, lo), hi)
+
+
+def _exp(x):
+    try:
+        return math.exp(x)
+    except OverflowError:
+        return math.inf
+
+
+MATH: dict[str, Callable] = {
+    "sqrt": _unary_math(_safe_sqrt, np.sqrt),
+    "exp": _unary_math(_exp, np.exp),
+    "log": _unary_math(_safe_log, np.log),
+    "sin": _unary_math(math.sin, np.sin),
+    "cos": _unary_math(math.cos, np.cos),
+    "tan": _unary_math(math.tan, np.tan),
+    "atan2": lambda y, x: np.arctan2(y, x) if _is_array(y) or _is_array(x) else math.atan2(y, x),
+    "hypot": lambda a, b: np.hypot(a, b) if _is_array(a) or _is_array(b) else math.hypot(a, b),
+    "abs": abs,
+    "min": _min,
+    "max": _max,
+    "floor": _unary_math(math.floor, np.floor),
+    "ceil": _unary_math(math.ceil, np.ceil),
+    "clip": _clip,
+}
+
+_CONSTANTS = {"pi": math.pi, "inf": math.inf}
+
+
+def _arith(op: str, span) -> Callable[[Any, Any], Any]:
+    def fail(what):
+        raise HyautoError(what, span)
+
+    if op == "+":
+        return lambda a, b: a + b
+    if op == "-":
+        return lambda a, b: a - b
+    if op == "*":
+        return lambda a, b: a * b
+    if op == "/":
+        def div(a, b):
+            if _is_array(a) or _is_array(b):
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    return np.true_divide(a, b)
+            if b == 0:
+                fail("division by zero")
+            return a / b
+        return div
+    if op == "%":
+        def mod(a, b):
+            if _is_array(a) or _is_array(b):
+                return np.mod(a, b)
+            if b == 0:
+                fail("modulo by zero")
+            return a % b
+        return mod
+    if op == "^":
+        def power(a, b):
+            if _is_array(a) or _is_array(b):
+                return np.power(np.asarray(a, dtype=float), b)
+            try:
+                r = a ** b
+            except ZeroDivisionError:
+                fail("zero raised to a negative power")
+            except OverflowError:
+                return math.inf
+            if isinstance(r, complex):
+                return math.nan
+            return r
+        return power
+    raise ValueError(op)
+
+
+_COMPARE = {
+    "<": lambda a, b: a < b,
+    "<=": lambda a, b: a <= b,
+    ">": lambda a, b: a > b,
+    ">=": lambda a, b: a >= b,
+    "==": lambda a, b: a == b,
+    "!=": lambda a, b: a != b,
+}
+
+
+def index_value(array, i, span=None):
+    """``array[i]`` with hyauto's bounds check; ``i`` may be an integer array."""
+    if _is_array(i):
+        idx = np.asarray(i).astype(int)
+        n = len(array)
+        if idx.size and (idx.min() < 0 or idx.max() >= n):
+            raise HyautoError(f"index out of bounds (size {n})", span)
+        return np.asarray(array)[idx]
+    k = int(i)
+    if k != i:
+        raise HyautoError(f"index {i} is not an integer", span)
+    try:
+        n = len(array)
+    except TypeError:
+        raise HyautoError("indexing a value that is not an array", span) from None
+    if not 0 <= k < n:
+        raise HyautoError(f"index {k} out of bounds (size {n})", span)
+    return array[k]
+
+
+def compile_expr(node: E.Expr, scope: Scope) -> Getter:
+    """A closure ``env -> value`` computing ``node`` under ``scope``."""
+    match node:
+        case E.Num(value):
+            return lambda env: value
+        case E.BoolLit(value):
+            return lambda env: value
+        case E.Name(id) if id in _CONSTANTS:
+            value = _CONSTANTS[id]
+            return lambda env: value
+        case E.Name():
+            return scope.name(node)
+        case E.Member():
+            return scope.member(node)
+        case E.Index(base, idx):
+            b = compile_expr(base, scope)
+            i = compile_expr(idx, scope)
+            span = node.span
+            return lambda env: index_value(b(env), i(env), span)
+        case E.ArrayLit(items):
+            parts = [compile_expr(x, scope) for x in items]
+            return lambda env: np.array([p(env) for p in parts])
+        case E.Unary("-", operand):
+            f = compile_expr(operand, scope)
+            return lambda env: -f(env)
+        case E.Unary("not", operand):
+            f = compile_expr(operand, scope)
+
+            def negate(env):
+                v = f(env)
+                return np.logical_not(v) if _is_array(v) else not v
+
+            return negate
+        case E.Binary("and", left, right):
+            lf, rf = compile_expr(left, scope), compile_expr(right, scope)
+
+            def conj(env):
+                a = lf(env)
+                if _is_array(a):
+                    return np.logical_and(a, rf(env))
+                if not a:
+                    return False
+                b = rf(env)
+                return b if _is_array(b) else bool(b)
+
+            return conj
+        case E.Binary("or", left, right):
+            lf, rf = compile_expr(left, scope), compile_expr(right, scope)
+
+            def disj(env):
+                a = lf(env)
+                if _is_array(a):
+                    return np.logical_or(a, rf(env))
+                if a:
+                    return True
+                b = rf(env)
+                return b if _is_array(b) else bool(b)
+
+            return disj
+        case E.Binary(op, left, right) if op in _COMPARE:
+            lf, rf, cmp = compile_expr(left, scope), compile_expr(right, scope), _COMPARE[op]
+            return lambda env: cmp(lf(env), rf(env))
+        case E.Binary(op, left, right):
+            lf, rf, fn = compile_expr(left, scope), compile_expr(right, scope), _arith(op, node.span)
+            return lambda env: fn(lf(env), rf(env))
+        case E.Cond(test, then, other):
+            tf, af, bf = (compile_expr(x, scope) for x in (test, then, other))
+
+            def choose(env):
+                t = tf(env)
+                if _is_array(t):
+                    return np.where(t, af(env), bf(env))
+                return af(env) if t else bf(env)
+
+            return choose
+        case E.Quant(kind, var, lo, hi, body):
+            return _compile_quant(node, scope)
+        case E.Call(func, args):
+            return _compile_call(node, scope)
+    raise HyautoError(f"cannot compile expression {type(node).__name__}", getattr(node, "span", None))
+
+
+def _compile_quant(node: E.Quant, scope: Scope) -> Getter:
+    cell = _Cell()
+    lo, hi = compile_expr(node.lo, scope), compile_expr(node.hi, scope)
+    body = compile_expr(node.body, _Bound(scope, {node.var: cell}))
+    kind = node.kind
+
+    def run(env):
+        a, b = int(lo(env)), int(hi(env))
+        saved = cell.value
+        try:
+            if kind in ("forall", "exists"):
+                acc = None
+                for j in range(a, b + 1):
+                    cell.value = j
+                    v = body(env)
+                    if _is_array(v):
+                        acc = v if acc is None else (np.logical_and(acc, v) if kind == "forall" else np.logical_or(acc, v))
+                    elif kind == "forall" and not v and acc is None:
+                        return False
+                    elif kind == "exists" and v and acc is None:
+                        return True
+                    elif acc is not None:
+                        acc = np.logical_and(acc, v) if kind == "forall" else np.logical_or(acc, v)
+                return (kind == "forall") if acc is None else acc
+            total = 0
+            for j in range(a, b + 1):
+                cell.value = j
+                v = body(env)
+                total = total + (v if kind == "sum" else (np.asarray(v, dtype=int) if _is_array(v) else int(bool(v))))
+            return total
+        finally:
+            cell.value = saved
+
+    return run
+
+
+def _compile_call(node: E.Call, scope: Scope) -> Getter:
+    args = [compile_expr(a, scope) for a in node.args]
+    if node.func in MATH:
+        fn = MATH[node.func]
+        if len(args) == 1:
+            (a0,) = args
+            return lambda env: fn(a0(env))
+        if len(args) == 2:
+            a0, a1 = args
+            return lambda env: fn(a0(env), a1(env))
+        return lambda env: fn(*[a(env) for a in args])
+    if node.func in E.RANDOM_FUNCTIONS:
+        return scope.random(node, args)
+    fun = scope.function(node.func)
+    if fun is None:
+        raise HyautoError(f"unknown function '{node.func}'", node.span)
+    cells = {p: _Cell() for p in fun.params}
+    body = compile_expr(fun.body, _Bound(_FunctionScope(scope), cells))
+    ordered = [cells[p] for p in fun.params]
+
+    def call(env):
+        values = [a(env) for a in args]
+        saved = [c.value for c in ordered]
+        for c, v in zip(ordered, values):
+            c.value = v
+        try:
+            return body(env)
+        finally:
+            for c, v in zip(ordered, saved):
+                c.value = v
+
+    return call
+
+
+class _FunctionScope(Scope):
+    """Inside a function body: the caller's scope, without its bound names."""
+
+    def __init__(self, parent: Scope):
+        self.parent = parent.parent if isinstance(parent, _Bound) else parent
+        while isinstance(self.parent, _Bound):
+            self.parent = self.parent.parent
+
+    def name(self, node):
+        return self.parent.name(node)
+
+    def member(self, node):
+        return self.parent.member(node)
+
+    def random(self, node, args):
+        return self.parent.random(node, args)
+
+    def function(self, name):
+        return self.parent.function(name)
+
+
+def const_eval(node: E.Expr, values: Mapping[str, Any], functions: Mapping[str, Function] | None = None):
+    """Evaluate an expression over constants only (raises HyautoError otherwise)."""
+    return compile_expr(node, MappingScope(values, functions))(None)

@@ -1,0 +1,255 @@
+"""The model: frozen dataclasses mirroring H = <Q, X, E, f, Inv, G, Init, R>.
+
+A :class:`Model` holds declarations at template level (consts, params, shared
+variables, channels, functions, automaton templates) and a :class:`System` that
+instantiates templates.  Instantiation into an executable network happens later
+(``hyauto.model.network``); the model itself is plain data, printable by
+``hyauto.lang.printer`` and equal to the model parsed back from that print.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from hyauto.errors import Span
+from hyauto.model.expr import Expr, Index, Name
+
+LValue = Name | Index
+
+VARIABLE_KINDS = ("continuous", "clock", "discrete")
+VALUE_TYPES = ("real", "int", "bool")
+EDGE_KINDS = ("allocation", "reallocation", "exchange")
+
+
+def _span() -> Span | None:
+    return field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True)
+class Domain:
+    """Bounds of a variable: ``in [lo, hi]`` (reals, ends open or closed) or ``in lo..hi`` (ints)."""
+
+    lo: Expr
+    hi: Expr
+    lo_closed: bool = True
+    hi_closed: bool = True
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Const:
+    name: str
+    value: Expr
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Param:
+    """A model parameter: like a const, but overridable from the CLI and the API."""
+
+    name: str
+    value: Expr
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Variable:
+    """A state variable. ``kind`` is continuous, clock or discrete; ``type`` real, int or bool.
+
+    ``size`` makes it an array; ``init`` is applied to every element (random draws are
+    drawn per element) unless it is an array literal.
+    """
+
+    name: str
+    kind: str
+    type: str
+    size: Expr | None = None
+    domain: Domain | None = None
+    init: Expr | None = None
+    shared: bool = False
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Channel:
+    name: str
+    broadcast: bool = False
+    size: Expr | None = None
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Function:
+    """A pure function ``fun name(a, b) = expr``; no recursion."""
+
+    name: str
+    params: tuple[str, ...]
+    body: Expr
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Flow:
+    """``target' = rhs`` inside a mode."""
+
+    target: LValue
+    rhs: Expr
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Mode:
+    name: str
+    flows: tuple[Flow, ...] = ()
+    invariant: Expr | None = None
+    initial: bool = False
+    final: bool = False
+    urgent: bool = False
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Select:
+    """``select var in lo..hi``: the edge exists once per value of ``var``."""
+
+    var: str
+    lo: Expr
+    hi: Expr
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Sync:
+    """``on channel[index]!`` (send) or ``on channel[index]?`` (receive)."""
+
+    channel: str
+    direction: str  # "!" or "?"
+    index: Expr | None = None
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Assign:
+    """``target := value``; all right-hand sides of an edge read the pre-state."""
+
+    target: LValue
+    value: Expr
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Edge:
+    source: str
+    target: str
+    name: str | None = None
+    selects: tuple[Select, ...] = ()
+    guard: Expr | None = None
+    sync: Sync | None = None
+    resets: tuple[Assign, ...] = ()
+    priority: Expr | None = None
+    kind: str | None = None
+    span: Span | None = _span()
+    source_span: Span | None = _span()
+    target_span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class TemplateParam:
+    """A template parameter: ``g = 9.81`` (default) or ``id in 0..N-1`` (an index range)."""
+
+    name: str
+    default: Expr | None = None
+    lo: Expr | None = None
+    hi: Expr | None = None
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Automaton:
+    name: str
+    params: tuple[TemplateParam, ...] = ()
+    variables: tuple[Variable, ...] = ()
+    modes: tuple[Mode, ...] = ()
+    edges: tuple[Edge, ...] = ()
+    span: Span | None = _span()
+
+    def mode(self, name: str) -> Mode:
+        for m in self.modes:
+            if m.name == name:
+                return m
+        raise KeyError(name)
+
+    @property
+    def initial_mode(self) -> Mode:
+        return next(m for m in self.modes if m.initial)
+
+
+@dataclass(frozen=True)
+class Arg:
+    """An argument of an instantiation; ``name`` is None for a positional one."""
+
+    value: Expr
+    name: str | None = None
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Instance:
+    """``name: Template(args)`` or ``name: Template[count](args)`` (an array of instances)."""
+
+    name: str
+    template: str
+    args: tuple[Arg, ...] = ()
+    count: Expr | None = None
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Property:
+    """A named state predicate, e.g. ``property mutex: not (a.Crit and b.Crit)``."""
+
+    name: str
+    expr: Expr
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class System:
+    instances: tuple[Instance, ...] = ()
+    goal: Expr | None = None
+    properties: tuple[Property, ...] = ()
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Comment:
+    """A comment of the source text, kept so that ``hyauto fmt`` can print it back."""
+
+    line: int
+    column: int
+    text: str  # with its // or /* */ markers
+
+
+@dataclass(frozen=True)
+class Model:
+    consts: tuple[Const, ...] = ()
+    params: tuple[Param, ...] = ()
+    shared: tuple[Variable, ...] = ()
+    channels: tuple[Channel, ...] = ()
+    functions: tuple[Function, ...] = ()
+    automata: tuple[Automaton, ...] = ()
+    system: System | None = None
+    filename: str = field(default="<string>", compare=False)
+    source: str | None = field(default=None, compare=False, repr=False)
+    comments: tuple[Comment, ...] = field(default=(), compare=False, repr=False)
+
+    def automaton(self, name: str) -> Automaton:
+        for a in self.automata:
+            if a.name == name:
+                return a
+        raise KeyError(name)
+
+    def _repr_svg_(self) -> str:
+        from hyauto.render import to_svg
+
+        return to_svg(self)

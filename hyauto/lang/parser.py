@@ -104,7 +104,7 @@ _EXAMPLES: dict[str, list[str]] = {
 @lru_cache(maxsize=1)
 def _parser() -> Lark:
     text = resources.files("hyauto.lang").joinpath("grammar.lark").read_text(encoding="utf-8")
-    return Lark(text, parser="lalr", propagate_positions=True, maybe_placeholders=True)
+    return Lark(text, parser="lalr", propagate_positions=True, maybe_placeholders=True, start=["start", "expr"])
 
 
 def _describe(token) -> str:
@@ -130,11 +130,14 @@ def _examples() -> dict[str, list[str]]:
     return _EXAMPLES
 
 
-def parse_tree(text: str, filename: str = "<string>") -> Tree:
-    """Parse ``text`` into lark's tree, or raise a positioned :class:`HyautoError`."""
+def parse_tree(text: str, filename: str = "<string>", start: str = "start") -> Tree:
+    """Parse ``text`` (a whole model, or one expression with ``start="expr"``) into lark's tree.
+
+    Raises a positioned :class:`HyautoError` on a syntax error.
+    """
     parser = _parser()
     try:
-        return parser.parse(text)
+        return parser.parse(text, start=start)
     except UnexpectedInput as err:
         raise _syntax_error(err, parser, text, filename) from None
 
@@ -160,7 +163,7 @@ def _syntax_error(err: UnexpectedInput, parser: Lark, text: str, filename: str) 
 
     label = None
     try:
-        label = err.match_examples(parser.parse, _examples(), use_accepts=True)
+        label = err.match_examples(lambda t: parser.parse(t, start="start"), _examples(), use_accepts=True)
     except Exception:  # noqa: BLE001 - a failing example must not hide the real error
         label = None
     found = _describe(token)

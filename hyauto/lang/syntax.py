@@ -365,3 +365,8 @@ def to_model(tree: Tree, filename: str, source: str) -> tuple[ir.Model, list[Hya
     builder = ToModel(filename, source)
     model = builder.transform(tree)
     return model, builder.problems
+
+
+def to_expr(tree: Tree, filename: str, source: str) -> E.Expr:
+    """Lower the tree of a lone expression (parsed with ``start="expr"``)."""
+    return ToModel(filename, source).transform(tree)

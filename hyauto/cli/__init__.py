@@ -1,0 +1,51 @@
+"""The ``hyauto`` command: a thin shell over the public Python API.
+
+Each subcommand is a module of this package with ``register(subparsers)``; heavy
+imports (scipy, matplotlib, graphviz) happen inside the command's ``run``, so
+start-up stays fast.
+
+Exit codes: 0 ok, 1 property violated / deadlock found / ``fmt --check`` would change,
+2 usage or model error, 3 inconclusive.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from hyauto.cli.common import EXIT_ERROR, EXIT_OK, print_finding
+from hyauto.errors import HyautoError
+
+# Subcommand modules, in the order --help lists them.
+COMMANDS = ["check", "fmt"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from hyauto import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="hyauto",
+        description="Hybrid automata: check, format, render, compose, simulate and verify .ha models.",
+        epilog="Exit codes: 0 ok, 1 property violated or deadlock found, 2 usage or model error, 3 inconclusive.",
+    )
+    parser.add_argument("--version", action="version", version=f"hyauto {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in COMMANDS:
+        importlib.import_module(f"hyauto.cli.{name}").register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except HyautoError as err:
+        print_finding(err, sys.stderr)
+        return EXIT_ERROR
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return EXIT_OK

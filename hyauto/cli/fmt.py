@@ -1,0 +1,41 @@
+"""``hyauto fmt``: print models in canonical form."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from hyauto.cli.common import EXIT_FOUND, EXIT_OK
+
+
+def register(sub) -> None:
+    p = sub.add_parser("fmt", help="print models in canonical form",
+                       description="Print the canonical form of .ha files.")
+    p.add_argument("files", nargs="+", metavar="FILE")
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--write", action="store_true", help="rewrite the files in place")
+    mode.add_argument("--check", action="store_true", help="exit 1 when a file would change; change nothing")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from hyauto.lang.load import loads, read_source
+    from hyauto.lang.printer import format_model
+
+    changed = []
+    for path in args.files:
+        text = read_source(path)
+        model = loads(text, filename=str(path))
+        out = format_model(model)
+        if args.check:
+            if out != text:
+                changed.append(path)
+                print(f"{path}: would be reformatted", file=sys.stderr)
+        elif args.write:
+            if out != text:
+                Path(path).write_text(out, encoding="utf-8")
+                changed.append(path)
+                print(f"{path}: reformatted", file=sys.stderr)
+        else:
+            sys.stdout.write(out)
+    return EXIT_FOUND if (args.check and changed) else EXIT_OK

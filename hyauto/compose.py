@@ -1,0 +1,192 @@
+"""Network semantics: which discrete moves are enabled, and what firing one does.
+
+This is the only implementation of synchronisation in hyauto; the simulator, the
+verifier and the product construction all call it.
+
+* A **local** move fires one edge with no sync.
+* A **binary** move fires a sender ``c!`` and one receiver ``c?`` of another component,
+  both guards true in the pre-state.  Updates: sender's resets, then the receiver's.
+* A **broadcast** move fires a sender ``c!`` with every receiver ``c?`` whose guard
+  holds.  The sender is never blocked.  Receivers are taken in priority order (highest
+  first, ties by component order); each receiver's guard is re-evaluated after the
+  previous receivers' updates, so a guard on a shared counter can cap how many join.
+  In one receiving component at most one edge is taken: the enabled one of highest
+  priority, ties by declaration order.
+
+Channel arrays match when the sender's and the receiver's index evaluate equal; a
+receiver's ``select`` binding is chosen to make them equal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hyauto.errors import HyautoError
+from hyauto.network import CompiledEdge, Env, Network, State, check_value
+
+
+@dataclass(frozen=True)
+class Transition:
+    """One component's edge under one select binding."""
+
+    component: int
+    edge: int
+    binding: tuple[int, ...] = ()
+
+
+@dataclass(frozen=True)
+class Move:
+    """An enabled discrete step: ``kind`` is local, binary or broadcast."""
+
+    kind: str
+    first: Transition  # the local edge, or the sender
+    partner: Transition | None = None  # the receiver of a binary sync
+    channel: str | None = None
+    channel_index: int | None = None
+
+
+@dataclass(frozen=True)
+class Fired:
+    """The result of firing a move: the new state and every transition taken, in update order."""
+
+    state: State
+    transitions: tuple[Transition, ...]
+    random_draws: bool
+
+
+def edge_of(net: Network, t: Transition) -> CompiledEdge:
+    return net.components[t.component].edges[t.edge]
+
+
+def _env(net: Network, state: State, t: Transition, rng=None) -> Env:
+    return Env(state.v, state.modes, t.binding, rng, t.component)
+
+
+def guard_holds(net: Network, state: State, t: Transition) -> bool:
+    e = edge_of(net, t)
+    return e.guard is None or bool(e.guard(_env(net, state, t)))
+
+
+def priority(net: Network, state: State, t: Transition) -> float:
+    e = edge_of(net, t)
+    return 0.0 if e.priority is None else float(e.priority(_env(net, state, t)))
+
+
+def channel_index(net: Network, state: State, t: Transition) -> int | None:
+    e = edge_of(net, t)
+    if e.sync_index is None:
+        return None
+    value = e.sync_index(_env(net, state, t))
+    size = net.channels[e.sync_channel].size
+    k = int(value)
+    if k != value or not 0 <= k < size:
+        raise HyautoError(
+            f"channel index {value} out of bounds for '{e.sync_channel}' (size {size})",
+            e.edge.sync.index.span if e.edge.sync and e.edge.sync.index is not None else e.edge.span,
+        )
+    return k
+
+
+def local_transitions(net: Network, state: State, component: int):
+    """Every (edge, binding) of ``component`` leaving its current mode whose guard holds."""
+    c = net.components[component]
+    for k in c.edges_from[state.modes[component]]:
+        e = c.edges[k]
+        for b in e.bindings:
+            t = Transition(component, k, b)
+            if e.guard is None or e.guard(Env(state.v, state.modes, b, None, component)):
+                yield t
+
+
+def receivers(net: Network, state: State, channel: str, index: int | None, exclude: int):
+    """Enabled receiving transitions on ``channel[index]``, of components other than ``exclude``."""
+    for ci, c in enumerate(net.components):
+        if ci == exclude:
+            continue
+        for k in c.edges_from[state.modes[ci]]:
+            e = c.edges[k]
+            if e.sync_channel != channel or e.sync_dir != "?":
+                continue
+            for b in e.bindings:
+                t = Transition(ci, k, b)
+                env = Env(state.v, state.modes, b, None, ci)
+                if e.sync_index is not None and channel_index(net, state, t) != index:
+                    continue
+                if e.guard is None or e.guard(env):
+                    yield t
+
+
+def enabled_moves(net: Network, state: State) -> list[Move]:
+    """Every move enabled in ``state`` (guards evaluated now; time does not pass)."""
+    moves: list[Move] = []
+    for ci in range(len(net.components)):
+        for t in local_transitions(net, state, ci):
+            e = edge_of(net, t)
+            if e.sync_channel is None:
+                moves.append(Move("local", t))
+            elif e.sync_dir == "!":
+                idx = channel_index(net, state, t)
+                if net.channels[e.sync_channel].broadcast:
+                    moves.append(Move("broadcast", t, None, e.sync_channel, idx))
+                else:
+                    for r in receivers(net, state, e.sync_channel, idx, ci):
+                        moves.append(Move("binary", t, r, e.sync_channel, idx))
+    return moves
+
+
+def _apply(net: Network, state: State, t: Transition, rng, v: np.ndarray, modes: list[int]) -> bool:
+    """Apply ``t``'s resets (all right-hand sides read the state before this edge) into ``v``."""
+    e = edge_of(net, t)
+    env = Env(state.v, tuple(modes), t.binding, rng, t.component)
+    writes = [(r.target(env), r.value(env), r) for r in e.resets]
+    for pos, value, r in writes:
+        v[pos] = check_value(net, pos, value, r.span)
+    modes[t.component] = e.target
+    return any(r.random for r in e.resets)
+
+
+def fire(net: Network, state: State, move: Move, rng: np.random.Generator | None = None) -> Fired:
+    """The state after ``move``, with the transitions actually taken."""
+    modes = list(state.modes)
+    v = state.v.copy()
+    taken = [move.first]
+    draws = _apply(net, state, move.first, rng, v, modes)
+    current = State(tuple(modes), v)
+    if move.kind == "binary":
+        v2 = current.v.copy()
+        draws |= _apply(net, current, move.partner, rng, v2, modes)
+        current = State(tuple(modes), v2)
+        taken.append(move.partner)
+    elif move.kind == "broadcast":
+        candidates = list(receivers(net, current, move.channel, move.channel_index, move.first.component))
+        best: dict[int, Transition] = {}
+        for t in sorted(candidates, key=lambda t: (-priority(net, current, t), t.component, t.edge, t.binding)):
+            best.setdefault(t.component, t)
+        order = sorted(best.values(), key=lambda t: (-priority(net, current, t), t.component))
+        for t in order:
+            if not guard_holds(net, current, t):
+                continue
+            v2 = current.v.copy()
+            draws |= _apply(net, current, t, rng, v2, modes)
+            current = State(tuple(modes), v2)
+            taken.append(t)
+    return Fired(current, tuple(taken), draws)
+
+
+def describe(net: Network, t: Transition) -> dict:
+    """A transition as plain data: component, edge label, sync, resets, select binding."""
+    e = edge_of(net, t)
+    sync = None
+    if e.sync_channel is not None:
+        sync = f"{e.sync_channel}{e.sync_dir}"
+    return {
+        "component": net.components[t.component].name,
+        "edge": e.label,
+        "source": net.components[t.component].modes[e.source],
+        "target": net.components[t.component].modes[e.target],
+        "sync": sync,
+        "binding": dict(zip(e.select_names, t.binding)),
+        "resets": [r.text for r in e.resets],
+    }

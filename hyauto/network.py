@@ -1,0 +1,505 @@
+"""The executable network: a model's system instantiated into components.
+
+``build_network(model)`` resolves consts and params, expands instance arrays into
+components, lays every variable out in one float vector (discrete ints and bools
+included, stored exactly as floats), and compiles guards, flows, invariants, resets,
+priorities and the goal into closures over an :class:`Env`.
+
+This is the one place where names become slots.  The move semantics (``compose``),
+the simulator and the verifier all read a :class:`Network`; none of them looks at the
+model's text or re-implements evaluation.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from hyauto.errors import HyautoError, Span
+from hyauto.model import expr as E
+from hyauto.model import ir
+from hyauto.model.compile import Getter, Scope, compile_expr, const_eval, index_value
+
+
+class Env:
+    """What compiled closures read: the valuation ``v``, the modes, the select binding and the RNG."""
+
+    __slots__ = ("v", "modes", "sel", "rng", "component")
+
+    def __init__(self, v: np.ndarray, modes=(), sel=(), rng=None, component: int = -1):
+        self.v = v
+        self.modes = modes
+        self.sel = sel
+        self.rng = rng
+        self.component = component
+
+
+@dataclass(frozen=True)
+class Slot:
+    """Where a variable lives in the valuation vector: ``start`` and, for arrays, ``size``."""
+
+    start: int
+    size: int | None
+    var: ir.Variable
+
+    @property
+    def stop(self) -> int:
+        return self.start + (self.size or 1)
+
+
+@dataclass
+class Reset:
+    """One assignment of an edge: the element index it writes and the value, both from the pre-state."""
+
+    target: Getter  # env -> int (position in v)
+    value: Getter
+    text: str
+    span: Span | None
+    random: bool  # the value draws from the RNG
+
+
+@dataclass
+class CompiledEdge:
+    index: int  # position in the template's edge list
+    edge: ir.Edge
+    source: int
+    target: int
+    select_names: tuple[str, ...]
+    bindings: tuple[tuple[int, ...], ...]  # every value of the selects (one empty tuple if none)
+    guard: Getter | None
+    sync_channel: str | None
+    sync_dir: str | None
+    sync_index: Getter | None
+    resets: tuple[Reset, ...]
+    priority: Getter | None
+    label: str  # "name" or "Source->Target"
+
+
+@dataclass
+class Component:
+    index: int
+    name: str  # "robots[3]" or "ball"
+    instance: str
+    position: int | None
+    template: ir.Automaton
+    params: dict[str, Any]
+    modes: tuple[str, ...]
+    initial_mode: int
+    final: frozenset[int]
+    urgent: frozenset[int]
+    slots: dict[str, Slot]
+    flows: tuple[tuple[tuple[Getter, Getter, str], ...], ...]  # per mode: (target position, rhs, text)
+    invariants: tuple[Getter | None, ...]
+    edges: tuple[CompiledEdge, ...]
+    edges_from: tuple[tuple[int, ...], ...]  # per mode: indices into edges
+    clocks: tuple[int, ...]  # positions of this component's clocks
+
+
+@dataclass
+class ChannelInfo:
+    name: str
+    broadcast: bool
+    size: int | None
+
+
+@dataclass
+class Network:
+    model: ir.Model
+    values: dict[str, Any]  # consts and params
+    components: tuple[Component, ...]
+    shared: dict[str, Slot]
+    channels: dict[str, ChannelInfo]
+    names: tuple[str, ...]  # per valuation element, e.g. "robots[0].x", "k[2]"
+    kinds: tuple[str, ...]  # continuous | clock | discrete
+    types: tuple[str, ...]  # real | int | bool
+    lower: np.ndarray
+    upper: np.ndarray
+    init: tuple[tuple[Getter, Span | None], ...]  # per element: initial value getter
+    goal: Getter | None
+    properties: dict[str, Getter]
+    instances: dict[str, tuple[int, int | None]]  # instance name -> (first component, count or None)
+    shared_clocks: tuple[int, ...]
+    _by_name: dict[str, int] = field(default_factory=dict, repr=False)
+
+    @property
+    def size(self) -> int:
+        return len(self.names)
+
+    def component(self, name: str) -> Component:
+        for c in self.components:
+            if c.name == name:
+                return c
+        raise HyautoError(f"no component '{name}' (components: {', '.join(c.name for c in self.components)})")
+
+    def position(self, qualified: str) -> int:
+        """Index in the valuation of e.g. ``"ball.h"``, ``"robots[2].x"`` or ``"k[0]"``."""
+        if not self._by_name:
+            self._by_name.update({n: i for i, n in enumerate(self.names)})
+        if qualified not in self._by_name:
+            raise HyautoError(f"no variable '{qualified}' in the network")
+        return self._by_name[qualified]
+
+    def initial_state(self, rng: np.random.Generator | None = None) -> "State":
+        """The initial modes and valuation; random draws come from ``rng``."""
+        modes = tuple(c.initial_mode for c in self.components)
+        v = np.zeros(self.size)
+        env = Env(v, modes, (), rng)
+        for i, (getter, span) in enumerate(self.init):
+            value = getter(env)
+            v[i] = check_value(self, i, value, span)
+        return State(modes, v)
+
+
+@dataclass(frozen=True, eq=False)
+class State:
+    """A network state: the mode of each component and the valuation of every variable."""
+
+    modes: tuple[int, ...]
+    v: np.ndarray
+
+    def key(self) -> tuple:
+        return (self.modes, self.v.tobytes())
+
+    def copy(self) -> "State":
+        return State(self.modes, self.v.copy())
+
+
+def check_value(net: Network, i: int, value, span: Span | None) -> float:
+    """Validate a value written to element ``i`` (type and domain); return it as a float."""
+    name, vtype = net.names[i], net.types[i]
+    if isinstance(value, np.ndarray) and value.ndim > 0:
+        raise HyautoError(f"'{name}' is a scalar but receives an array", span)
+    if vtype == "bool":
+        return 1.0 if value else 0.0
+    x = float(value)
+    if vtype == "int":
+        if not math.isfinite(x) or x != math.floor(x):
+            raise HyautoError(f"'{name}' is an int but receives {value!r}", span)
+        if not net.lower[i] <= x <= net.upper[i]:
+            raise HyautoError(
+                f"'{name}' = {int(x)} is outside its range {int(net.lower[i])}..{int(net.upper[i])}", span
+            )
+    return x
+
+
+# ---------------------------------------------------------------------------
+# building
+
+
+class _ComponentScope(Scope):
+    """Names inside one component: selects, template params, locals, shared, consts/params."""
+
+    def __init__(self, builder: "_Builder", comp_params: dict[str, Any], slots: dict[str, Slot], selects: tuple[str, ...] = ()):
+        self.b = builder
+        self.params = comp_params
+        self.slots = slots
+        self.selects = {name: k for k, name in enumerate(selects)}
+
+    def name(self, node: E.Name) -> Getter:
+        ident = node.id
+        if ident in self.selects:
+            k = self.selects[ident]
+            return lambda env: env.sel[k]
+        if ident in self.params:
+            value = self.params[ident]
+            return lambda env: value
+        slot = self.slots.get(ident) or self.b.shared.get(ident)
+        if slot is not None:
+            return _slot_getter(slot)
+        if ident in self.b.values:
+            value = self.b.values[ident]
+            return lambda env: value
+        raise HyautoError(f"unknown name '{ident}'", node.span)
+
+    def random(self, node: E.Call, args: list[Getter]) -> Getter:
+        return _random(node, args)
+
+    def function(self, name):
+        return self.b.functions.get(name)
+
+
+class _SystemScope(_ComponentScope):
+    """The goal and properties: consts, params, shared variables and instance members."""
+
+    def __init__(self, builder: "_Builder"):
+        super().__init__(builder, {}, {})
+
+    def member(self, node: E.Member) -> Getter:
+        base = node.base
+        inst = base.base if isinstance(base, E.Index) else base
+        first, count = self.b.instances[inst.id]
+        template = self.b.components[first].template
+        if isinstance(base, E.Index):
+            idx = compile_expr(base.index, self)
+            span = base.span
+
+            def comp_of(env):
+                i = idx(env)
+                if not 0 <= int(i) < count:
+                    raise HyautoError(f"instance index {i} out of bounds for '{inst.id}' (size {count})", span)
+                return first + int(i)
+        else:
+            comp_of = lambda env: first  # noqa: E731 - a constant component
+        mode_names = [m.name for m in template.modes]
+        if node.name in mode_names:
+            m = mode_names.index(node.name)
+            return lambda env: env.modes[comp_of(env)] == m
+        comps = self.b.components
+        field_name = node.name
+
+        def read(env):
+            slot = comps[comp_of(env)].slots[field_name]
+            return env.v[slot.start] if slot.size is None else env.v[slot.start:slot.stop]
+
+        return read
+
+
+def _slot_getter(slot: Slot) -> Getter:
+    if slot.size is None:
+        i = slot.start
+        return lambda env: env.v[i]
+    s, e = slot.start, slot.stop
+    return lambda env: env.v[s:e]
+
+
+def _random(node: E.Call, args: list[Getter]) -> Getter:
+    span = node.span
+
+    def need_rng(env):
+        if env.rng is None:
+            raise HyautoError(f"random draw '{node.func}' needs a random generator here", span)
+        return env.rng
+
+    if node.func == "uniform":
+        a, b = args
+        return lambda env: float(need_rng(env).uniform(a(env), b(env)))
+    if node.func == "normal":
+        m, s = args
+        return lambda env: float(need_rng(env).normal(m(env), s(env)))
+    if node.func == "randint":
+        a, b = args
+
+        def randint(env):
+            lo, hi = int(a(env)), int(b(env))
+            if lo > hi:
+                raise HyautoError(f"randint({lo}, {hi}): empty range", span)
+            return int(need_rng(env).integers(lo, hi + 1))
+
+        return randint
+    if node.func == "choice":
+        return lambda env: args[int(need_rng(env).integers(len(args)))](env)
+    raise HyautoError(f"unknown random draw '{node.func}'", span)
+
+
+class _Builder:
+    def __init__(self, model: ir.Model):
+        self.model = model
+        self.functions = {f.name: f for f in model.functions}
+        self.values: dict[str, Any] = {}
+        self.shared: dict[str, Slot] = {}
+        self.components: list[Component] = []
+        self.instances: dict[str, tuple[int, int | None]] = {}
+        self.names: list[str] = []
+        self.kinds: list[str] = []
+        self.types: list[str] = []
+        self.lower: list[float] = []
+        self.upper: list[float] = []
+        self.init: list[tuple[Getter, Span | None]] = []
+
+    def const(self, e: E.Expr, extra: dict[str, Any] | None = None):
+        values = dict(self.values)
+        if extra:
+            values.update(extra)
+        return const_eval(e, values, self.functions)
+
+    def evaluate_values(self) -> None:
+        pending = list(self.model.consts) + list(self.model.params)
+        while pending:
+            progress = False
+            for d in list(pending):
+                if E.free_names(d.value) - E.CONSTANTS <= set(self.values):
+                    self.values[d.name] = self.const(d.value)
+                    pending.remove(d)
+                    progress = True
+            if not progress:
+                raise HyautoError(f"cannot evaluate '{pending[0].name}'", pending[0].span)
+
+    def allocate(self, v: ir.Variable, prefix: str, scope: Scope, extra: dict[str, Any]) -> Slot:
+        size = int(self.const(v.size, extra)) if v.size is not None else None
+        start = len(self.names)
+        if v.domain is not None:
+            lo, hi = float(self.const(v.domain.lo, extra)), float(self.const(v.domain.hi, extra))
+        elif v.type == "bool":
+            lo, hi = 0.0, 1.0
+        else:
+            lo, hi = -math.inf, math.inf
+        if v.init is None:
+            inits = [lambda env: 0.0] * (size or 1)
+        elif isinstance(v.init, E.ArrayLit):
+            inits = [compile_expr(item, scope) for item in v.init.items]
+        else:
+            inits = [compile_expr(v.init, scope)] * (size or 1)
+        for k in range(size or 1):
+            self.names.append(f"{prefix}{v.name}" + (f"[{k}]" if size is not None else ""))
+            self.kinds.append(v.kind)
+            self.types.append(v.type)
+            self.lower.append(lo)
+            self.upper.append(hi)
+            self.init.append((inits[k], v.init.span if v.init is not None else v.span))
+        return Slot(start, size, v)
+
+    def build(self) -> Network:
+        model = self.model
+        if model.system is None or not model.system.instances:
+            raise HyautoError("the model has no system block instantiating an automaton", None)
+        self.evaluate_values()
+        base_scope = _ComponentScope(self, {}, {})
+        for v in model.shared:
+            self.shared[v.name] = self.allocate(v, "", base_scope, {})
+        templates = {a.name: a for a in model.automata}
+        for inst in model.system.instances:
+            template = templates[inst.template]
+            count = int(self.const(inst.count)) if inst.count is not None else None
+            self.instances[inst.name] = (len(self.components), count)
+            for k in range(count if count is not None else 1):
+                params = self.bind_params(inst, template, k if count is not None else None)
+                name = f"{inst.name}[{k}]" if count is not None else inst.name
+                self.components.append(self.component(len(self.components), name, inst.name, k if count is not None else None, template, params))
+        sys_scope = _SystemScope(self)
+        goal = compile_expr(model.system.goal, sys_scope) if model.system.goal is not None else None
+        props = {p.name: compile_expr(p.expr, sys_scope) for p in model.system.properties}
+        channels = {
+            c.name: ChannelInfo(c.name, c.broadcast, int(self.const(c.size)) if c.size is not None else None)
+            for c in model.channels
+        }
+        shared_clocks = tuple(
+            i for slot in self.shared.values() if slot.var.kind == "clock" for i in range(slot.start, slot.stop)
+        )
+        return Network(
+            model=model, values=dict(self.values), components=tuple(self.components), shared=self.shared,
+            channels=channels, names=tuple(self.names), kinds=tuple(self.kinds), types=tuple(self.types),
+            lower=np.array(self.lower), upper=np.array(self.upper), init=tuple(self.init), goal=goal,
+            properties=props, instances=self.instances, shared_clocks=shared_clocks,
+        )
+
+    def bind_params(self, inst: ir.Instance, template: ir.Automaton, position: int | None) -> dict[str, Any]:
+        params: dict[str, Any] = {}
+        index_param = next((p for p in template.params if p.lo is not None), None) if position is not None else None
+        free = [p for p in template.params if p is not index_param]
+        given: dict[str, E.Expr] = {}
+        for p, arg in zip(free, [a for a in inst.args if a.name is None]):
+            given[p.name] = arg.value
+        for arg in inst.args:
+            if arg.name is not None:
+                given[arg.name] = arg.value
+        for p in template.params:
+            if p is index_param:
+                lo = int(self.const(p.lo))
+                value = lo + position
+                hi = int(self.const(p.hi))
+                if value > hi:
+                    raise HyautoError(
+                        f"instance array '{inst.name}' is larger than the range of '{p.name}' ({lo}..{hi})", inst.span
+                    )
+                params[p.name] = value
+            elif p.name in given:
+                params[p.name] = self.const(given[p.name])
+            elif p.default is not None:
+                params[p.name] = self.const(p.default, params)
+            if p.lo is not None and p.name in params:
+                lo, hi = self.const(p.lo, params), self.const(p.hi, params)
+                if not lo <= params[p.name] <= hi:
+                    raise HyautoError(f"'{p.name}' = {params[p.name]} is outside {lo}..{hi} for '{inst.name}'", inst.span)
+        return params
+
+    def component(self, index: int, name: str, instance: str, position: int | None,
+                  a: ir.Automaton, params: dict[str, Any]) -> Component:
+        slots: dict[str, Slot] = {}
+        scope = _ComponentScope(self, params, slots)
+        for v in a.variables:
+            slots[v.name] = self.allocate(v, f"{name}.", scope, params)
+        modes = tuple(m.name for m in a.modes)
+        mode_index = {m: k for k, m in enumerate(modes)}
+        flows = tuple(
+            tuple((self.position_getter(fl.target, scope, slots), compile_expr(fl.rhs, scope), _text(fl.target)) for fl in m.flows)
+            for m in a.modes
+        )
+        invariants = tuple(compile_expr(m.invariant, scope) if m.invariant is not None else None for m in a.modes)
+        edges = tuple(self.edge(k, e, mode_index, params, slots) for k, e in enumerate(a.edges))
+        edges_from = tuple(tuple(k for k, e in enumerate(edges) if e.source == m) for m in range(len(modes)))
+        clocks = tuple(i for s in slots.values() if s.var.kind == "clock" for i in range(s.start, s.stop))
+        return Component(
+            index=index, name=name, instance=instance, position=position, template=a, params=params,
+            modes=modes, initial_mode=mode_index[a.initial_mode.name],
+            final=frozenset(k for k, m in enumerate(a.modes) if m.final),
+            urgent=frozenset(k for k, m in enumerate(a.modes) if m.urgent),
+            slots=slots, flows=flows, invariants=invariants, edges=edges, edges_from=edges_from, clocks=clocks,
+        )
+
+    def position_getter(self, target: ir.LValue, scope: Scope, slots: dict[str, Slot]) -> Getter:
+        """A closure giving the valuation index an lvalue (``x`` or ``a[i]``) writes."""
+        base = target.base if isinstance(target, E.Index) else target
+        slot = slots.get(base.id) or self.shared[base.id]
+        if isinstance(target, E.Index):
+            idx = compile_expr(target.index, scope)
+            start, size, span = slot.start, slot.size, target.span
+
+            def element(env):
+                i = idx(env)
+                k = int(i)
+                if k != i or not 0 <= k < size:
+                    raise HyautoError(f"index {i} out of bounds for '{base.id}' (size {size})", span)
+                return start + k
+
+            return element
+        start = slot.start
+        return lambda env: start
+
+    def edge(self, k: int, e: ir.Edge, mode_index, params, slots) -> CompiledEdge:
+        select_names = tuple(s.var for s in e.selects)
+        ranges = [range(int(self.const(s.lo, params)), int(self.const(s.hi, params)) + 1) for s in e.selects]
+        bindings = tuple(itertools.product(*ranges))
+        scope = _ComponentScope(self, params, slots, select_names)
+        resets = tuple(
+            Reset(self.position_getter(r.target, scope, slots), compile_expr(r.value, scope),
+                  f"{_text(r.target)} := {_text(r.value)}", r.span, E.has_random(r.value))
+            for r in e.resets
+        )
+        sync = e.sync
+        return CompiledEdge(
+            index=k, edge=e, source=mode_index[e.source], target=mode_index[e.target],
+            select_names=select_names, bindings=bindings,
+            guard=compile_expr(e.guard, scope) if e.guard is not None else None,
+            sync_channel=sync.channel if sync else None,
+            sync_dir=sync.direction if sync else None,
+            sync_index=compile_expr(sync.index, scope) if sync is not None and sync.index is not None else None,
+            resets=resets,
+            priority=compile_expr(e.priority, scope) if e.priority is not None else None,
+            label=e.name or f"{e.source}->{e.target}",
+        )
+
+
+def _text(e: E.Expr) -> str:
+    from hyauto.lang.printer import format_expr
+
+    return format_expr(e)
+
+
+def build_network(model: ir.Model) -> Network:
+    """Instantiate ``model``'s system into an executable :class:`Network`."""
+    return _Builder(model).build()
+
+
+def read(net: Network, state: State, qualified: str):
+    """The value of a variable by qualified name, typed (int, bool or float)."""
+    i = net.position(qualified)
+    x = state.v[i]
+    t = net.types[i]
+    return bool(x) if t == "bool" else (int(x) if t == "int" else float(x))
+
+
+__all__ = ["Env", "Network", "State", "Component", "CompiledEdge", "Slot", "build_network", "read", "index_value"]

@@ -183,6 +183,11 @@ class Automaton:
     def initial_mode(self) -> Mode:
         return next(m for m in self.modes if m.initial)
 
+    def _repr_svg_(self) -> str:
+        from hyauto.render import to_svg
+
+        return to_svg(self)
+
 
 @dataclass(frozen=True)
 class Arg:

@@ -74,6 +74,11 @@ def priority(net: Network, state: State, t: Transition) -> float:
     return 0.0 if e.priority is None else float(e.priority(_env(net, state, t)))
 
 
+def move_priority(net: Network, state: State, move: "Move") -> float:
+    """A move's priority: that of its local edge or its sender (receivers' do not count)."""
+    return priority(net, state, move.first)
+
+
 def channel_index(net: Network, state: State, t: Transition) -> int | None:
     e = edge_of(net, t)
     if e.sync_index is None:
@@ -83,7 +88,7 @@ def channel_index(net: Network, state: State, t: Transition) -> int | None:
     k = int(value)
     if k != value or not 0 <= k < size:
         raise HyautoError(
-            f"channel index {value} out of bounds for '{e.sync_channel}' (size {size})",
+            f"channel index {value:g} out of bounds for '{e.sync_channel}' (size {size})",
             e.edge.sync.index.span if e.edge.sync and e.edge.sync.index is not None else e.edge.span,
         )
     return k
@@ -118,10 +123,15 @@ def receivers(net: Network, state: State, channel: str, index: int | None, exclu
                     yield t
 
 
-def enabled_moves(net: Network, state: State) -> list[Move]:
-    """Every move enabled in ``state`` (guards evaluated now; time does not pass)."""
+def enabled_moves(net: Network, state: State, components=None) -> list[Move]:
+    """Every move enabled in ``state`` (guards evaluated now; time does not pass).
+
+    ``components`` (ascending indices) limits the moves to those whose local edge or
+    sender belongs to one of them; receivers are still looked for everywhere.  The
+    simulator passes the components whose guards may have changed.
+    """
     moves: list[Move] = []
-    for ci in range(len(net.components)):
+    for ci in range(len(net.components)) if components is None else components:
         for t in local_transitions(net, state, ci):
             e = edge_of(net, t)
             if e.sync_channel is None:

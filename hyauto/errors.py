@@ -28,15 +28,18 @@ class HyautoError(Exception):
 
     ``span`` locates it in the source (``None`` for errors with no place, such as a
     missing file); ``source`` is the text the span points into, used for the caret.
+    ``file`` names the file of an error with no span (a file that cannot be read).
     """
 
     severity = "error"
 
-    def __init__(self, message: str, span: Span | None = None, source: str | None = None):
+    def __init__(self, message: str, span: Span | None = None, source: str | None = None,
+                 file: str | None = None):
         super().__init__(message)
         self.message = message
         self.span = span
         self.source = source
+        self.file = span.file if span is not None else file
 
     @property
     def line(self) -> int | None:
@@ -50,10 +53,10 @@ class HyautoError(Exception):
         """The source line of the span with a caret (and tildes) under the fault."""
         if self.span is None or self.source is None:
             return ""
-        lines = self.source.splitlines()
+        lines = self.source.split("\n")  # as the lexer counts lines: '\n' only
         if not 1 <= self.span.line <= len(lines):
             return ""
-        text = lines[self.span.line - 1].expandtabs(1)
+        text = lines[self.span.line - 1].rstrip("\r").expandtabs(1)
         start = self.span.column - 1
         if self.span.end_line == self.span.line and self.span.end_column > self.span.column:
             width = self.span.end_column - self.span.column
@@ -69,7 +72,7 @@ class HyautoError(Exception):
 
     def to_dict(self) -> dict:
         return {
-            "file": self.span.file if self.span else None,
+            "file": self.file,
             "line": self.line,
             "column": self.column,
             "severity": self.severity,
@@ -90,7 +93,7 @@ class ModelErrors(HyautoError):
         if not errors:
             raise ValueError("ModelErrors needs at least one error")
         first = errors[0]
-        super().__init__(first.message, first.span, first.source)
+        super().__init__(first.message, first.span, first.source, first.file)
         self.errors = list(errors)
 
     def __str__(self) -> str:

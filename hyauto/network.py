@@ -168,17 +168,25 @@ class State:
         return State(self.modes, self.v.copy())
 
 
+class AbstractValue:
+    """Base of values standing for a set of reals (the verifier's intervals); stored as they are."""
+
+    __slots__ = ()
+
+
 def check_value(net: Network, i: int, value, span: Span | None) -> float:
     """Validate a value written to element ``i`` (type and domain); return it as a float."""
     name, vtype = net.names[i], net.types[i]
     if isinstance(value, np.ndarray) and value.ndim > 0:
         raise HyautoError(f"'{name}' is a scalar but receives an array", span)
+    if isinstance(value, AbstractValue):
+        return value
     if vtype == "bool":
         return 1.0 if value else 0.0
     x = float(value)
     if vtype == "int":
         if not math.isfinite(x) or x != math.floor(x):
-            raise HyautoError(f"'{name}' is an int but receives {value!r}", span)
+            raise HyautoError(f"'{name}' is an int but receives {x!r}", span)
         if not net.lower[i] <= x <= net.upper[i]:
             raise HyautoError(
                 f"'{name}' = {int(x)} is outside its range {int(net.lower[i])}..{int(net.upper[i])}", span
@@ -240,7 +248,7 @@ class _SystemScope(_ComponentScope):
             def comp_of(env):
                 i = idx(env)
                 if not 0 <= int(i) < count:
-                    raise HyautoError(f"instance index {i} out of bounds for '{inst.id}' (size {count})", span)
+                    raise HyautoError(f"instance index {i:g} out of bounds for '{inst.id}' (size {count})", span)
                 return first + int(i)
         else:
             comp_of = lambda env: first  # noqa: E731 - a constant component
@@ -452,7 +460,7 @@ class _Builder:
                 i = idx(env)
                 k = int(i)
                 if k != i or not 0 <= k < size:
-                    raise HyautoError(f"index {i} out of bounds for '{base.id}' (size {size})", span)
+                    raise HyautoError(f"index {i:g} out of bounds for '{base.id}' (size {size})", span)
                 return start + k
 
             return element
@@ -492,6 +500,17 @@ def _text(e: E.Expr) -> str:
 def build_network(model: ir.Model) -> Network:
     """Instantiate ``model``'s system into an executable :class:`Network`."""
     return _Builder(model).build()
+
+
+def compile_in(net: Network, e: E.Expr, component: int | None = None, selects: tuple[str, ...] = ()) -> Getter:
+    """Compile ``e`` as the network does: in a component's scope (with the names of ``selects``
+    bound to ``env.sel``), or with ``component=None`` in the system scope of the goal."""
+    b = _Builder(net.model)
+    b.values, b.shared, b.instances, b.components = dict(net.values), net.shared, net.instances, list(net.components)
+    if component is None:
+        return compile_expr(e, _SystemScope(b))
+    c = net.components[component]
+    return compile_expr(e, _ComponentScope(b, c.params, c.slots, selects))
 
 
 def read(net: Network, state: State, qualified: str):

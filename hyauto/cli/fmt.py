@@ -1,4 +1,4 @@
-"""``hyauto fmt``: print models in canonical form."""
+"""``hyauto fmt``: print models in canonical form, comments kept."""
 
 from __future__ import annotations
 
@@ -10,7 +10,9 @@ from hyauto.cli.common import EXIT_FOUND, EXIT_OK
 
 def register(sub) -> None:
     p = sub.add_parser("fmt", help="print models in canonical form",
-                       description="Print the canonical form of .ha files.")
+                       description="Print the canonical form of .ha files, comments kept. "
+                                   "Only the syntax must be right: a model with semantic errors "
+                                   "can be formatted.")
     p.add_argument("files", nargs="+", metavar="FILE")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--write", action="store_true", help="rewrite the files in place")
@@ -19,14 +21,13 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from hyauto.lang.load import loads, read_source
-    from hyauto.lang.printer import format_model
+    from hyauto.lang.load import read_source
+    from hyauto.lang.printer import format_source
 
     changed = []
     for path in args.files:
         text = read_source(path)
-        model = loads(text, filename=str(path))
-        out = format_model(model)
+        out = format_source(text, filename=str(path))
         if args.check:
             if out != text:
                 changed.append(path)

@@ -7,6 +7,7 @@ first, so ``hyauto check`` can list them all.  Each finding has a span and the s
 from __future__ import annotations
 
 import difflib
+import math
 from dataclasses import dataclass
 from typing import Iterable
 
@@ -41,7 +42,32 @@ def _vtype(v: ir.Variable) -> str:
 
 
 def _where(span: Span | None) -> str:
-    return f" at line {span.line}" if span else ""
+    return f" at line {span.line}, column {span.column}" if span else ""
+
+
+def _a(word: str) -> str:
+    """``word`` with its indefinite article."""
+    return f"an {word}" if word[:1] in "aeiou" else f"a {word}"
+
+
+def _head(span: Span | None, name: str) -> Span | None:
+    """The span of ``name`` at the start of ``span`` (declarations begin with their name)."""
+    if span is None:
+        return None
+    return Span(span.file, span.line, span.column, span.line, span.column + len(name))
+
+
+def _name_span(node) -> Span | None:
+    """Where a node's name is written: its ``name_span``, else the start of its span."""
+    return getattr(node, "name_span", None) or _head(node.span, node.name)
+
+
+# What a value is, by where it is used: "<role> must be a number".
+_ROLES = {
+    "guard": "a guard", "invariant": "an invariant", "goal": "the goal", "property": "a property",
+    "flow": "a flow", "priority": "a priority", "init": "an initial value", "reset": "a reset",
+    "sync": "a channel index", "constant": "a constant", "function": "a function body",
+}
 
 
 class Checker:
@@ -56,6 +82,9 @@ class Checker:
         self.constants: dict[str, object] = {}
         self.reads: set[int] = set()  # ids of Variable objects read somewhere
         self.syncs: dict[str, dict[str, list[Span]]] = {}
+        self.function_types: dict[str, str] = {}
+        self.typing: set[str] = set()  # functions whose type is being worked out
+        self.recursive: set[str] = set()  # functions that can reach a call cycle
 
     # ---- reporting
     def error(self, message: str, span: Span | None) -> None:
@@ -64,18 +93,23 @@ class Checker:
     def warn(self, message: str, span: Span | None) -> None:
         self.findings.append(HyautoWarning(message, span, self.src))
 
-    def unknown(self, what: str, name: str, candidates: Iterable[str], span: Span | None) -> None:
+    def unknown(self, what: str, name: str, candidates: Iterable[str], span: Span | None,
+                message: str | None = None, fallback: str | None = None) -> None:
+        """Report an unknown name, suggesting the closest known one (else ``fallback``)."""
         close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
-        hint = f" (did you mean '{close[0]}'?)" if close else ""
-        self.error(f"unknown {what} '{name}'{hint}", span)
+        hint = f" (did you mean '{close[0]}'?)" if close else (f" ({fallback})" if fallback else "")
+        self.error(f"{message or f'unknown {what} {name!r}'}{hint}", span)
 
     # ---- entry
     def run(self) -> list[HyautoError]:
         self.declare_globals()
         self.check_functions()
         self.evaluate_constants()
+        for ch in self.channels.values():
+            if ch.size is not None:
+                self.check_size(ch.size, f"channel '{ch.name}'", self.globals)
         for v in self.model.shared:
-            self.check_variable(v, self.globals, template=None)
+            self.check_variable(v, self.globals)
         for a in self.model.automata:
             self.check_automaton(a)
         self.check_system()
@@ -84,13 +118,17 @@ class Checker:
         return self.findings
 
     # ---- declarations
-    def declare(self, table: dict, name: str, entry: Entry, what: str) -> None:
+    def declare(self, table: dict, name: str, entry: Entry, what: str, owner: str | None = None) -> None:
+        span = _head(entry.span, name)
         if name in table:
             prev = table[name]
-            self.error(f"'{name}' is already declared as a {prev.kind}{_where(prev.span)}", entry.span)
+            if owner is not None and prev.kind in (CONST, PARAM, SHARED):
+                self.error(f"{what} '{name}' of '{owner}' hides the {prev.kind} '{name}' declared{_where(prev.span)}; rename one of them", span)
+            else:
+                self.error(f"'{name}' is already declared as {_a(prev.kind)}{_where(prev.span)}", span)
             return
         if name in E.CONSTANTS or name in E.MATH_FUNCTIONS or name in E.RANDOM_FUNCTIONS:
-            self.error(f"'{name}' is a built-in name and cannot be declared as a {what}", entry.span)
+            self.error(f"'{name}' is a built-in name and cannot be declared as {_a(what)}", span)
             return
         table[name] = entry
 
@@ -103,19 +141,19 @@ class Checker:
             self.declare(self.globals, v.name, Entry(SHARED, _vtype(v), v.span, var=v), SHARED)
         for ch in self.model.channels:
             if ch.name in self.channels:
-                self.error(f"channel '{ch.name}' is already declared{_where(self.channels[ch.name].span)}", ch.span)
+                self.error(f"channel '{ch.name}' is already declared{_where(self.channels[ch.name].span)}", _name_span(ch))
             else:
                 self.channels[ch.name] = ch
         for f in self.model.functions:
             if f.name in self.functions:
-                self.error(f"function '{f.name}' is already declared{_where(self.functions[f.name].span)}", f.span)
+                self.error(f"function '{f.name}' is already declared{_where(_name_span(self.functions[f.name]))}", _name_span(f))
             elif f.name in E.MATH_FUNCTIONS or f.name in E.RANDOM_FUNCTIONS:
-                self.error(f"'{f.name}' is a built-in function and cannot be redefined", f.span)
+                self.error(f"'{f.name}' is a built-in function and cannot be redefined", _name_span(f))
             else:
                 self.functions[f.name] = f
         for a in self.model.automata:
             if a.name in self.templates:
-                self.error(f"automaton '{a.name}' is already declared{_where(self.templates[a.name].span)}", a.span)
+                self.error(f"automaton '{a.name}' is already declared{_where(_name_span(self.templates[a.name]))}", _name_span(a))
             else:
                 self.templates[a.name] = a
 
@@ -123,32 +161,44 @@ class Checker:
         """Values of consts and params, in dependency order; cycles and non-constants are errors."""
         decls = {d.name: d for d in (*self.model.consts, *self.model.params)}
         graph = nx.DiGraph()
+        broken: set[str] = set()  # declarations whose value has an error already reported
         for name, d in decls.items():
             graph.add_node(name)
+            before = len(self.findings)
             self.check_expr(d.value, self.globals, where="constant")
-            for dep in E.free_names(d.value):
+            for dep in sorted(E.free_names(d.value)):
                 if dep in decls:
                     graph.add_edge(dep, name)
                 elif dep in self.globals:
                     self.error(f"the value of '{name}' must be constant, but reads {self.globals[dep].kind} '{dep}'", d.value.span)
+            if E.has_random(d.value):
+                self.error(f"the value of '{name}' must be constant, not a random draw", d.value.span)
+            if len(self.findings) > before or E.calls(d.value) & self.recursive:
+                broken.add(name)
         for cycle in nx.simple_cycles(graph):
-            first = decls[sorted(cycle)[0]]
-            self.error(f"'{first.name}' is defined in terms of itself (through {' -> '.join(cycle)})", first.span)
+            first = decls[min(cycle)]
+            path = " -> ".join(_loop(cycle, first.name))
+            self.error(f"'{first.name}' is defined in terms of itself ({path})", _head(first.span, first.name))
             return
         for name in nx.topological_sort(graph):
             d = decls[name]
+            if name in broken or any(dep in broken for dep in graph.predecessors(name)):
+                broken.add(name)
+                continue
             try:
                 self.constants[name] = const_eval(d.value, self.constants, self.functions)
             except HyautoError as err:
-                self.error(err.message if err.span else f"cannot evaluate '{name}': {err.message}", err.span or d.span)
+                self.error(f"cannot evaluate '{name}': {err.message}", err.span or d.value.span)
+                broken.add(name)
             except (TypeError, ValueError, ArithmeticError) as err:
-                self.error(f"cannot evaluate '{name}': {err}", d.span)
-            if E.has_random(d.value):
-                self.error(f"the value of '{name}' must be constant, not a random draw", d.value.span)
+                self.error(f"cannot evaluate '{name}': {err}", d.value.span)
+                broken.add(name)
 
     def constant(self, e: E.Expr | None):
         """The value of ``e`` if it is a constant expression whose parts are known, else None."""
         if e is None or not E.free_names(e) <= set(self.constants) | E.CONSTANTS or E.has_random(e):
+            return None
+        if any(isinstance(n, E.Member) for n in E.walk(e)) or E.calls(e) & self.recursive:
             return None
         try:
             return const_eval(e, self.constants, self.functions)
@@ -164,7 +214,7 @@ class Checker:
         value = self.constant(e)
         if value is None:
             return None
-        if isinstance(value, bool) or int(value) != value or value < 1:
+        if not _whole(value) or value < 1:
             self.error(f"the size of {what} must be a positive integer, got {value!r}", e.span)
             return None
         return int(value)
@@ -172,28 +222,32 @@ class Checker:
     def check_functions(self) -> None:
         graph = nx.DiGraph()
         for f in self.functions.values():
-            local = dict(self.globals)
-            seen = set()
-            for p in f.params:
-                if p in seen:
-                    self.error(f"function '{f.name}' has two parameters named '{p}'", f.span)
-                seen.add(p)
-                local[p] = Entry(FUNPARAM, ANY, f.span)
-            self.check_expr(f.body, local, where="function")
             graph.add_node(f.name)
             for callee in E.calls(f.body):
                 if callee in self.functions:
                     graph.add_edge(f.name, callee)
         for cycle in nx.simple_cycles(graph):
-            f = self.functions[sorted(cycle)[0]]
-            path = " -> ".join(cycle + [cycle[0]])
-            self.error(f"function '{f.name}' is recursive ({path}); functions cannot call themselves", f.span)
+            f = self.functions[min(cycle)]
+            how = "calls itself" if len(cycle) == 1 else f"is recursive ({' -> '.join(_loop(cycle, f.name))})"
+            self.error(f"function '{f.name}' {how}; functions cannot be recursive", _name_span(f))
+            self.recursive |= set(cycle)
+        for name in list(self.recursive):
+            self.recursive |= nx.ancestors(graph, name)
+        for f in self.functions.values():
+            local = dict(self.globals)
+            seen = set()
+            for p in f.params:
+                if p in seen:
+                    self.error(f"function '{f.name}' has two parameters named '{p}'", _name_span(f))
+                seen.add(p)
+                local[p] = Entry(FUNPARAM, ANY, f.span)
+            self.check_expr(f.body, local, where="function")
 
     # ---- variables
-    def check_variable(self, v: ir.Variable, table, template: ir.Automaton | None) -> None:
+    def check_variable(self, v: ir.Variable, table) -> None:
         size = self.check_size(v.size, f"'{v.name}'", table) if v.size is not None else None
-        if v.kind == "clock" and v.size is None and v.domain is not None:
-            self.error(f"clock '{v.name}' has no domain: a clock grows at rate 1", v.domain.span)
+        if v.kind == "clock" and v.domain is not None:
+            self.error(f"clock '{v.name}' cannot have a domain: a clock grows at rate 1 (bound it with an invariant)", v.domain.span)
         if v.domain is not None:
             if v.type == "bool":
                 self.error(f"bool variable '{v.name}' cannot have a domain", v.domain.span)
@@ -201,8 +255,9 @@ class Checker:
                 self.check_expr(bound, table, where="constant", want=NUM)
                 self.require_static(bound, table, f"a bound of '{v.name}'")
             lo, hi = self.constant(v.domain.lo), self.constant(v.domain.hi)
-            if isinstance(lo, (int, float)) and isinstance(hi, (int, float)) and lo > hi:
-                self.error(f"empty domain for '{v.name}': {lo} > {hi}", v.domain.span)
+            both_closed = v.domain.lo_closed and v.domain.hi_closed
+            if _number(lo) and _number(hi) and (lo > hi or (lo == hi and not both_closed)):
+                self.error(f"empty domain for '{v.name}': no value lies between {lo} and {hi}", v.domain.span)
             if v.type == "int" and not (v.domain.lo_closed and v.domain.hi_closed):
                 self.error(f"int '{v.name}' takes a range 'lo..hi'", v.domain.span)
         if v.init is not None:
@@ -216,12 +271,26 @@ class Checker:
             else:
                 items = (init,)
             for item in items:
-                self.check_expr(item, table, where="init", want=_vtype(v))
+                if self.check_expr(item, table, where="init", want=_vtype(v)) == NUM:
+                    self.check_value(v, item, "initial value")
                 for n in E.free_names(item):
                     entry = table.get(n)
                     if entry is not None and entry.kind in (SHARED, LOCAL):
                         self.error(f"the initial value of '{v.name}' reads variable '{n}'; use constants, parameters or random draws", item.span)
                         break
+
+    def check_value(self, v: ir.Variable, e: E.Expr, what: str) -> None:
+        """A constant given to an int must be a whole number in its range (as the network
+        demands of every value an int receives; real domains are bounds for verification)."""
+        value = self.constant(e)
+        if v.type != "int" or not _number(value):
+            return
+        if not _whole(value):
+            self.error(f"int '{v.name}' cannot take the {what} {value}", e.span)
+            return
+        lo, hi = (self.constant(v.domain.lo), self.constant(v.domain.hi)) if v.domain is not None else (None, None)
+        if _number(lo) and _number(hi) and not lo <= value <= hi:
+            self.error(f"the {what} {value} of '{v.name}' is outside its range {_text(v.domain.lo)}..{_text(v.domain.hi)}", e.span)
 
     def require_static(self, e: E.Expr, table, what: str) -> None:
         for n in E.free_names(e):
@@ -235,32 +304,32 @@ class Checker:
         table = dict(self.globals)
         for p in a.params:
             if p.name in table and table[p.name].kind == TPARAM:
-                self.error(f"automaton '{a.name}' has two parameters named '{p.name}'", p.span)
+                self.error(f"automaton '{a.name}' has two parameters named '{p.name}'", _name_span(p))
                 continue
             if p.name in table:
-                self.error(f"parameter '{p.name}' of '{a.name}' hides the {table[p.name].kind} declared{_where(table[p.name].span)}", p.span)
+                self.error(f"parameter '{p.name}' of '{a.name}' hides the {table[p.name].kind} '{p.name}' declared{_where(table[p.name].span)}; rename one of them", _name_span(p))
             for e in (p.lo, p.hi, p.default):
                 if e is not None:
                     self.check_expr(e, self.globals, where="constant", want=NUM if e is not p.default else None)
             table[p.name] = Entry(TPARAM, NUM if p.lo is not None else ANY, p.span)
         for v in a.variables:
-            self.declare(table, v.name, Entry(LOCAL, _vtype(v), v.span, var=v), LOCAL)
+            self.declare(table, v.name, Entry(LOCAL, _vtype(v), v.span, var=v), LOCAL, owner=a.name)
         for v in a.variables:
-            self.check_variable(v, table, template=a)
+            self.check_variable(v, table)
 
         modes: dict[str, ir.Mode] = {}
         for m in a.modes:
             if m.name in modes:
-                self.error(f"mode '{m.name}' is already declared in '{a.name}'{_where(modes[m.name].span)}", m.span)
+                self.error(f"mode '{m.name}' is already declared in '{a.name}'{_where(_name_span(modes[m.name]))}", _name_span(m))
             else:
                 modes[m.name] = m
         initials = [m for m in a.modes if m.initial]
         if not a.modes:
-            self.error(f"automaton '{a.name}' has no modes", a.span)
+            self.error(f"automaton '{a.name}' has no modes: declare one with 'initial mode Name {{ ... }}'", _name_span(a))
         elif not initials:
-            self.error(f"automaton '{a.name}' has no initial mode: mark one 'initial mode ...'", a.span)
+            self.error(f"automaton '{a.name}' has no initial mode: mark one 'initial mode {a.modes[0].name}'", _name_span(a))
         elif len(initials) > 1:
-            self.error(f"automaton '{a.name}' has {len(initials)} initial modes ({', '.join(m.name for m in initials)}); mark exactly one", initials[1].span)
+            self.error(f"automaton '{a.name}' has {len(initials)} initial modes ({', '.join(m.name for m in initials)}); mark exactly one", _name_span(initials[1]))
         for m in a.modes:
             self.check_mode(m, table)
 
@@ -268,7 +337,7 @@ class Checker:
         for e in a.edges:
             if e.name is not None:
                 if e.name in names:
-                    self.error(f"edge '{e.name}' is already declared in '{a.name}'{_where(names[e.name].span)}", e.span)
+                    self.error(f"edge '{e.name}' is already declared in '{a.name}'{_where(_name_span(names[e.name]))}", _name_span(e))
                 names[e.name] = e
             self.check_edge(a, e, modes, table)
         self.check_reachability(a, modes)
@@ -293,7 +362,7 @@ class Checker:
             if v.kind == "clock":
                 self.error(f"flow on clock '{v.name}': a clock always has flow 1 (declare it 'continuous' to give it another rate)", base.span)
             elif v.kind != "continuous":
-                self.error(f"flow on {v.type} variable '{v.name}': only continuous variables have flows", base.span)
+                self.error(f"flow on {v.type} variable '{v.name}': only continuous variables have flows (declare it 'continuous')", base.span)
             self.check_lvalue_index(target, v, table, where="flow")
             key = _lvalue_key(target)
             if key in flowed:
@@ -305,7 +374,7 @@ class Checker:
     def check_lvalue_index(self, target: ir.LValue, v: ir.Variable, table, where: str) -> None:
         if isinstance(target, E.Index):
             if v.size is None:
-                self.error(f"'{v.name}' is not an array", target.span)
+                self.error(f"'{v.name}' is not an array: write {v.name}, not {v.name}[...]", target.span)
             self.check_expr(target.index, table, where=where, want=NUM)
             self.check_constant_index(v, target.index, target.span)
         elif v.size is not None:
@@ -314,14 +383,14 @@ class Checker:
     def check_constant_index(self, v: ir.Variable, index: E.Expr, span) -> None:
         size = self.constant(v.size) if v.size is not None else None
         i = self.constant(index)
-        if isinstance(size, (int, float)) and isinstance(i, (int, float)) and not isinstance(i, bool):
-            if i != int(i) or not 0 <= i < size:
-                self.error(f"index {i} out of bounds for '{v.name}' (size {int(size)}, indices 0..{int(size) - 1})", span)
+        if _out_of_bounds(i, size):
+            self.error(f"index {i} out of bounds for '{v.name}' (size {int(size)}, indices 0..{int(size) - 1})", span)
 
     def check_edge(self, a: ir.Automaton, e: ir.Edge, modes, table) -> None:
         for end, name, span in (("source", e.source, e.source_span), ("target", e.target, e.target_span)):
             if name not in modes:
-                self.unknown(f"{end} mode", name, modes, span or e.span)
+                self.unknown(f"{end} mode", name, modes, span or e.span,
+                             fallback=f"the modes of '{a.name}' are {', '.join(modes)}" if modes else None)
         local = dict(table)
         for s in e.selects:
             self.check_expr(s.lo, table, where="constant", want=NUM)
@@ -331,7 +400,7 @@ class Checker:
             if s.var in local and local[s.var].kind == SELECT:
                 self.error(f"edge selects '{s.var}' twice", s.span)
             elif s.var in local:
-                self.error(f"select variable '{s.var}' hides the {local[s.var].kind} declared{_where(local[s.var].span)}", s.span)
+                self.error(f"select variable '{s.var}' hides the {local[s.var].kind} '{s.var}' declared{_where(local[s.var].span)}; rename one of them", _head(s.span, s.var))
             local[s.var] = Entry(SELECT, NUM, s.span)
         if e.guard is not None:
             self.check_expr(e.guard, local, where="guard", want=BOOL)
@@ -348,9 +417,10 @@ class Checker:
         if ch is None:
             kinds = {name: entry.kind for name, entry in table.items()}
             if s.channel in kinds:
-                self.error(f"'{s.channel}' is a {kinds[s.channel]}, not a channel", s.span)
+                self.error(f"'{s.channel}' is {_a(kinds[s.channel])}, not a channel", s.span)
             else:
-                self.unknown("channel", s.channel, self.channels, s.span)
+                self.unknown("channel", s.channel, self.channels, s.span,
+                             fallback=f"declare it: channel {s.channel}")
             return
         self.syncs.setdefault(s.channel, {"!": [], "?": []})[s.direction].append(s.span)
         if ch.size is not None and s.index is None:
@@ -360,8 +430,8 @@ class Checker:
         if s.index is not None:
             self.check_expr(s.index, table, where="sync", want=NUM)
             size, i = self.constant(ch.size), self.constant(s.index)
-            if isinstance(size, (int, float)) and isinstance(i, (int, float)) and not 0 <= i < size:
-                self.error(f"index {i} out of bounds for channel '{ch.name}' (size {int(size)})", s.index.span)
+            if _out_of_bounds(i, size):
+                self.error(f"index {i} out of bounds for channel '{ch.name}' (size {int(size)}, indices 0..{int(size) - 1})", s.index.span)
 
     def check_assign(self, r: ir.Assign, table, assigned: set[str]) -> None:
         target = r.target
@@ -382,7 +452,11 @@ class Checker:
         if key in assigned:
             self.error(f"'{key}' is assigned twice on one edge", r.span)
         assigned.add(key)
-        self.check_expr(r.value, table, where="reset", want=_vtype(v))
+        t = self.type_of(r.value, table, "reset")
+        if t != ANY and t != _vtype(v):
+            self.error(f"'{v.name}' is {_a(v.type if v.type != 'real' else NUM)}, but this value is {_a(t)}", r.value.span)
+        elif t == NUM:
+            self.check_value(v, r.value, "value")
 
     def check_reachability(self, a: ir.Automaton, modes) -> None:
         initial = next((m for m in a.modes if m.initial), None)
@@ -394,34 +468,35 @@ class Checker:
         reach = nx.descendants(graph, initial.name) | {initial.name}
         for m in a.modes:
             if m.name not in reach:
-                self.warn(f"mode '{m.name}' of '{a.name}' is unreachable from initial mode '{initial.name}'", m.span)
+                self.warn(f"mode '{m.name}' of '{a.name}' is unreachable from initial mode '{initial.name}'", _name_span(m))
 
     # ---- system
     def check_system(self) -> None:
         system = self.model.system
         if system is None:
             if self.model.automata:
-                self.warn("the model has no 'system' block: nothing is instantiated", self.model.automata[0].span)
+                self.warn("the model has no 'system' block: nothing is instantiated", _name_span(self.model.automata[0]))
             return
         table = dict(self.globals)
         for inst in system.instances:
             a = self.templates.get(inst.template)
             if a is None:
-                self.unknown("automaton", inst.template, self.templates, inst.span)
+                known = f"the automata are {', '.join(self.templates)}" if self.templates else "the model declares no automaton"
+                self.unknown("automaton", inst.template, self.templates, inst.template_span or inst.span, fallback=known)
             else:
                 self.check_instance(inst, a)
             if inst.name in table:
-                self.error(f"'{inst.name}' is already declared as a {table[inst.name].kind}{_where(table[inst.name].span)}", inst.span)
+                self.error(f"'{inst.name}' is already declared as {_a(table[inst.name].kind)}{_where(table[inst.name].span)}", _name_span(inst))
             else:
                 table[inst.name] = Entry(INSTANCE, ANY, inst.span, instance=inst)
         if not system.instances:
-            self.error("the system instantiates no automaton", system.span)
+            self.error("the system instantiates no automaton: add an instance, name: Template()", system.span)
         if system.goal is not None:
             self.check_expr(system.goal, table, where="goal", want=BOOL)
         seen = {}
         for p in system.properties:
             if p.name in seen:
-                self.error(f"property '{p.name}' is already declared{_where(seen[p.name].span)}", p.span)
+                self.error(f"property '{p.name}' is already declared{_where(_name_span(seen[p.name]))}", _name_span(p))
             seen[p.name] = p
             self.check_expr(p.expr, table, where="property", want=BOOL)
 
@@ -435,51 +510,54 @@ class Checker:
         index_param = next((p for p in a.params if p.lo is not None), None) if inst.count is not None else None
         free = [p for p in a.params if p is not index_param]
         if len(positional) > len(free):
-            self.error(f"'{a.name}' takes {len(free)} argument(s) here, {len(positional)} given", inst.span)
+            self.error(f"'{a.name}' takes {_count(len(free), 'argument')} here, {len(positional)} given", positional[len(free)].span)
         for p, arg in zip(free, positional):
             given.add(p.name)
             self.check_expr(arg.value, self.globals, where="constant")
         for arg in named:
             if arg.name not in params:
-                self.unknown(f"parameter of '{a.name}'", arg.name, params, arg.span)
+                known = f"its parameters are {', '.join(params)}" if params else "it has no parameters"
+                self.unknown("", arg.name, params, _head(arg.span, arg.name),
+                             message=f"'{a.name}' has no parameter '{arg.name}' ({known})")
+                continue
+            if index_param is not None and arg.name == index_param.name:
+                self.error(f"'{arg.name}' is the index of the instance array '{inst.name}' and is set by it", _head(arg.span, arg.name))
                 continue
             if arg.name in given:
-                self.error(f"parameter '{arg.name}' is given twice", arg.span)
+                self.error(f"parameter '{arg.name}' is given twice", _head(arg.span, arg.name))
             given.add(arg.name)
             self.check_expr(arg.value, self.globals, where="constant")
         for p in a.params:
             if p.name in given or p.default is not None or p is index_param:
                 continue
             if inst.count is None and p.lo is not None:
-                self.error(f"'{inst.name}' must give '{p.name}' (in {_text(p.lo)}..{_text(p.hi)}), or be an array '{a.name}[n]'", inst.span)
+                self.error(f"'{inst.name}' must give '{p.name}' (in {_text(p.lo)}..{_text(p.hi)}), or be an array '{a.name}[n]'", _name_span(inst))
             else:
-                self.error(f"'{inst.name}' must give parameter '{p.name}' of '{a.name}'", inst.span)
+                self.error(f"'{inst.name}' must give parameter '{p.name}' of '{a.name}'", _name_span(inst))
 
     # ---- channels and unused names
     def check_channel_use(self) -> None:
         for name, ch in self.channels.items():
             use = self.syncs.get(name, {"!": [], "?": []})
             if use["!"] and not use["?"]:
-                self.warn(f"channel '{name}' has senders but no receivers", ch.span)
+                self.warn(f"channel '{name}' has senders but no receivers", _name_span(ch))
             elif use["?"] and not use["!"]:
-                self.warn(f"channel '{name}' has receivers but no senders", ch.span)
+                self.warn(f"channel '{name}' has receivers but no senders", _name_span(ch))
             elif not use["!"]:
-                self.warn(f"channel '{name}' is never used", ch.span)
+                self.warn(f"channel '{name}' is never used", _name_span(ch))
 
     def check_unused(self) -> None:
         variables = list(self.model.shared) + [v for a in self.model.automata for v in a.variables]
         for v in variables:
             if id(v) not in self.reads:
                 where = "shared variable" if v.shared else "variable"
-                self.warn(f"{where} '{v.name}' is never read", v.span)
+                self.warn(f"{where} '{v.name}' is never read", _name_span(v))
 
     # ---- expressions
     def check_expr(self, e: E.Expr, table, where: str, want: str | None = None) -> str:
         t = self.type_of(e, table, where)
         if want is not None and t != ANY and t != want:
-            role = {"guard": "a guard", "invariant": "an invariant", "goal": "the goal", "property": "a property",
-                    "flow": "a flow", "priority": "a priority"}.get(where, "this value")
-            self.error(f"{role} must be a {want}, but this is a {t}", e.span)
+            self.error(f"{_ROLES.get(where, 'this value')} must be {_a(want)}, but this is {_a(t)}", e.span)
         return t
 
     def type_of(self, e: E.Expr, table, where: str) -> str:
@@ -498,7 +576,7 @@ class Checker:
                     elif ident in self.templates:
                         self.error(f"'{ident}' is an automaton, not a value", e.span)
                     else:
-                        self.unknown("name", ident, [n for n in table] + sorted(E.CONSTANTS), e.span)
+                        self.unknown_name(ident, table, e.span)
                     return ANY
                 if entry.kind == INSTANCE:
                     self.error(f"'{ident}' is an instance: read its variables as {ident}.x or its modes as {ident}.Mode", e.span)
@@ -515,17 +593,20 @@ class Checker:
                     if entry is not None and entry.var is not None:
                         self.reads.add(id(entry.var))
                         if entry.var.size is None:
-                            self.error(f"'{base.id}' is not an array", e.span)
+                            self.error(f"'{base.id}' is not an array: write {base.id}, not {base.id}[...]", e.span)
                         else:
                             self.check_constant_index(entry.var, idx, e.span)
                         return entry.type
                     if entry is not None and entry.kind == INSTANCE:
-                        if entry.instance.count is None:
-                            self.error(f"instance '{base.id}' is not an array", e.span)
+                        self.type_of(base, table, where)
                         return ANY
                     if entry is None and base.id not in E.CONSTANTS:
-                        self.unknown("name", base.id, table, base.span)
+                        self.unknown_name(base.id, table, base.span)
                         return ANY
+                    what = f"{entry.kind} '{base.id}'" if entry is not None else f"'{base.id}'"
+                    self.error(f"{what} is not an array and cannot be indexed", e.span)
+                    return ANY
+                self.type_of(base, table, where)
                 self.error("only arrays can be indexed", e.span)
                 return ANY
             case E.Member(base, field):
@@ -546,7 +627,7 @@ class Checker:
                 lt = self.type_of(left, table, where)
                 rt = self.type_of(right, table, where)
                 if ANY not in (lt, rt) and lt != rt:
-                    self.error(f"'{op}' compares a {lt} with a {rt}", e.span)
+                    self.error(f"'{op}' compares {_a(lt)} with {_a(rt)}", e.span)
                 return BOOL
             case E.Binary(op, left, right) if op in E.COMPARISON:
                 self.check_operand(left, table, where, NUM, op)
@@ -560,14 +641,21 @@ class Checker:
                 self.check_expr(test, table, where, want=BOOL)
                 a, b = self.type_of(then, table, where), self.type_of(other, table, where)
                 if ANY not in (a, b) and a != b:
-                    self.error(f"the branches of 'if' differ: a {a} and a {b}", e.span)
+                    self.error(f"the branches of 'if' differ: 'then' gives {_a(a)}, 'else' gives {_a(b)}", other.span)
+                    return ANY
                 return a if a != ANY else b
             case E.Quant(kind, var, lo, hi, body):
-                self.check_expr(lo, table, where, want=NUM)
-                self.check_expr(hi, table, where, want=NUM)
+                for bound in (lo, hi):
+                    self.check_expr(bound, table, where, want=NUM)
+                    value = self.constant(bound)
+                    if _number(value) and not _whole(value):
+                        self.error(f"the range of '{kind} {var}' needs integer bounds, got {value}", bound.span)
                 inner = dict(table)
                 inner[var] = Entry(BOUND, NUM, e.span)
-                self.check_expr(body, inner, where, want=BOOL if kind in ("forall", "exists", "count") else NUM)
+                want = BOOL if kind in ("forall", "exists", "count") else NUM
+                t = self.type_of(body, inner, where)
+                if t not in (ANY, want):
+                    self.error(f"the body of '{kind}' must be {_a(want)}, but this is {_a(t)}", body.span)
                 return BOOL if kind in ("forall", "exists") else NUM
             case E.ArrayLit():
                 self.error("an array literal {...} is only allowed as an array's initial value", e.span)
@@ -577,12 +665,23 @@ class Checker:
     def check_operand(self, e, table, where, want, op) -> None:
         t = self.type_of(e, table, where)
         if t != ANY and t != want:
-            self.error(f"'{op}' needs a {want} operand, but this is a {t}", e.span)
+            self.error(f"'{op}' needs {_a(want)} on each side, but this is {_a(t)}", e.span)
+
+    def unknown_name(self, ident: str, table, span) -> None:
+        """An unknown name; in the goal or a property, a hint when it is some instance's member."""
+        for entry in table.values():
+            a = self.templates.get(entry.instance.template) if entry.kind == INSTANCE else None
+            if a is not None and any(v.name == ident for v in a.variables):
+                inst = entry.instance
+                ref = f"{inst.name}[i].{ident}" if inst.count is not None else f"{inst.name}.{ident}"
+                self.error(f"unknown name '{ident}': it is a variable of '{a.name}'; write {ref}", span)
+                return
+        self.unknown("name", ident, list(table) + sorted(E.CONSTANTS), span)
 
     def type_of_member(self, e: E.Member, table, where: str) -> str:
         base = e.base
         if where not in ("goal", "property"):
-            self.error("instance members (a.x, a.Mode) can only be read in the system's goal and properties", e.span)
+            self.error(f"'{_text(e)}' reads a member of an instance; only the system's goal and properties can do that", e.span)
             return ANY
         name = base.base if isinstance(base, E.Index) else base
         if not isinstance(name, E.Name) or name.id not in table or table[name.id].kind != INSTANCE:
@@ -593,6 +692,10 @@ class Checker:
             self.check_expr(base.index, table, where, want=NUM)
             if inst.count is None:
                 self.error(f"instance '{inst.name}' is not an array", base.span)
+            else:
+                count, i = self.constant(inst.count), self.constant(base.index)
+                if _out_of_bounds(i, count):
+                    self.error(f"index {i} out of bounds for instance array '{inst.name}' (size {int(count)}, indices 0..{int(count) - 1})", base.index.span)
         elif inst.count is not None:
             self.error(f"'{inst.name}' is an array of instances: write {inst.name}[i].{e.name}", e.span)
         a = self.templates.get(inst.template)
@@ -605,7 +708,7 @@ class Checker:
                 self.reads.add(id(v))
                 return _vtype(v)
         choices = [m.name for m in a.modes] + [v.name for v in a.variables]
-        self.unknown(f"mode or variable of '{a.name}'", e.name, choices, e.span)
+        self.unknown("", e.name, choices, e.span, message=f"'{a.name}' has no mode or variable '{e.name}'")
         return ANY
 
     def type_of_call(self, e: E.Call, table, where: str) -> str:
@@ -613,10 +716,12 @@ class Checker:
         if func in E.MATH_FUNCTIONS or func in E.RANDOM_FUNCTIONS:
             lo, hi = E.MATH_FUNCTIONS.get(func) or E.RANDOM_FUNCTIONS[func]
             if len(args) < lo or (hi is not None and len(args) > hi):
-                want = f"{lo}" if lo == hi else (f"at least {lo}" if hi is None else f"{lo} to {hi}")
-                self.error(f"'{func}' takes {want} argument(s), {len(args)} given", e.span)
+                want = _count(lo, "argument") if lo == hi else (f"at least {_count(lo, 'argument')}" if hi is None else f"{lo} to {hi} arguments")
+                self.error(f"'{func}' takes {want}, {len(args)} given", e.span)
             if func in E.RANDOM_FUNCTIONS and where not in ("init", "reset"):
-                self.error(f"random draw '{func}' is only allowed in initial values and resets, not in a {where}", e.span)
+                self.error(f"random draw '{func}' is only allowed in initial values and resets, not in {_ROLES.get(where, where)}", e.span)
+            if func == "choice":
+                return self.choice_type(args, table, where)
             for a in args:
                 self.check_expr(a, table, where, want=NUM)
             return NUM
@@ -627,21 +732,66 @@ class Checker:
                 self.type_of(a, table, where)
             return ANY
         if len(args) != len(f.params):
-            self.error(f"'{func}' takes {len(f.params)} argument(s), {len(args)} given", e.span)
+            self.error(f"'{func}' takes {_count(len(f.params), 'argument')}, {len(args)} given", e.span)
         for a in args:
             self.type_of(a, table, where)
         return self.function_type(f)
 
+    def choice_type(self, args, table, where: str) -> str:
+        """``choice(a, b, ...)`` picks one of its arguments: they must share one type."""
+        types = [self.type_of(a, table, where) for a in args]
+        known = [(t, a) for t, a in zip(types, args) if t != ANY]
+        for t, a in known[1:]:
+            if t != known[0][0]:
+                self.error(f"the choices of 'choice' differ: the first is {_a(known[0][0])}, this one {_a(t)}", a.span)
+                return ANY
+        return known[0][0] if known else ANY
+
     def function_type(self, f: ir.Function) -> str:
+        """The type of ``f``'s body (ANY while it is being worked out: recursion is reported elsewhere)."""
+        if f.name in self.function_types:
+            return self.function_types[f.name]
+        if f.name in self.typing:
+            return ANY
         local = dict(self.globals)
         for p in f.params:
             local[p] = Entry(FUNPARAM, ANY, f.span)
         saved = self.findings
         self.findings = []
+        self.typing.add(f.name)
         try:
-            return self.type_of(f.body, local, "function")
+            t = self.type_of(f.body, local, "function")
         finally:
             self.findings = saved
+            self.typing.discard(f.name)
+        self.function_types[f.name] = t
+        return t
+
+
+def _loop(cycle: list[str], first: str) -> list[str]:
+    """A cycle of names as a closed path starting and ending at ``first``."""
+    start = cycle.index(first)
+    return cycle[start:] + cycle[:start] + [first]
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
+def _number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _whole(x) -> bool:
+    """``x`` is a finite number with an integer value."""
+    return _number(x) and math.isfinite(x) and x == int(x)
+
+
+def _out_of_bounds(i, size) -> bool:
+    """True when ``i`` is a known number that is not an index into a known ``size``."""
+    if not (_number(i) and _whole(size) and size >= 1):
+        return False
+    return not _whole(i) or not 0 <= i < size
 
 
 def _lvalue_key(target: ir.LValue) -> str:

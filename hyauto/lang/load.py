@@ -44,14 +44,15 @@ def loads(text: str, filename: str = "<string>", params: Mapping[str, object] | 
 
 
 def read_source(path: str | Path) -> str:
+    """The text of the file at ``path``; a missing, unreadable or non-UTF-8 file is an error."""
     try:
         return Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise HyautoError(f"{path}: no such file") from None
+        raise HyautoError(f"{path}: no such file", file=str(path)) from None
     except UnicodeDecodeError as err:
-        raise HyautoError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start})") from None
+        raise HyautoError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start})", file=str(path)) from None
     except OSError as err:
-        raise HyautoError(f"{path}: cannot read ({err.strerror})") from None
+        raise HyautoError(f"{path}: cannot read ({err.strerror})", file=str(path)) from None
 
 
 def load(path: str | Path, params: Mapping[str, object] | None = None) -> Model:

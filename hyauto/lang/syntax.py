@@ -15,7 +15,7 @@ from hyauto.lang.parser import scan_comments
 from hyauto.model import expr as E
 from hyauto.model import ir
 
-_EDGE_CLAUSES = ("selects", "guard", "sync", "resets", "priority", "kind")
+_MAX_DIGITS = 308  # a longer integer is beyond every float, so beyond any use in a model
 
 
 class _Clause:
@@ -58,7 +58,14 @@ class ToModel(Transformer):
     def number(self, meta, children):
         (tok,) = children
         text = str(tok)
-        value = float(text) if any(c in text for c in ".eE") else int(text)
+        real = any(c in text for c in ".eE")
+        if real or len(text.lstrip("0")) > _MAX_DIGITS:
+            value = float(text)
+        else:
+            value = int(text)
+        if value == float("inf"):
+            shown = text if len(text) <= 20 else f"{text[:12]}...({len(text)} digits)"
+            self._problem(f"the number {shown} is too large (write 'inf' for infinity)", self._tok(tok))
         return E.Num(value, self._span(meta))
 
     def true_(self, meta, children):
@@ -187,7 +194,7 @@ class ToModel(Transformer):
         name, *rest = children
         body = rest[-1]
         params = tuple(str(p) for p in rest[:-1] if p is not None)
-        return ir.Function(str(name), params, body, self._span(meta))
+        return ir.Function(str(name), params, body, self._span(meta), name_span=self._tok(name))
 
     # ---- automata
     def tparam(self, meta, children):
@@ -205,12 +212,13 @@ class ToModel(Transformer):
         return _ModeItem("invariant", children[0], self._span(meta))
 
     def mode(self, meta, children):
-        markers = [str(c) for c in children if isinstance(c, Token) and c.type == "MODE_MARKER"]
+        marker_tokens = [c for c in children if isinstance(c, Token) and c.type in ("INITIAL", "FINAL", "URGENT")]
+        markers = [str(c) for c in marker_tokens]
         name = next(c for c in children if isinstance(c, Token) and c.type == "NAME")
         span = self._span(meta)
-        for marker in set(markers):
-            if markers.count(marker) > 1:
-                self._problem(f"mode '{name}' is marked '{marker}' twice", span)
+        for i, tok in enumerate(marker_tokens):
+            if str(tok) in markers[:i]:
+                self._problem(f"mode '{name}' is marked '{tok}' twice", self._tok(tok))
         flows: list[ir.Flow] = []
         invariant = None
         for item in children:
@@ -225,7 +233,7 @@ class ToModel(Transformer):
         return ir.Mode(
             str(name), tuple(flows), invariant,
             initial="initial" in markers, final="final" in markers, urgent="urgent" in markers,
-            span=span,
+            span=span, name_span=self._tok(name),
         )
 
     def select_item(self, meta, children):
@@ -285,6 +293,7 @@ class ToModel(Transformer):
             selects=fields.get("selects", ()), guard=fields.get("guard"), sync=fields.get("sync"),
             resets=fields.get("resets", ()), priority=fields.get("priority"), kind=fields.get("kind"),
             span=self._span(meta), source_span=self._tok(source), target_span=self._tok(target),
+            name_span=self._tok(name) if name is not None else None,
         )
 
     def automaton(self, meta, children):
@@ -306,6 +315,7 @@ class ToModel(Transformer):
             tuple(m for m in members if isinstance(m, ir.Mode)),
             tuple(m for m in members if isinstance(m, ir.Edge)),
             self._span(meta),
+            name_span=self._tok(name),
         )
 
     # ---- system
@@ -317,14 +327,14 @@ class ToModel(Transformer):
     def instance(self, meta, children):
         name, template, count, *rest = children
         args = tuple(a for a in rest if a is not None)
-        return ir.Instance(str(name), str(template), args, count, self._span(meta))
+        return ir.Instance(str(name), str(template), args, count, self._span(meta), template_span=self._tok(template))
 
     def goal(self, meta, children):
         return ("goal", children[0], self._span(meta))
 
     def property(self, meta, children):
         name, e = children
-        return ir.Property(str(name), e, self._span(meta))
+        return ir.Property(str(name), e, self._span(meta), name_span=self._tok(name))
 
     def system(self, meta, children):
         instances, props, goals = [], [], []

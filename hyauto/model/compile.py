@@ -125,6 +125,11 @@ def _clip(x, lo, hi):
     return min(max(x, lo), hi)
 
 
+def _rounding(fn):
+    """``math.floor``/``math.ceil`` that leave inf and nan as they are."""
+    return lambda x: fn(x) if math.isfinite(x) else x
+
+
 def _exp(x):
     try:
         return math.exp(x)
@@ -144,8 +149,8 @@ MATH: dict[str, Callable] = {
     "abs": abs,
     "min": _min,
     "max": _max,
-    "floor": _unary_math(math.floor, np.floor),
-    "ceil": _unary_math(math.ceil, np.ceil),
+    "floor": _unary_math(_rounding(math.floor), np.floor),
+    "ceil": _unary_math(_rounding(math.ceil), np.ceil),
     "clip": _clip,
 }
 
@@ -183,6 +188,8 @@ def _arith(op: str, span) -> Callable[[Any, Any], Any]:
         def power(a, b):
             if _is_array(a) or _is_array(b):
                 return np.power(np.asarray(a, dtype=float), b)
+            if isinstance(a, int) and isinstance(b, int) and b > 0 and abs(a) > 1 and b * math.log2(abs(a)) > 1024:
+                return math.inf if a > 0 or b % 2 == 0 else -math.inf  # beyond any float: do not build the int
             try:
                 r = a ** b
             except ZeroDivisionError:
@@ -214,9 +221,9 @@ def index_value(array, i, span=None):
         if idx.size and (idx.min() < 0 or idx.max() >= n):
             raise HyautoError(f"index out of bounds (size {n})", span)
         return np.asarray(array)[idx]
-    k = int(i)
-    if k != i:
+    if not math.isfinite(i) or int(i) != i:
         raise HyautoError(f"index {i} is not an integer", span)
+    k = int(i)
     try:
         n = len(array)
     except TypeError:
@@ -308,6 +315,15 @@ def compile_expr(node: E.Expr, scope: Scope) -> Getter:
     raise HyautoError(f"cannot compile expression {type(node).__name__}", getattr(node, "span", None))
 
 
+MAX_RANGE = 1_000_000
+
+
+def _bound(value, node: E.Quant) -> int:
+    if _is_array(value) or not math.isfinite(value) or int(value) != value:
+        raise HyautoError(f"the range of '{node.kind} {node.var}' needs integer bounds, got {value}", node.span)
+    return int(value)
+
+
 def _compile_quant(node: E.Quant, scope: Scope) -> Getter:
     cell = _Cell()
     lo, hi = compile_expr(node.lo, scope), compile_expr(node.hi, scope)
@@ -315,7 +331,9 @@ def _compile_quant(node: E.Quant, scope: Scope) -> Getter:
     kind = node.kind
 
     def run(env):
-        a, b = int(lo(env)), int(hi(env))
+        a, b = _bound(lo(env), node), _bound(hi(env), node)
+        if b - a >= MAX_RANGE:
+            raise HyautoError(f"'{kind} {node.var} in {a}..{b}' ranges over {b - a + 1} values; the limit is {MAX_RANGE}", node.span)
         saved = cell.value
         try:
             if kind in ("forall", "exists"):

@@ -86,6 +86,7 @@ class Function:
     params: tuple[str, ...]
     body: Expr
     span: Span | None = _span()
+    name_span: Span | None = _span()
 
 
 @dataclass(frozen=True)
@@ -106,6 +107,7 @@ class Mode:
     final: bool = False
     urgent: bool = False
     span: Span | None = _span()
+    name_span: Span | None = _span()
 
 
 @dataclass(frozen=True)
@@ -151,6 +153,7 @@ class Edge:
     span: Span | None = _span()
     source_span: Span | None = _span()
     target_span: Span | None = _span()
+    name_span: Span | None = _span()
 
 
 @dataclass(frozen=True)
@@ -172,6 +175,7 @@ class Automaton:
     modes: tuple[Mode, ...] = ()
     edges: tuple[Edge, ...] = ()
     span: Span | None = _span()
+    name_span: Span | None = _span()
 
     def mode(self, name: str) -> Mode:
         for m in self.modes:
@@ -207,6 +211,7 @@ class Instance:
     args: tuple[Arg, ...] = ()
     count: Expr | None = None
     span: Span | None = _span()
+    template_span: Span | None = _span()
 
 
 @dataclass(frozen=True)
@@ -216,6 +221,7 @@ class Property:
     name: str
     expr: Expr
     span: Span | None = _span()
+    name_span: Span | None = _span()
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,113 @@
+"""``hyauto deadlock``: search the state space for deadlocks, time-locks, zeno cycles and
+non-progress; print the verdict, the shortest witness and why nothing can move."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from hyauto.cli.common import EXIT_FOUND, EXIT_INCONCLUSIVE, EXIT_OK, param_pairs
+from hyauto.errors import HyautoError
+from hyauto.verify import DEFAULT_MAX_STATES
+
+CHECK_NAMES = ("deadlock", "time-lock", "zeno", "non-progress")
+
+
+def add_search_options(p) -> None:
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="set a param of the model (repeatable); VALUE may be a range lo:hi:step or a list "
+                        "a,b,c, which sweeps the param and prints one verdict per value")
+    p.add_argument("--max-states", type=int, default=DEFAULT_MAX_STATES, metavar="N",
+                   help=f"store at most N states (default {DEFAULT_MAX_STATES:,}); a search that hits the cap "
+                        "is inconclusive unless it found a confirmed witness")
+    p.add_argument("--json", action="store_true",
+                   help="print the report as JSON: {verdict, kind, states, transitions, abstraction, witness, "
+                        "explanation, ...} (a list of them for a sweep)")
+    p.add_argument("--witness-out", metavar="FILE", help="write the witness's move choices as JSON, for replay")
+    p.add_argument("-o", "--output", metavar="OUT",
+                   help="draw the witness over the explored state graph (.svg .png .pdf .dot)")
+    p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "deadlock", help="search for deadlocks, time-locks, zeno cycles and non-progress",
+        description="Explore every reachable state of the model's network and report a deadlock (no move "
+                    "enabled now or after any delay, goal false, not all components final), a time-lock (time "
+                    "cannot pass and no move is enabled), a zeno cycle (moves repeating while time cannot "
+                    "pass) or non-progress (states that are never left, where the goal never holds), with the "
+                    "shortest witness, confirmed by concrete replay. Exit 1 found, 0 free, 3 inconclusive, "
+                    "2 model or usage error.")
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--check", metavar="KINDS", default=",".join(CHECK_NAMES),
+                   help=f"comma-separated checks to run (default: {','.join(CHECK_NAMES)})")
+    add_search_options(p)
+    p.set_defaults(func=run)
+
+
+def checks_of(text: str) -> tuple[str, ...]:
+    kinds = tuple(k.strip() for k in text.split(",") if k.strip())
+    for k in kinds:
+        if k not in CHECK_NAMES:
+            raise HyautoError(f"--check: unknown check '{k}'; the checks are {', '.join(CHECK_NAMES)}")
+    if not kinds:
+        raise HyautoError("--check: name at least one check")
+    return kinds
+
+
+def run(args) -> int:
+    from hyauto.verify.search import deadlock_search
+
+    checks = checks_of(args.check)
+    return run_search(args, lambda model, net, params, progress: deadlock_search(
+        net, checks, args.max_states, progress, model=args.file, params=params))
+
+
+def run_search(args, search) -> int:
+    """Run ``search(model, net, params, progress)`` once per point of the --param sweep."""
+    from hyauto.verify.progress import Progress
+    from hyauto.verify.report import format_sweep, format_text
+    from hyauto.verify.search import load_network
+    from hyauto.verify.sweep import points
+
+    grid = points(param_pairs(args.param))
+    if len(grid) > 1 and (args.witness_out or args.output):
+        raise HyautoError("--witness-out and -o write one witness: give every --param a single value")
+    if args.max_states < 1:
+        raise HyautoError(f"--max-states must be at least 1, not {args.max_states}")
+    outcomes = []
+    for params in grid:
+        model, net = load_network(args.file, params)
+        progress = None if args.no_progress else Progress()
+        outcomes.append(search(model, net, params, progress))
+    reports = [o.report for o in outcomes]
+    if args.json:
+        data = reports[0].to_json() if len(grid) == 1 else [r.to_json() for r in reports]
+        print(json.dumps(data, indent=2))
+    else:
+        print(format_text(reports[0]) if len(grid) == 1 else format_sweep(reports))
+    if len(grid) == 1:
+        _write_outputs(args, outcomes[0])
+    codes = {r.exit_code for r in reports}
+    return EXIT_FOUND if EXIT_FOUND in codes else (EXIT_INCONCLUSIVE if EXIT_INCONCLUSIVE in codes else EXIT_OK)
+
+
+def _write_outputs(args, outcome) -> None:
+    if not (args.witness_out or args.output):
+        return
+    if outcome.finding is None:
+        print(f"no witness to write: the verdict is {outcome.report.verdict}", file=sys.stderr)
+        return
+    if args.witness_out:
+        from hyauto.verify.witness import witness_file, write_witness
+
+        r = outcome.report
+        header = {"model": args.file, "params": r.params, "search": r.search, "kind": r.kind,
+                  "predicate": r.predicate, "abstraction": r.abstraction_name}
+        print(f"witness written to {write_witness(witness_file(outcome.graph, outcome.finding, header), args.witness_out)}",
+              file=sys.stderr)
+    if args.output:
+        from hyauto.render import write_dot
+        from hyauto.verify.draw import witness_dot
+
+        print(f"witness drawn to {write_dot(witness_dot(outcome.graph, outcome.finding), args.output)}", file=sys.stderr)

@@ -1,0 +1,82 @@
+"""``hyauto simulate``: run a model, print its status, write the trace, events and plots."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+from hyauto.cli.common import EXIT_ERROR, EXIT_FOUND, EXIT_OK, add_param_option, param_pairs
+
+# Exit codes by run status: the run found a problem (1) or could not run (2).
+EXIT_BY_STATUS = {
+    "completed": EXIT_OK, "timeout": EXIT_OK,
+    "deadlock": EXIT_FOUND, "livelock": EXIT_FOUND, "zeno": EXIT_FOUND, "time-lock": EXIT_FOUND,
+    "error": EXIT_ERROR,
+}
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "simulate", help="simulate a model; print the run status, write trace, events and plots",
+        description="Simulate a model from time 0 with exact event location. Exit 0 when the run ends "
+                    "completed or timeout, 1 for deadlock, livelock, zeno or time-lock, 2 for error "
+                    "(and for usage or model errors).")
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--t-end", type=float, required=True, metavar="T", help="simulate up to time T")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the run's random generator (default 0)")
+    add_param_option(p)
+    p.add_argument("--out", metavar="DIR", help="write summary.json, events.csv and trace.csv into DIR")
+    p.add_argument("--plot", action="store_true", help="also write variables.png, modes.png (and arena.png) into DIR")
+    p.add_argument("--dt", type=float, metavar="DT", help="sample the trace every DT (default t_end/1000; 0: events only)")
+    p.add_argument("--max-zero-steps", type=int, default=1000, metavar="N",
+                   help="stop with status zeno after more than N discrete steps in a row without time passing (default 1000)")
+    p.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance of the integrator (default 1e-8)")
+    p.add_argument("--atol", type=float, default=1e-10, help="absolute tolerance of the integrator (default 1e-10)")
+    p.add_argument("--max-step", type=float, default=math.inf, metavar="H",
+                   help="largest integrator step; also bounds the sampling of non-affine guards (default inf)")
+    p.add_argument("--method", default="RK45", choices=["RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA"],
+                   help="integration method of scipy.integrate.solve_ivp (default RK45)")
+    p.add_argument("--no-closed-forms", action="store_true",
+                   help="integrate and locate everything numerically (to cross-check the closed forms)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--explain", action="store_true",
+                   help="print the path (closed form or numeric) of every flow, guard and invariant")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from hyauto.errors import HyautoError
+    from hyauto.lang.load import load
+    from hyauto.network import build_network
+    from hyauto.sim import simulate
+    from hyauto.sim.explain import explain
+
+    if args.plot and not args.out:
+        raise HyautoError("--plot writes its pictures into the --out directory: give --out DIR")
+    model = load(args.file, params=param_pairs(args.param))
+    trace = simulate(model, t_end=args.t_end, seed=args.seed, rtol=args.rtol, atol=args.atol,
+                     max_step=args.max_step, method=args.method, dt=args.dt,
+                     max_zero_steps=args.max_zero_steps, closed_forms=not args.no_closed_forms, progress=True)
+    written = []
+    if args.out:
+        written = trace.save(args.out)
+        if args.plot:
+            from hyauto.sim.plot import plot
+
+            written += plot(trace, args.out)
+    if args.explain:
+        print(explain(build_network(model), exact=not args.no_closed_forms, stats=trace.stats))
+    if args.json:
+        summary = trace.summary()
+        summary["files"] = [str(p) for p in written]
+        print(json.dumps(summary, indent=2))
+    else:
+        print(f"{trace.status}: {trace.reason}")
+        print(f"{trace.transitions} discrete steps, t = {trace.t_final:.10g}, seed {trace.seed}, "
+              f"{trace.wall_time:.3g} s")
+        for p in written:
+            print(f"wrote {p}")
+    if trace.status == "error":
+        print(f"{args.file}: error: {trace.reason}", file=sys.stderr)
+    return EXIT_BY_STATUS[trace.status]

@@ -1,0 +1,333 @@
+"""What the simulator knows about a mode before it sees a number.
+
+For every (template, mode) this module decides, from the IR alone:
+
+* which variables **move** in the mode (clocks, the targets of its flows, and shared
+  variables that some mode flows), and how: ``rate`` (x' is constant during a flow:
+  clocks, ``x' = speed * cos(heading)`` with ``heading`` constant), ``linear``
+  (x' = a·x + b with a, b constant: x follows an exponential) or ``ode`` (anything else,
+  integrated numerically);
+* how each guard and invariant splits into **atoms** ``lhs op rhs`` under and/or (``not``
+  pushed into the comparisons), and the path each atom takes:
+  ``const`` (reads nothing that moves: evaluated once per flow), ``closed`` (affine in
+  moving variables that are all ``rate``, or in a single ``linear`` one: its crossing time
+  has a closed form), ``numeric`` (sampled at the integrator's steps and located by root
+  finding) or ``equality`` (``==``/``!=`` over moving values: holds only at isolated
+  instants, never located).
+
+Closed atoms carry their time derivative along the flow as an expression
+(:func:`derivative`): evaluated on a valuation whose moving entries hold their rates,
+it is exact, with no cancellation against constants.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from hyauto.model import expr as E
+from hyauto.model import ir
+from hyauto.lang.printer import format_expr
+
+RATE, LINEAR, ODE = "rate", "linear", "ode"
+CONST, CLOSED, NUMERIC, EQUALITY = "const", "closed", "numeric", "equality"
+
+_NEGATE = {"<": ">=", "<=": ">", ">": "<=", ">=": "<", "==": "!=", "!=": "=="}
+# +1: the atom holds on the side lhs - rhs >= 0; -1: on the side <= 0.
+_SIDE = {"<": -1, "<=": -1, ">": 1, ">=": 1, "==": 0, "!=": 0}
+
+Functions = dict[str, ir.Function]
+
+
+@dataclass(frozen=True)
+class Atom:
+    lhs: E.Expr
+    op: str
+    rhs: E.Expr
+    text: str
+    side: int  # see _SIDE
+    path: str  # const | closed | numeric | equality
+    moving: frozenset[str]  # moving variables it reads
+    linear: str | None = None  # the linear variable of a closed atom over an exponential flow
+    deriv: E.Expr | None = None  # d(lhs - rhs)/dt, for closed atoms
+
+
+# A condition tree: ("atom", i) | ("and", children) | ("or", children) | ("const", bool)
+Tree = tuple
+
+
+@dataclass(frozen=True)
+class Condition:
+    tree: Tree
+    atoms: tuple[Atom, ...]
+    text: str
+
+
+@dataclass(frozen=True)
+class FlowPlan:
+    target: ir.LValue
+    name: str  # the variable (the array, for an element)
+    scalar_local: bool  # a scalar variable of the template (not an element, not shared)
+    kind: str  # rate | linear | ode
+    rhs: E.Expr
+    text: str
+    deriv: E.Expr | None = None  # d rhs / d target, for linear flows
+
+
+@dataclass(frozen=True)
+class ModePlan:
+    template: str
+    mode: str
+    index: int
+    moving: frozenset[str]
+    classes: dict  # moving variable -> rate | linear | ode
+    flows: tuple[FlowPlan, ...]
+    invariant: Condition | None
+    guards: tuple[tuple[int, Condition | None], ...]  # (edge index, guard) for the edges leaving the mode
+    shared_reads: frozenset[str]  # shared variables read by flows, guards and the invariant
+
+
+# ---------------------------------------------------------------------------
+# reading the IR
+
+
+def reads(e: E.Expr, names: frozenset[str] | set[str], functions: Functions) -> set[str]:
+    """The variables of ``names`` that ``e`` may read (through called functions too)."""
+    match e:
+        case E.Name(ident):
+            return {ident} if ident in names else set()
+        case E.Quant(_, var, lo, hi, body):
+            inner = reads(body, names - {var} if var in names else names, functions)
+            return reads(lo, names, functions) | reads(hi, names, functions) | inner
+        case E.Call(func, args) if func in functions:
+            f = functions[func]
+            out = reads(f.body, names - set(f.params), functions)
+            for a in args:
+                out |= reads(a, names, functions)
+            return out
+    out: set[str] = set()
+    for c in E.children(e):
+        out |= reads(c, names, functions)
+    return out
+
+
+def substitute(e: E.Expr, mapping: dict[str, E.Expr]) -> E.Expr:
+    """``e`` with the names of ``mapping`` replaced (a function body with its arguments)."""
+    if not mapping:
+        return e
+    match e:
+        case E.Name(ident):
+            return mapping.get(ident, e)
+        case E.Quant(kind, var, lo, hi, body):
+            inner = {k: v for k, v in mapping.items() if k != var}
+            return replace(e, lo=substitute(lo, mapping), hi=substitute(hi, mapping), body=substitute(body, inner))
+        case E.Index(base, index):
+            return replace(e, base=substitute(base, mapping), index=substitute(index, mapping))
+        case E.Member(base, _):
+            return replace(e, base=substitute(base, mapping))
+        case E.Call(_, args):
+            return replace(e, args=tuple(substitute(a, mapping) for a in args))
+        case E.ArrayLit(items):
+            return replace(e, items=tuple(substitute(a, mapping) for a in items))
+        case E.Unary(_, operand):
+            return replace(e, operand=substitute(operand, mapping))
+        case E.Binary(_, left, right):
+            return replace(e, left=substitute(left, mapping), right=substitute(right, mapping))
+        case E.Cond(test, then, other):
+            return replace(e, test=substitute(test, mapping), then=substitute(then, mapping), other=substitute(other, mapping))
+    return e
+
+
+def _inline(e: E.Call, functions: Functions) -> E.Expr:
+    f = functions[e.func]
+    return substitute(f.body, dict(zip(f.params, e.args)))
+
+
+def affine(e: E.Expr, moving: frozenset[str], functions: Functions) -> bool:
+    """Whether ``e`` is affine in the variables of ``moving`` (the others being constants)."""
+    if not reads(e, moving, functions):
+        return True
+    match e:
+        case E.Name():
+            return True
+        case E.Index(_, index):
+            return not reads(index, moving, functions)
+        case E.Unary("-", operand):
+            return affine(operand, moving, functions)
+        case E.Binary("+" | "-", left, right):
+            return affine(left, moving, functions) and affine(right, moving, functions)
+        case E.Binary("*", left, right):
+            if not reads(left, moving, functions):
+                return affine(right, moving, functions)
+            return not reads(right, moving, functions) and affine(left, moving, functions)
+        case E.Binary("/", left, right):
+            return not reads(right, moving, functions) and affine(left, moving, functions)
+        case E.Cond(test, then, other):
+            return not reads(test, moving, functions) and affine(then, moving, functions) and affine(other, moving, functions)
+        case E.Quant("sum", _, lo, hi, body):
+            return affine(body, moving, functions)
+        case E.Call(func) if func in functions:
+            return affine(_inline(e, functions), moving, functions)
+    return False
+
+
+_ZERO = E.Num(0)
+
+
+def derivative(e: E.Expr, moving: frozenset[str], functions: Functions) -> E.Expr:
+    """d e / dt of an affine ``e``, written over the moving variables themselves.
+
+    Evaluated on a valuation whose moving entries hold their rates (x'), and whose
+    other entries hold their values, it gives the rate of ``e``.
+    """
+    if not reads(e, moving, functions):
+        return _ZERO
+    match e:
+        case E.Name() | E.Index():
+            return e
+        case E.Unary("-", operand):
+            return E.Unary("-", derivative(operand, moving, functions))
+        case E.Binary("+" | "-", left, right):
+            return E.Binary(e.op, derivative(left, moving, functions), derivative(right, moving, functions))
+        case E.Binary("*", left, right):
+            if not reads(left, moving, functions):
+                return E.Binary("*", left, derivative(right, moving, functions))
+            return E.Binary("*", derivative(left, moving, functions), right)
+        case E.Binary("/", left, right):
+            return E.Binary("/", derivative(left, moving, functions), right)
+        case E.Cond(test, then, other):
+            return E.Cond(test, derivative(then, moving, functions), derivative(other, moving, functions))
+        case E.Quant("sum", var, lo, hi, body):
+            return E.Quant("sum", var, lo, hi, derivative(body, moving, functions))
+        case E.Call(func) if func in functions:
+            return derivative(_inline(e, functions), moving, functions)
+    raise ValueError(f"derivative of a non-affine expression: {format_expr(e)}")
+
+
+# ---------------------------------------------------------------------------
+# conditions
+
+
+Leaf = tuple[E.Expr, str, E.Expr, str]  # lhs, op, rhs, text
+
+
+def _leaves(e: E.Expr, negate: bool, out: list[Leaf]) -> Tree:
+    match e:
+        case E.Binary("and" | "or", left, right):
+            op = e.op if not negate else ("or" if e.op == "and" else "and")
+            kids = []
+            for child in (_leaves(left, negate, out), _leaves(right, negate, out)):
+                kids.extend(child[1] if child[0] == op else (child,))
+            return (op, tuple(kids))
+        case E.Unary("not", operand):
+            return _leaves(operand, not negate, out)
+        case E.BoolLit(value):
+            return ("const", value != negate)
+        case E.Binary(op, left, right) if op in _NEGATE:
+            op = _NEGATE[op] if negate else op
+            out.append((left, op, right, f"{format_expr(left)} {op} {format_expr(right)}"))
+            return ("atom", len(out) - 1)
+    # any other boolean (a bool variable, a quantifier, a function): +1 when true, -1 when false
+    text = f"not {format_expr(e)}" if negate else format_expr(e)
+    out.append((E.Cond(e, E.Num(1), E.Num(-1)), "<" if negate else ">", _ZERO, text))
+    return ("atom", len(out) - 1)
+
+
+def split(e: E.Expr) -> tuple[Tree, list[Leaf]]:
+    """A boolean expression as an and/or tree over comparisons, with ``not`` pushed inside."""
+    leaves: list[Leaf] = []
+    tree = _leaves(e, False, leaves)
+    return tree, leaves
+
+
+def _atom(leaf: Leaf, moving: frozenset[str], classes: dict, functions: Functions) -> Atom:
+    lhs, op, rhs, text = leaf
+    phi = E.Binary("-", lhs, rhs)
+    read = frozenset(reads(phi, moving, functions))
+    side = _SIDE[op]
+
+    def make(path, linear=None, deriv=None):
+        return Atom(lhs, op, rhs, text, side, path, read, linear, deriv)
+
+    if not read:
+        return make(CONST)
+    if side == 0:
+        return make(EQUALITY)
+    kinds = {classes[n] for n in read}
+    if ODE in kinds or not affine(phi, read, functions):
+        return make(NUMERIC)
+    if kinds == {RATE}:
+        return make(CLOSED, deriv=derivative(phi, read, functions))
+    if len(read) == 1 and kinds == {LINEAR}:
+        (name,) = read
+        return make(CLOSED, linear=name, deriv=derivative(phi, read, functions))
+    return make(NUMERIC)
+
+
+def condition(e: E.Expr | None, moving: frozenset[str], classes: dict, functions: Functions) -> Condition | None:
+    if e is None:
+        return None
+    tree, leaves = split(e)
+    atoms = tuple(_atom(leaf, moving, classes, functions) for leaf in leaves)
+    return Condition(tree, atoms, format_expr(e))
+
+
+# ---------------------------------------------------------------------------
+# modes
+
+
+def moving_shared(model: ir.Model) -> frozenset[str]:
+    """Shared variables that move: shared clocks, and those some mode of some template flows."""
+    shared = {v.name for v in model.shared}
+    out = {v.name for v in model.shared if v.kind == "clock"}
+    for a in model.automata:
+        for m in a.modes:
+            for fl in m.flows:
+                base = fl.target.base if isinstance(fl.target, E.Index) else fl.target
+                if base.id in shared:
+                    out.add(base.id)
+    return frozenset(out)
+
+
+def plan_mode(model: ir.Model, a: ir.Automaton, index: int, shared_moving: frozenset[str], exact: bool = True) -> ModePlan:
+    """The plan of mode ``index`` of ``a``; ``exact=False`` treats every moving variable as ``ode``."""
+    functions = {f.name: f for f in model.functions}
+    m = a.modes[index]
+    local = {v.name: v for v in a.variables}
+    shared = {v.name: v for v in model.shared}
+    targets = {}
+    for fl in m.flows:
+        base = fl.target.base if isinstance(fl.target, E.Index) else fl.target
+        targets.setdefault(base.id, []).append(fl)
+    moving = frozenset(n for n, v in local.items() if v.kind == "clock") | frozenset(targets) | shared_moving
+    classes: dict[str, str] = {}
+    for n in moving:
+        var = local.get(n) or shared[n]
+        classes[n] = RATE if var.kind == "clock" and exact else ODE
+    flows = []
+    for fl in m.flows:
+        base = fl.target.base if isinstance(fl.target, E.Index) else fl.target
+        scalar_local = isinstance(fl.target, E.Name) and base.id in local
+        read = reads(fl.rhs, moving, functions)
+        deriv = None
+        if not scalar_local or not exact:
+            kind = ODE
+        elif not read:
+            kind = RATE
+        elif read == {base.id} and affine(fl.rhs, frozenset(read), functions):
+            kind, deriv = LINEAR, derivative(fl.rhs, frozenset(read), functions)
+        else:
+            kind = ODE
+        if scalar_local:
+            classes[base.id] = kind
+        flows.append(FlowPlan(fl.target, base.id, scalar_local, kind, fl.rhs,
+                              f"{format_expr(fl.target)}' = {format_expr(fl.rhs)}", deriv))
+    invariant = condition(m.invariant, moving, classes, functions)
+    guards = tuple(
+        (k, condition(e.guard, moving, classes, functions)) for k, e in enumerate(a.edges) if e.source == m.name
+    )
+    exprs = [fl.rhs for fl in m.flows] + ([m.invariant] if m.invariant is not None else [])
+    exprs += [e.guard for e in a.edges if e.source == m.name and e.guard is not None]
+    shared_reads = set()
+    for x in exprs:
+        shared_reads |= reads(x, frozenset(shared) - frozenset(local), functions)
+    return ModePlan(a.name, m.name, index, moving, classes, tuple(flows), invariant, guards, frozenset(shared_reads))

@@ -1,0 +1,202 @@
+"""Crossing times: closed forms, root location, nudging, and and/or trees over atoms.
+
+Numpy's floating-point warnings are silenced for the whole run by the caller
+(``run.Run.execute``): non-finite values are checked explicitly.
+
+Conventions: an atom ``lhs op rhs`` is read through ``g = side·(lhs - rhs)``, which is
+``>= 0`` where the atom holds (``side`` is +1 for ``>``/``>=``, -1 for ``<``/``<=``).
+A guard atom **fires** when g crosses 0 upwards.  An invariant atom is **left** when
+``g + eps`` crosses 0 downwards: invariants are closed sets, with a slack ``eps`` (1e-9
+relative to the operands) so that a state reached by locating a guard on the same
+boundary (``h <= 0`` against ``h >= 0``) is not mistaken for a violation.
+
+Along a flow where every variable an atom reads is ``rate`` (x' constant) or the atom
+reads a single ``linear`` variable (x' = a·x + b), g(τ) = g0 + g'·E(α, τ) with
+E = τ for α = 0 and expm1(α·τ)/α otherwise (α = a); g' is g's rate at τ = 0.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+from scipy.optimize import brentq
+
+from hyauto.sim.analysis import Tree
+
+INF = math.inf
+EPS = np.finfo(float).eps
+SLACK = 1e-9
+
+
+def _invert(q: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+    """τ with E(α, τ) = q (q >= 0); inf where there is none."""
+    safe = np.where(alpha == 0, 1.0, alpha)
+    tau = np.where(alpha == 0, q, np.log1p(alpha * q) / safe)
+    return np.where(np.isfinite(tau) & (tau >= 0), tau, INF)
+
+
+def rise_time(g0: np.ndarray, rate: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+    """The first τ >= 0 where g crosses 0 upwards, from g0 < 0; inf where it never does."""
+    q = -g0 / rate
+    up = (g0 < 0) & (rate > 0)
+    return np.where(up, _invert(np.where(up, q, 0.0), alpha), INF)
+
+
+def fall_time(h0: np.ndarray, rate: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+    """The first τ >= 0 where h crosses 0 downwards, from h0 > 0; inf where it never does."""
+    return rise_time(-h0, -rate, alpha)
+
+
+def rise_time1(g0: float, rate: float, alpha: float) -> float:
+    """:func:`rise_time` for one atom, in Python floats."""
+    if not (g0 < 0 and rate > 0):
+        return INF
+    q = -g0 / rate
+    if alpha == 0:
+        return q
+    a = alpha * q
+    if a <= -1:
+        return INF
+    tau = math.log1p(a) / alpha
+    return tau if tau >= 0 and math.isfinite(tau) else INF
+
+
+def fall_time1(h0: float, rate: float, alpha: float) -> float:
+    return rise_time1(-h0, -rate, alpha)
+
+
+def slack1(lhs: float, rhs: float) -> float:
+    return SLACK * max(1.0, abs(lhs), abs(rhs))
+
+
+def slack(lhs: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    return SLACK * np.maximum(1.0, np.maximum(np.abs(lhs), np.abs(rhs)))
+
+
+_COMPARE = {
+    "<": lambda a, b: a < b, "<=": lambda a, b: a <= b, ">": lambda a, b: a > b,
+    ">=": lambda a, b: a >= b, "==": lambda a, b: a == b, "!=": lambda a, b: a != b,
+}
+
+
+def compare(op: str, lhs, rhs):
+    return _COMPARE[op](lhs, rhs)
+
+
+def locate(f: Callable[[float], float], a: float, b: float) -> float:
+    """A root of ``f`` in [a, b], where f(a) and f(b) differ in sign, to machine precision."""
+    fa, fb = f(a), f(b)
+    if fb == 0:
+        return b
+    if fa == 0 or not np.isfinite(fa) or not np.isfinite(fb) or (fa > 0) == (fb > 0):
+        return a if fa == 0 else b
+    return brentq(f, a, b, xtol=4 * EPS, rtol=4 * EPS)
+
+
+def nudge(t: float, holds: Callable[[float], bool]) -> float | None:
+    """The first of t, t + d, t + 2d, t + 4d, ... (d one ulp of t, up to 1e-9·|t|) where ``holds``.
+
+    A crossing located to machine precision may land a rounding error before the
+    guard truly holds; the step never goes backwards.  None when it does not hold by then.
+    """
+    if holds(t):
+        return t
+    scale = max(abs(t), 1.0)
+    d = scale * EPS
+    while d <= SLACK * scale:
+        if holds(t + d):
+            return t + d
+        d *= 2
+    return None
+
+
+def nudge_limit(t: float) -> float:
+    return t + SLACK * max(abs(t), 1.0)
+
+
+# ---------------------------------------------------------------------------
+# trees: leaf status 0 (false), 1 (true) or 2 (open: may change along the flow)
+
+
+def _node(tree: Tree, leaf: dict[int, np.ndarray], shape, memo: dict) -> np.ndarray:
+    kind = tree[0]
+    if kind == "atom":
+        out = leaf[tree[1]]
+    elif kind == "const":
+        out = np.full(shape, 1 if tree[1] else 0, dtype=np.int8)
+    else:
+        kids = [_node(c, leaf, shape, memo) for c in tree[1]]
+        decided, other = (0, 1) if kind == "and" else (1, 0)
+        hit = kids[0] == decided
+        all_other = kids[0] == other
+        for k in kids[1:]:
+            hit = hit | (k == decided)
+            all_other = all_other & (k == other)
+        out = np.full(shape, 2, dtype=np.int8)
+        out[all_other] = other
+        out[hit] = decided
+    memo[id(tree)] = out
+    return out
+
+
+def status(tree: Tree, leaf: dict[int, np.ndarray], shape) -> np.ndarray:
+    return _node(tree, leaf, shape, {})
+
+
+def open_atoms(tree: Tree, leaf: dict[int, np.ndarray], shape) -> dict[int, np.ndarray]:
+    """For each open atom, where its change can change the whole condition.
+
+    The condition is read-once (every atom occurs once), so an atom matters exactly when
+    it survives constant propagation: every node above it is open.
+    """
+    if tree[0] == "atom":
+        return {tree[1]: leaf[tree[1]] == 2}
+    memo: dict = {}
+    _node(tree, leaf, shape, memo)
+    out: dict[int, np.ndarray] = {}
+
+    def walk(node, alive):
+        here = alive & (memo[id(node)] == 2)
+        if node[0] == "atom":
+            out[node[1]] = here
+        elif node[0] in ("and", "or"):
+            for c in node[1]:
+                walk(c, here)
+
+    walk(tree, np.ones(shape, dtype=bool))
+    return out
+
+
+def truth(tree: Tree, leaf: dict[int, np.ndarray], shape) -> np.ndarray:
+    """The value of the condition when every leaf is 0 or 1."""
+    return status(tree, leaf, shape) == 1
+
+
+# the same for one component and one binding, in Python ints
+
+
+def status1(tree: Tree, leaf: dict[int, int]) -> int:
+    kind = tree[0]
+    if kind == "atom":
+        return leaf[tree[1]]
+    if kind == "const":
+        return 1 if tree[1] else 0
+    decided, other = (0, 1) if kind == "and" else (1, 0)
+    all_other = True
+    for c in tree[1]:
+        st = status1(c, leaf)
+        if st == decided:
+            return decided
+        all_other = all_other and st == other
+    return other if all_other else 2
+
+
+def open_atoms1(tree: Tree, leaf: dict[int, int]) -> list[int]:
+    """:func:`open_atoms` for one component and one binding: the atoms that matter."""
+    if status1(tree, leaf) != 2:
+        return []
+    if tree[0] == "atom":
+        return [tree[1]]
+    return [i for c in tree[1] for i in open_atoms1(c, leaf)]

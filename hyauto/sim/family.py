@@ -1,0 +1,275 @@
+"""A family: the components of one template, evaluated together as numpy arrays.
+
+Each expression of a template (flow right-hand sides, guard and invariant atoms) is
+compiled **once** with a :class:`FamilyScope`: a local variable reads ``env.v`` at
+``env.cols[row]``, which is an integer array (one valuation index per member of a group:
+the expression returns an array over the group) or a plain int (one component: the
+expression returns a scalar, with the scalar semantics of the network's own closures).
+Names that are not local (selects, shared variables, consts, params) resolve exactly as
+the network resolves them (``network.compile_in``).  An edge's ``select`` bindings are
+evaluated at once too: each select variable is a ``(B, 1)`` column, so a guard over a
+group of G components and B bindings gives a ``(B, G)`` array.
+
+A template with local array variables is evaluated one component at a time (a local
+array indexed per component cannot be laid out as one numpy array over the family).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hyauto.errors import HyautoError
+from hyauto.model import expr as E
+from hyauto.model import ir
+from hyauto.model.compile import Getter, Scope, compile_expr
+from hyauto.network import Network, compile_in
+from hyauto.sim import analysis as A
+
+
+class FamEnv:
+    """What family-compiled closures read."""
+
+    __slots__ = ("v", "cols", "starts", "pv", "sel", "scalar")
+
+    def __init__(self, v, cols, starts, pv, sel, scalar: bool):
+        self.v = v
+        self.cols = cols
+        self.starts = starts
+        self.pv = pv
+        self.sel = sel
+        self.scalar = scalar  # one component, one binding: closures return scalars
+
+
+class FamilyScope(Scope):
+    def __init__(self, net: Network, fam: "Family", selects: tuple[str, ...]):
+        self.net = net
+        self.fam = fam
+        self.selects = selects
+        self.functions = {f.name: f for f in net.model.functions}
+
+    def name(self, node: E.Name) -> Getter:
+        ident, fam = node.id, self.fam
+        if ident not in self.selects:
+            if ident in fam.varying:
+                k = fam.varying[ident]
+                return lambda env: env.pv[k]
+            if ident in fam.rows:
+                r = fam.rows[ident]
+                return lambda env: env.v[env.cols[r]]
+            if ident in fam.arrays:
+                r, size = fam.arrays[ident]
+                return lambda env: env.v[env.starts[r]:env.starts[r] + size]
+        return compile_in(self.net, node, int(fam.comps[0]), self.selects)
+
+    def member(self, node: E.Member) -> Getter:
+        raise HyautoError("instance members can only be read in the system's goal and properties", node.span)
+
+    def random(self, node: E.Call, args: list[Getter]) -> Getter:
+        raise HyautoError(f"random draw '{node.func}' is only allowed in initial values and resets", node.span)
+
+    def function(self, name: str) -> ir.Function | None:
+        return self.functions.get(name)
+
+
+@dataclass
+class CAtom:
+    atom: A.Atom
+    lhs: Getter
+    rhs: Getter
+    deriv: Getter | None
+
+
+@dataclass
+class CCondition:
+    cond: A.Condition
+    atoms: list[CAtom]
+
+    @property
+    def closed(self) -> bool:
+        """Whether any atom has a closed-form crossing time."""
+        return any(a.atom.path == A.CLOSED for a in self.atoms)
+
+
+@dataclass
+class CFlow:
+    plan: A.FlowPlan
+    index: int  # position in the mode's flows
+    rhs: Getter
+    deriv: Getter | None
+    row: int | None  # row of a scalar local target
+
+
+@dataclass
+class CGuard:
+    edge: int
+    watch: bool  # may enable a move when it becomes true (local, sender, binary receiver)
+    binary_receiver: bool
+    bindings: np.ndarray  # (B, number of selects)
+    sel: tuple  # (B, 1) columns, or () when the edge has no select
+    cond: CCondition | None
+
+    @property
+    def closed(self) -> bool:
+        return self.cond is not None and self.cond.closed
+
+
+@dataclass
+class CMode:
+    plan: A.ModePlan
+    flows: list[CFlow]
+    invariant: CCondition | None
+    guards: list[CGuard]
+
+
+class Family:
+    """The components of one template, their layout in the valuation and compiled code."""
+
+    def __init__(self, net: Network, template: ir.Automaton, comps: list[int], shared_moving: frozenset[str], exact: bool):
+        self.net = net
+        self.template = template
+        self.comps = np.array(comps, dtype=int)
+        self.local = {c: k for k, c in enumerate(comps)}
+        components = [net.components[c] for c in comps]
+        first = components[0]
+        self.rows: dict[str, int] = {}
+        self.arrays: dict[str, tuple[int, int]] = {}
+        self.clocks: list[str] = []  # local clocks (scalars and arrays)
+        col_rows, start_rows = [], []
+        for name, slot in first.slots.items():
+            if slot.var.kind == "clock":
+                self.clocks.append(name)
+            if slot.size is None:
+                self.rows[name] = len(col_rows)
+                col_rows.append([c.slots[name].start for c in components])
+            else:
+                self.arrays[name] = (len(start_rows), slot.size)
+                start_rows.append([c.slots[name].start for c in components])
+        self.cols = np.array(col_rows, dtype=int).reshape(len(col_rows), len(comps))
+        self.starts = np.array(start_rows, dtype=int).reshape(len(start_rows), len(comps))
+        self.varying: dict[str, int] = {}
+        self.pvalues: list[np.ndarray] = []
+        for p in first.params:
+            values = [c.params[p] for c in components]
+            if any(v != values[0] for v in values):
+                self.varying[p] = len(self.pvalues)
+                self.pvalues.append(np.array(values))
+        self.vectorised = not self.arrays
+        self._env1: dict[tuple, FamEnv] = {}
+        functions = {f.name: f for f in net.model.functions}
+        self.modes = [self._mode(A.plan_mode(net.model, template, m, shared_moving, exact), functions)
+                      for m in range(len(template.modes))]
+
+    # -- compiling
+
+    def compile(self, e: E.Expr, selects: tuple[str, ...] = ()) -> Getter:
+        return compile_expr(e, FamilyScope(self.net, self, selects))
+
+    def _condition(self, cond: A.Condition | None, selects: tuple[str, ...]) -> CCondition | None:
+        if cond is None:
+            return None
+        atoms = [
+            CAtom(a, self.compile(a.lhs, selects), self.compile(a.rhs, selects),
+                  self.compile(a.deriv, selects) if a.deriv is not None else None)
+            for a in cond.atoms
+        ]
+        return CCondition(cond, atoms)
+
+    def _mode(self, plan: A.ModePlan, functions) -> CMode:
+        flows = [
+            CFlow(fp, i, self.compile(fp.rhs), self.compile(fp.deriv) if fp.deriv is not None else None,
+                  self.rows.get(fp.name) if fp.scalar_local else None)
+            for i, fp in enumerate(plan.flows)
+        ]
+        guards = []
+        first = self.net.components[int(self.comps[0])]
+        for k, cond in plan.guards:
+            ce = first.edges[k]
+            broadcast = ce.sync_channel is not None and self.net.channels[ce.sync_channel].broadcast
+            receiver = ce.sync_dir == "?"
+            bindings = np.array(ce.bindings, dtype=int).reshape(len(ce.bindings), len(ce.select_names))
+            sel = tuple(bindings[:, i].reshape(-1, 1) for i in range(bindings.shape[1]))
+            guards.append(CGuard(k, not (receiver and broadcast), receiver and not broadcast, bindings, sel,
+                                 self._condition(cond, ce.select_names)))
+        return CMode(plan, flows, self._condition(plan.invariant, ()), guards)
+
+    # -- evaluating
+
+    def env(self, members: np.ndarray, v: np.ndarray, guard: "CGuard | None" = None) -> FamEnv:
+        """An environment over ``members`` (local indices, as an array) and ``guard``'s bindings.
+
+        With one member and one binding it is a scalar environment (:meth:`env1`).
+        """
+        if len(members) == 1 and (guard is None or len(guard.bindings) == 1):
+            binding = tuple(int(x) for x in guard.bindings[0]) if guard is not None else ()
+            return self.env1(int(members[0]), v, binding)
+        return FamEnv(v, self.cols[:, members], self.starts[:, members], [p[members] for p in self.pvalues],
+                      guard.sel if guard is not None else (), False)
+
+    def env1(self, member: int, v: np.ndarray, binding: tuple = ()) -> FamEnv:
+        """An environment over one member and one binding: closures return scalars.
+
+        Environments are cached; every user sets ``env.v`` before evaluating.
+        """
+        env = self._env1.get((member, binding))
+        if env is None:
+            env = FamEnv(v, tuple(self.cols[:, member].tolist()), tuple(self.starts[:, member].tolist()),
+                         [p[member] for p in self.pvalues], binding, True)
+            self._env1[(member, binding)] = env
+        env.v = v
+        return env
+
+
+def evaluate(fam: Family, getter: Getter, members: np.ndarray, v: np.ndarray, guard: CGuard | None = None,
+             env: FamEnv | None = None) -> np.ndarray:
+    """``getter`` over ``members`` (and over ``guard``'s bindings): a float array (B, G).
+
+    The vectorised evaluation falls back to one component (and binding) at a time when it
+    raises, so an error is only reported if the scalar evaluation — the network's
+    semantics — raises too.  (The caller silences numpy's floating-point warnings.)
+    """
+    nb = len(guard.bindings) if guard is not None else 1
+    shape = (nb, len(members))
+    if env is None:
+        env = fam.env(members, v, guard)
+    env.v = v
+    if env.scalar:
+        return np.array([[float(getter(env))]]) if shape == (1, 1) else np.full(shape, float(getter(env)))
+    if fam.vectorised:
+        try:
+            return np.broadcast_to(np.asarray(getter(env), dtype=float), shape)
+        except HyautoError:
+            pass
+    out = np.empty(shape)
+    binds = [tuple(int(x) for x in row) for row in guard.bindings] if guard is not None else [()]
+    for g, m in enumerate(members):
+        for b, binding in enumerate(binds):
+            out[b, g] = float(getter(fam.env1(int(m), v, binding)))
+    return out
+
+
+def scalar(fam: Family, getter: Getter, member: int, v: np.ndarray, binding: tuple = ()) -> float:
+    """``getter`` for one component and one binding."""
+    return float(getter(fam.env1(member, v, binding)))
+
+
+def families(net: Network, exact: bool = True) -> tuple[list[Family], np.ndarray, np.ndarray]:
+    """The families of ``net``; and per component its family and its index in it.
+
+    A family is the components of one template whose edges have the same ``select``
+    bindings (ranges may depend on template parameters).  ``exact=False`` plans every
+    mode without closed forms (everything integrated and located numerically).
+    """
+    shared_moving = A.moving_shared(net.model)
+    by_template: dict[tuple, list[int]] = {}
+    for c in net.components:
+        key = (c.template.name, tuple(e.bindings for e in c.edges))
+        by_template.setdefault(key, []).append(c.index)
+    fams = [Family(net, net.components[cs[0]].template, cs, shared_moving, exact) for cs in by_template.values()]
+    fam_of = np.empty(len(net.components), dtype=int)
+    local = np.empty(len(net.components), dtype=int)
+    for f, fam in enumerate(fams):
+        for k, c in enumerate(fam.comps):
+            fam_of[c], local[c] = f, k
+    return fams, fam_of, local

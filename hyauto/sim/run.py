@@ -1,0 +1,438 @@
+"""The simulator's main loop over hybrid time (t, j), and the run status.
+
+A run alternates **discrete steps** at a fixed time — every move enabled now is found
+by ``compose.enabled_moves`` and fired by ``compose.fire``, the network's one
+implementation of synchronisation — and **flows** (``flow.Phase``), which stop at the
+earliest instant a guard may start to hold or an invariant be left.  See
+``docs/semantics.md`` ("Simulation") for the rules; the statuses are ``completed``,
+``deadlock``, ``livelock``, ``timeout``, ``zeno``, ``time-lock`` and ``error``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import time
+from collections import deque
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from hyauto import compose
+from hyauto.errors import HyautoError
+from hyauto.model import ir
+from hyauto.network import Env, Network, State, build_network
+from hyauto.sim import events as X
+from hyauto.sim.family import families, scalar
+from hyauto.sim.flow import Engine, Phase, SolverFailure, solver_class
+from hyauto.sim.progress import Progress, progress_for
+from hyauto.sim.trace import Event, Recorder, Trace
+
+# Two discrete steps this close in time (relative to t) count as simultaneous.
+ZERO_TIME = 1e-12
+
+
+@dataclass(frozen=True)
+class Options:
+    t_end: float
+    rtol: float
+    atol: float
+    max_step: float
+    method: str
+    solver: type
+    dt: float
+    max_zero_steps: int
+    exact: bool
+
+
+class Stop(Exception):
+    """The run is over: ``status`` and a one-line ``reason``."""
+
+    def __init__(self, status: str, reason: str):
+        super().__init__(reason)
+        self.status = status
+        self.reason = reason
+
+
+def _at(t: float) -> str:
+    return f"t = {t:.10g}"
+
+
+class Run:
+    def __init__(self, net: Network, opts: Options, seed: int, progress: Progress | None):
+        self.net, self.opts, self.seed = net, opts, seed
+        self.rng = np.random.default_rng(seed)
+        self.progress = progress
+        self.t, self.j = 0.0, 0
+        self.v = np.zeros(net.size)
+        self.modes: tuple[int, ...] = tuple(c.initial_mode for c in net.components)
+        self.events: list[Event] = []
+        self.recorder = Recorder(net.size, len(net.components), opts.dt)
+        self.zero_run, self.last_step = 0, 0.0
+        self.zero_labels: deque[str] = deque(maxlen=max(2 * opts.max_zero_steps, 2))
+        self.has_goal = net.goal is not None
+        self.final_goal = not self.has_goal and any(c.final for c in net.components)
+        self.seen: dict[bytes, tuple[int, float]] = {}
+        self.stretch: list[str] = []
+        self.stretch_start = 0
+        self.eng: Engine | None = None
+        self.urgent = [c for c in net.components if c.urgent]
+
+    # -- the loop
+
+    def execute(self) -> tuple[str, str]:
+        try:
+            with np.errstate(all="ignore"):
+                self._loop()
+        except Stop as s:
+            return s.status, s.reason
+        except SolverFailure as f:
+            self.t = f.t
+            if f.position is not None:
+                return "error", f"{_at(f.t)}: {f.message} in {self._where(f.position)}"
+            return "error", f"{_at(f.t)}: the integrator failed in {self._where()}: {f.message}"
+        except HyautoError as err:
+            where = f" (at {err.span})" if err.span else ""
+            return "error", f"{_at(self.t)}: {err.message}{where}, in {self._where()}"
+        finally:
+            if self.progress is not None:
+                self.progress.close()
+
+    def _loop(self) -> None:
+        net = self.net
+        state = net.initial_state(self.rng)
+        self.v, self.modes = state.v, state.modes
+        self._check_finite()
+        self.recorder.row(0.0, 0, self.modes, self.v)
+        self._check_goal()
+        if self.has_goal:
+            self.seen[self._digest()] = (0, 0.0)
+        fams, fam_of, local_of = families(net, self.opts.exact)
+        self.fams, self.fam_of = fams, fam_of
+        self.readers = self._shared_readers()
+        self.eng = Engine(net, fams, fam_of, local_of, self.opts.exact, self.v)
+        candidates, moves = None, None
+        while True:
+            dirty = self._settle(candidates, moves)
+            if dirty:
+                self.eng.refresh(sorted(dirty), self.t, self.v, self.modes)
+            phase = self._begin()
+            while True:
+                ev = phase.next_event()
+                if self.progress is not None:
+                    self.progress.update(ev.t, self.j)
+                self.t, self.v = ev.t, ev.v
+                self._check_finite()
+                if ev.timeout:
+                    self.recorder.row(self.t, self.j, self.modes, self.v)
+                    raise Stop("timeout", f"t_end = {self.opts.t_end:g} reached after {self.j} discrete steps")
+                moves = compose.enabled_moves(net, State(self.modes, self.v), ev.candidates)
+                if moves:
+                    candidates = set(ev.candidates) if ev.candidates is not None else None
+                    break
+                self._check_exits(ev.exits)
+                phase.resume(ev)
+
+    def _settle(self, candidates: set[int] | None, moves) -> set[int]:
+        """Fire moves at the current time until none is enabled; the components to refresh."""
+        net = self.net
+        everyone = set(range(len(net.components)))
+        dirty = set(candidates) if candidates is not None else set(everyone)
+        while True:
+            if moves is None:
+                moves = compose.enabled_moves(net, State(self.modes, self.v),
+                                              None if candidates is None else sorted(candidates))
+            if not moves:
+                return dirty
+            self.recorder.row(self.t, self.j, self.modes, self.v)
+            move, tie = self._choose(moves)
+            fired = compose.fire(net, State(self.modes, self.v), move, self.rng)
+            old = self.v
+            self.v, self.modes = fired.state.v, fired.state.modes
+            self.j += 1
+            label = self._record(fired)
+            self.recorder.row(self.t, self.j, self.modes, self.v)
+            self._check_finite()
+            self._zero_time(label)
+            self._check_goal()
+            self._livelock(fired, tie, label)
+            changed = np.flatnonzero(old != self.v)
+            step = {t.component for t in fired.transitions} | self._readers_of(changed)
+            self.eng.rebase(changed, self.t, self.v)
+            dirty |= step
+            candidates = {m.first.component for m in moves} | step
+            if any(self._binary_receiver(c) for c in step):
+                candidates = None
+            moves = None
+
+    def _begin(self) -> Phase:
+        net, eng = self.net, self.eng
+        for c in self.urgent:
+            if self.modes[c.index] in c.urgent:
+                raise Stop("time-lock", f"{_at(self.t)}: {c.name} is in urgent mode {c.modes[self.modes[c.index]]}: "
+                                        f"time cannot pass and no edge is enabled")
+        bad = np.flatnonzero(eng.violated)
+        if len(bad):
+            c = net.components[int(bad[0])]
+            inv = c.template.modes[self.modes[c.index]].invariant
+            raise Stop("time-lock", f"{_at(self.t)}: the invariant of {c.name} in mode {c.modes[self.modes[c.index]]} "
+                                    f"does not hold ({self._text(inv)}) and no edge is enabled; {self._values(c)}")
+        rates = eng.kin.dref[eng.kin.index()[3]]
+        if not np.all(np.isfinite(rates)):
+            i = int(eng.kin.index()[3][np.flatnonzero(~np.isfinite(rates))[0]])
+            raise Stop("error", f"{_at(self.t)}: the flow of {net.names[i]} is {eng.kin.dref[i]} in {self._where(i)}")
+        phase = Phase(eng, self.t, self.v, self.modes, self.opts, self._sample)
+        if not phase.blocks and not np.isfinite(eng.next_t).any():
+            modes = ", ".join(f"{c.name}.{c.modes[self.modes[c.index]]}" for c in net.components[:8])
+            more = ", ..." if len(net.components) > 8 else ""
+            raise Stop("deadlock", f"{_at(self.t)}: no edge is enabled and none can become enabled along the "
+                                   f"current flows (modes {modes}{more})")
+        return phase
+
+    # -- choosing and recording
+
+    def _choose(self, moves):
+        """The move to fire: highest priority; a tie is broken by the run's generator."""
+        if len(moves) == 1:
+            return moves[0], False
+        state = State(self.modes, self.v)
+        prios = [compose.priority(self.net, state, m.first) for m in moves]
+        best = max(prios)
+        ties = [m for m, p in zip(moves, prios) if p == best]
+        if len(ties) == 1:
+            return ties[0], False
+        return ties[int(self.rng.integers(len(ties)))], True
+
+    def _record(self, fired) -> str:
+        parts = []
+        for tr in fired.transitions:
+            d = compose.describe(self.net, tr)
+            binding = ",".join(f"{k}={v}" for k, v in d["binding"].items())
+            self.events.append(Event(self.t, self.j, d["component"], d["edge"], d["source"], d["target"], d["sync"], binding))
+            parts.append(f"{d['component']}.{d['edge']}" + (f"[{binding}]" if binding else ""))
+        return " + ".join(parts)
+
+    def _sample(self, phase: Phase, t_until: float) -> None:
+        self.recorder.grid(t_until, phase.t_lo, self.j, self.modes, phase.states)
+
+    # -- statuses
+
+    def _zero_time(self, label: str) -> None:
+        if self.t - self.last_step <= ZERO_TIME * max(1.0, abs(self.t)):
+            self.zero_run += 1
+        else:
+            self.zero_run = 0
+            self.zero_labels.clear()
+        self.last_step = self.t
+        self.zero_labels.append(label)
+        if self.zero_run > self.opts.max_zero_steps:
+            raise Stop("zeno", f"{_at(self.t)}: {self.zero_run} discrete steps in a row without time passing; "
+                               f"cycle: {_cycle(list(self.zero_labels))}")
+
+    def _check_goal(self) -> None:
+        if self.has_goal:
+            if self.net.goal(Env(self.v, self.modes)):
+                raise Stop("completed", f"{_at(self.t)}: the goal holds after {self.j} discrete steps")
+        elif self.final_goal and all(self.modes[c.index] in c.final for c in self.net.components):
+            raise Stop("completed", f"{_at(self.t)}: every component is in a final mode")
+
+    def _digest(self) -> bytes:
+        h = hashlib.blake2b(digest_size=16)
+        h.update(np.asarray(self.modes, dtype=np.int64).tobytes())
+        h.update(self.v.tobytes())
+        return h.digest()
+
+    def _livelock(self, fired, tie: bool, label: str) -> None:
+        if not self.has_goal:
+            return
+        if fired.random_draws or tie:
+            self.seen.clear()
+            self.stretch.clear()
+            self.stretch_start = self.j
+        self.stretch.append(label)
+        key = self._digest()
+        if key in self.seen:
+            first, t_first = self.seen[key]
+            cycle = self.stretch[max(first - self.stretch_start, 0):]
+            if self.t - t_first <= ZERO_TIME * max(1.0, abs(self.t)):
+                raise Stop("zeno", f"{_at(self.t)}: the state after step {self.j} repeats the state after step "
+                                   f"{first} without time passing; cycle: {_cycle(cycle, exact=True)}")
+            raise Stop("livelock", f"{_at(self.t)}: the state after step {self.j} repeats the state after step {first}, "
+                                   f"with no random draw in between: the run would repeat forever without reaching "
+                                   f"the goal; cycle: {_cycle(cycle, exact=True)}")
+        self.seen[key] = (self.j, self.t)
+
+    def _check_finite(self) -> None:
+        v = self.v
+        bad = np.isnan(v) | (np.isinf(v) & self._flowing())
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise Stop("error", f"{_at(self.t)}: {self.net.names[i]} is {v[i]} in {self._where(i)}")
+
+    def _flowing(self) -> np.ndarray:
+        if not hasattr(self, "_flow_mask"):
+            self._flow_mask = np.array([k in ("continuous", "clock") for k in self.net.kinds], dtype=bool)
+        return self._flow_mask
+
+    def _check_exits(self, exits) -> None:
+        for c, atom in exits:
+            if self._invariant_left(c, atom):
+                comp = self.net.components[c]
+                inv = comp.template.modes[self.modes[c]].invariant
+                raise Stop("time-lock", f"{_at(self.t)}: {comp.name} is about to leave the invariant of mode "
+                                        f"{comp.modes[self.modes[c]]} ({self._text(inv)}) and no edge is enabled; "
+                                        f"{self._values(comp)}")
+
+    def _invariant_left(self, c: int, exiting: int) -> bool:
+        fam = self.fams[int(self.fam_of[c])]
+        member = int(self.eng.local_of[c])
+        cond = fam.modes[self.modes[c]].invariant
+        leaf = {}
+        for i, ca in enumerate(cond.atoms):
+            lhs = scalar(fam, ca.lhs, member, self.v)
+            rhs = scalar(fam, ca.rhs, member, self.v)
+            if i == exiting:
+                leaf[i] = np.zeros((1, 1), dtype=np.int8)
+            elif ca.atom.path in ("const", "equality"):
+                leaf[i] = np.array([[X.compare(ca.atom.op, lhs, rhs)]], dtype=np.int8)
+            else:
+                h = ca.atom.side * (lhs - rhs) + X.slack(np.array(lhs), np.array(rhs))
+                leaf[i] = np.array([[h > 0]], dtype=np.int8)
+        return not X.truth(cond.cond.tree, leaf, (1, 1))[0, 0]
+
+    # -- who reads what
+
+    def _shared_readers(self) -> dict[int, list[tuple[int, int]]]:
+        """Per valuation entry of a shared variable: the (family, mode) pairs whose flows,
+        guards or invariants read it."""
+        net = self.net
+        out: dict[int, list[tuple[int, int]]] = {}
+        for f, fam in enumerate(self.fams):
+            for m, cm in enumerate(fam.modes):
+                for name in cm.plan.shared_reads:
+                    slot = net.shared[name]
+                    for i in range(slot.start, slot.stop):
+                        out.setdefault(i, []).append((f, m))
+        return out
+
+    def _readers_of(self, changed: np.ndarray) -> set[int]:
+        pairs = {p for i in changed.tolist() for p in self.readers.get(i, ())}
+        if not pairs:
+            return set()
+        modes = np.asarray(self.modes)
+        mask = np.zeros(len(modes), dtype=bool)
+        for f, m in pairs:
+            mask |= (self.fam_of == f) & (modes == m)
+        return set(np.flatnonzero(mask).tolist())
+
+    def _binary_receiver(self, c: int) -> bool:
+        fam = self.fams[int(self.fam_of[c])]
+        return any(g.binary_receiver for g in fam.modes[self.modes[c]].guards)
+
+    # -- text
+
+    def _where(self, i: int | None = None) -> str:
+        net = self.net
+        if i is not None:
+            for c in net.components:
+                if any(s.start <= i < s.stop for s in c.slots.values()):
+                    return f"mode {c.name}.{c.modes[self.modes[c.index]]}"
+        return "modes " + ", ".join(f"{c.name}.{c.modes[self.modes[c.index]]}" for c in net.components[:8]) + \
+            (", ..." if len(net.components) > 8 else "")
+
+    def _values(self, c) -> str:
+        parts = []
+        for name, slot in list(c.slots.items())[:8]:
+            if slot.size is None:
+                parts.append(f"{name} = {self.v[slot.start]:.10g}")
+        return ", ".join(parts)
+
+    @staticmethod
+    def _text(e) -> str:
+        from hyauto.lang.printer import format_expr
+
+        return format_expr(e) if e is not None else "true"
+
+
+def _cycle(labels: list[str], exact: bool = False) -> str:
+    """The repeating part of a sequence of step labels, e.g. ``ball.bounce`` or ``a.go -> b.back``."""
+    if exact:
+        shown = labels[:6]
+        return " -> ".join(shown) + (f" -> ... ({len(labels)} steps)" if len(labels) > 6 else "")
+    for p in range(1, len(labels) // 2 + 1):
+        if labels[-p:] == labels[-2 * p:-p]:
+            return " -> ".join(labels[-p:]) if p <= 6 else " -> ".join(labels[-p:][:6]) + f" -> ... ({p} steps)"
+    distinct = sorted(set(labels))
+    return "among " + ", ".join(distinct[:6]) + (", ..." if len(distinct) > 6 else "")
+
+
+# ---------------------------------------------------------------------------
+# the public entry point
+
+
+def _model(model, params: Mapping[str, object] | None) -> ir.Model:
+    from hyauto.lang.load import load
+    from hyauto.lang.params import override_params
+
+    if isinstance(model, ir.Model):
+        return override_params(model, params) if params else model
+    if isinstance(model, (str, Path)):
+        return load(model, params=params)
+    raise HyautoError(f"simulate() takes a Model or the path of a .ha file, not {type(model).__name__}")
+
+
+def _positive(name: str, value, allow_inf: bool = False, allow_zero: bool = False) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise HyautoError(f"{name} must be a number, not {value!r}") from None
+    ok = (x > 0 or (allow_zero and x == 0)) and (math.isfinite(x) or (allow_inf and x == math.inf))
+    if not ok:
+        raise HyautoError(f"{name} must be {'>= 0' if allow_zero else 'positive'}"
+                          f"{'' if allow_inf else ' and finite'}, not {value!r}")
+    return x
+
+
+def simulate(model, t_end: float, seed: int | None = 0, params: Mapping[str, object] | None = None,
+             rtol: float = 1e-8, atol: float = 1e-10, max_step: float = math.inf, method: str = "RK45",
+             dt: float | None = None, max_zero_steps: int = 1000, closed_forms: bool = True,
+             progress: bool = False) -> Trace:
+    """Simulate ``model`` (a Model or a path) from time 0 to ``t_end``; return the :class:`Trace`.
+
+    ``seed`` seeds the run's one ``numpy.random.Generator`` (``None``: a fresh seed, recorded
+    in the trace).  ``params`` overrides the model's params.  ``rtol``, ``atol``,
+    ``max_step`` and ``method`` (RK45, RK23, DOP853, Radau, BDF, LSODA) configure the
+    integrator of the flows that have no closed form.  ``dt`` is the sampling period of
+    the trace (default ``t_end / 1000``; 0: only the rows at events).  More than
+    ``max_zero_steps`` discrete steps in a row without time passing end the run ``zeno``.
+    ``closed_forms=False`` integrates and locates everything numerically (for
+    cross-checking).  ``progress`` draws a bar on stderr when it is a terminal.
+    """
+    t_end = _positive("t_end", t_end)
+    rtol = _positive("rtol", rtol)
+    atol = _positive("atol", atol)
+    max_step = _positive("max_step", max_step, allow_inf=True)
+    dt = t_end / 1000 if dt is None else _positive("dt", dt, allow_zero=True)
+    if isinstance(max_zero_steps, bool) or not isinstance(max_zero_steps, (int, np.integer)) or max_zero_steps < 1:
+        raise HyautoError(f"max_zero_steps must be a positive integer, not {max_zero_steps!r}")
+    if seed is None:
+        seed = int(np.random.SeedSequence().entropy % (2 ** 63))
+    elif isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise HyautoError(f"seed must be a non-negative integer, not {seed!r}")
+    m = _model(model, params)
+    opts = Options(t_end, rtol, atol, max_step, method, solver_class(method), dt, int(max_zero_steps), closed_forms)
+    net = build_network(m)
+    start = time.perf_counter()
+    run = Run(net, opts, int(seed), progress_for(t_end) if progress else None)
+    status, reason = run.execute()
+    wall = time.perf_counter() - start
+    t, j, modes, data = run.recorder.arrays()
+    return Trace(
+        status=status, reason=reason, t=t, j=j, mode_index=modes, data=data, names=net.names,
+        components=tuple(c.name for c in net.components), mode_names=tuple(c.modes for c in net.components),
+        events=run.events, t_final=run.t, horizon=t_end, transitions=run.j, seed=int(seed),
+        params={p.name: net.values[p.name] for p in m.params}, wall_time=wall, model=m.filename,
+        stats=dict(run.eng.stats) if run.eng is not None else {},
+    )

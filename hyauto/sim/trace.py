@@ -1,0 +1,172 @@
+"""The result of a simulation: sampled valuations, discrete events and a run status.
+
+Everything is numpy arrays or plain Python data (no pandas).  ``Trace.to_csv(dir)``
+writes ``trace.csv`` and ``events.csv``, ``Trace.to_json(dir)`` writes ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+STATUSES = ("completed", "deadlock", "livelock", "timeout", "zeno", "time-lock", "error")
+
+
+@dataclass(frozen=True)
+class Event:
+    """One component's move at a discrete step (a broadcast gives one row per participant)."""
+
+    t: float
+    j: int  # the step: the state after it has hybrid time (t, j)
+    component: str
+    edge: str
+    source: str
+    target: str
+    sync: str | None
+    binding: str = ""  # select values, e.g. "j=3"
+
+
+class Recorder:
+    """Collects trace rows: on the --dt grid during flows and around every discrete step."""
+
+    def __init__(self, n: int, ncomp: int, dt: float | None):
+        self.dt = dt
+        self.next_k = 1  # the next grid time is next_k * dt
+        self.ts: list[np.ndarray] = []
+        self.js: list[np.ndarray] = []
+        self.ms: list[np.ndarray] = []
+        self.vs: list[np.ndarray] = []
+        self.n, self.ncomp = n, ncomp
+        self.last: tuple[float, int] | None = None
+
+    def row(self, t: float, j: int, modes, v: np.ndarray) -> None:
+        if self.last == (t, j):
+            return
+        self.ts.append(np.array([t]))
+        self.js.append(np.array([j]))
+        self.ms.append(np.array([modes], dtype=np.int32))
+        self.vs.append(v.reshape(1, -1).copy())
+        self.last = (t, j)
+
+    def grid(self, t_until: float, after: float, j: int, modes, states) -> None:
+        """Rows at the grid times in (after, t_until]; ``states(ts)`` gives their valuations."""
+        if not self.dt:
+            return
+        k_lo = max(self.next_k, int(np.floor(after / self.dt)) + 1)
+        k_hi = int(np.floor(t_until / self.dt))
+        if k_hi < k_lo:
+            return
+        ts = np.arange(k_lo, k_hi + 1) * self.dt
+        ts = ts[(ts > after) & (ts <= t_until)]
+        self.next_k = k_hi + 1
+        if not len(ts):
+            return
+        self.ts.append(ts)
+        self.js.append(np.full(len(ts), j))
+        self.ms.append(np.tile(np.array(modes, dtype=np.int32), (len(ts), 1)))
+        self.vs.append(states(ts))
+        self.last = (float(ts[-1]), j)
+
+    def arrays(self):
+        if not self.ts:
+            return np.zeros(0), np.zeros(0, dtype=int), np.zeros((0, self.ncomp), dtype=np.int32), np.zeros((0, self.n))
+        return np.concatenate(self.ts), np.concatenate(self.js), np.concatenate(self.ms), np.concatenate(self.vs)
+
+
+@dataclass
+class Trace:
+    """A simulation run.  Arrays share one row per sample: ``t``, ``j``, ``values(name)``."""
+
+    status: str
+    reason: str
+    t: np.ndarray
+    j: np.ndarray
+    mode_index: np.ndarray  # (rows, components): mode numbers
+    data: np.ndarray  # (rows, variables)
+    names: tuple[str, ...]  # variable names: "ball.h", "robots[2].x", "k[0]"
+    components: tuple[str, ...]
+    mode_names: tuple[tuple[str, ...], ...]  # per component
+    events: list[Event]
+    t_final: float
+    horizon: float
+    transitions: int
+    seed: int
+    params: dict
+    wall_time: float
+    model: str = ""
+    stats: dict = field(default_factory=dict)
+
+    def values(self, name: str) -> np.ndarray:
+        """The samples of variable ``name`` (e.g. ``"ball.h"``)."""
+        try:
+            return self.data[:, self.names.index(name)]
+        except ValueError:
+            raise KeyError(f"no variable '{name}' (variables: {', '.join(self.names[:20])}"
+                           f"{', ...' if len(self.names) > 20 else ''})") from None
+
+    def modes(self, component: str) -> np.ndarray:
+        """The mode of ``component`` at each sample, as names."""
+        c = self._component(component)
+        return np.array(self.mode_names[c], dtype=object)[self.mode_index[:, c]]
+
+    def _component(self, component: str) -> int:
+        try:
+            return self.components.index(component)
+        except ValueError:
+            raise KeyError(f"no component '{component}' (components: {', '.join(self.components[:20])})") from None
+
+    def event_times(self, component: str | None = None, edge: str | None = None) -> np.ndarray:
+        """Times of the events, optionally of one component and/or one edge label."""
+        return np.array([e.t for e in self.events
+                         if (component is None or e.component == component) and (edge is None or e.edge == edge)])
+
+    def summary(self) -> dict:
+        return {
+            "status": self.status,
+            "reason": self.reason,
+            "t_end": self.t_final,
+            "horizon": self.horizon,
+            "transitions": self.transitions,
+            "events": len(self.events),
+            "seed": self.seed,
+            "params": self.params,
+            "wall_time": round(self.wall_time, 6),
+            "model": self.model,
+            "stats": self.stats,
+        }
+
+    def to_json(self, directory: str | Path) -> Path:
+        """Write ``summary.json`` into ``directory``; return its path."""
+        out = Path(directory)
+        out.mkdir(parents=True, exist_ok=True)
+        path = out / "summary.json"
+        path.write_text(json.dumps(self.summary(), indent=2) + "\n", encoding="utf-8")
+        return path
+
+    def to_csv(self, directory: str | Path) -> tuple[Path, Path]:
+        """Write ``trace.csv`` and ``events.csv`` into ``directory``; return their paths."""
+        out = Path(directory)
+        out.mkdir(parents=True, exist_ok=True)
+        events = out / "events.csv"
+        with events.open("w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            w.writerow(["t", "j", "component", "edge", "source", "target", "sync", "binding"])
+            for e in self.events:
+                w.writerow([repr(e.t), e.j, e.component, e.edge, e.source, e.target, e.sync or "", e.binding])
+        trace = out / "trace.csv"
+        with trace.open("w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            w.writerow(["t", "j", *(f"{c}.mode" for c in self.components), *self.names])
+            modes = [np.array(m, dtype=object)[self.mode_index[:, c]] for c, m in enumerate(self.mode_names)]
+            for r in range(len(self.t)):
+                w.writerow([repr(float(self.t[r])), int(self.j[r]), *(m[r] for m in modes),
+                            *(repr(float(x)) for x in self.data[r])])
+        return trace, events
+
+    def save(self, directory: str | Path) -> list[Path]:
+        """``to_csv`` and ``to_json``: the three files of ``hyauto simulate --out``."""
+        return [*self.to_csv(directory), self.to_json(directory)]

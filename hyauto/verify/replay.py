@@ -1,0 +1,239 @@
+"""Concrete replay of a witness: the check that a finding is real.
+
+The witness's moves are fired again through :func:`hyauto.compose.fire` on concrete
+states (floats, random draws taken from the witness), with concrete delays chosen so
+that each move's guard holds, and each concrete state must lie in the abstract state the
+witness passes through.  The end state must then have the finding's property
+concretely: stuck (and not an end) for a deadlock or a time-lock, back at the start of
+the cycle with time frozen for a Zeno cycle, inside the bottom component for
+non-progress, the predicate true for reachability.
+
+Delays are exact for clocks and for flows whose rate reads no clock or continuous
+variable (piecewise-constant rates); a witness that needs another flow to run is left
+unconfirmed here (the simulator's replay can follow it).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hyauto.compose import enabled_moves, fire
+from hyauto.network import Env, State
+from hyauto.verify.checks import DEADLOCK, NON_PROGRESS, REACHABLE, TIMELOCK, ZENO, Finding
+from hyauto.verify.choices import PICKS, ReplayRng
+from hyauto.verify.explore import Graph
+from hyauto.verify.intervals import Interval, Undecided, bounds
+
+
+@dataclass
+class Replay:
+    confirmed: bool
+    reason: str
+    states: list[State] = field(default_factory=list)  # the concrete state after each step
+
+
+class _Refuted(Exception):
+    pass
+
+
+def _rates(abst, c: State) -> list[tuple[int, float]]:
+    """(element, rate) of every flowing variable; a rate must not read a flowing variable
+    (it is evaluated with every flowing variable left open)."""
+    out = []
+    lifted = abst.lift(c)
+    flows = abst.flowing(lifted)
+    open_v = lifted.v.copy()
+    for pos, _, _ in flows:
+        open_v[pos] = Interval(-math.inf, math.inf)
+    for pos, getter, ci in flows:
+        if getter is None:
+            out.append((pos, 1.0))
+            continue
+        try:
+            r = getter(Env(open_v, c.modes, (), None, ci))
+        except Undecided:
+            r = None
+        if r is None or isinstance(r, Interval):
+            raise _Refuted(f"the rate of {abst.net.names[pos]} changes while time passes; "
+                           "replaying it needs the simulator")
+        out.append((pos, float(r)))
+    return out
+
+
+def _advance(abst, c: State, d: float, snap: tuple[int, float] | None = None) -> State | None:
+    """``c`` after a delay ``d`` (None if an urgent mode or an invariant forbids it)."""
+    if d == 0:
+        return c
+    if abst.urgent(c):
+        return None
+    v = c.v.copy()
+    for pos, r in _rates(abst, c):
+        v[pos] = v[pos] + r * d
+    if snap is not None:
+        v[snap[0]] = snap[1]
+    later = State(c.modes, v)
+    return later if abst.invariant(abst.lift(later))[0] is True else None
+
+
+def _delays(abst, c: State, box: State) -> list[float]:
+    """Delays after which ``c``'s flowing variables lie in the firing box."""
+    lo_d, hi_d = 0.0, math.inf
+    flowing = dict(_rates(abst, c))
+    for pos, x in enumerate(c.v):
+        blo, bhi = bounds(box.v[pos])
+        r = flowing.get(pos, 0.0)
+        if r == 0:
+            if not blo - 1e-9 * max(1, abs(x)) <= x <= bhi + 1e-9 * max(1, abs(x)):
+                return []
+            continue
+        a, b = (blo - x) / r, (bhi - x) / r
+        lo_d, hi_d = max(lo_d, min(a, b)), min(hi_d, max(a, b))
+    if lo_d > hi_d:
+        return []
+    out = [lo_d]
+    out += [(lo_d + hi_d) / 2, hi_d] if math.isfinite(hi_d) else [lo_d + 1.0]
+    return sorted(set(out))
+
+
+def _longest_delay(abst, c: State) -> State | None:
+    """``c`` after the longest delay the invariants allow (None if time is not bounded)."""
+    lower, upper = abst.limits(abst.lift(c).v, c.modes)
+    best = None
+    for pos, r in _rates(abst, c):
+        x = c.v[pos]
+        bound = upper[pos] if r > 0 else (lower[pos] if r < 0 else math.inf)
+        if r == 0 or not math.isfinite(bound):
+            continue
+        d = (bound - x) / r
+        if best is None or d < best[0]:
+            best = (max(d, 0.0), pos, float(bound))
+    if best is None:
+        return None
+    return _advance(abst, c, best[0], (best[1], best[2]))
+
+
+def _step(abst, g: Graph, e: int, c: State, number: int, pick: str) -> State:
+    step = g.steps[e]
+    source, target = g.states[g.src[e]], g.states[g.dst[e]]
+    net = abst.net
+    if step.move is None:
+        later = _longest_delay(abst, c)
+        if later is None:
+            raise _Refuted("time does not reach an invariant's bound")
+        return later
+    candidates = [0.0]
+    if abst.timed:
+        box = abst.firing_box(source, step.move)
+        candidates = _delays(abst, c, box) if box is not None else []
+    for d in candidates:
+        now = _advance(abst, c, d)
+        if now is None or step.move not in enabled_moves(net, now):
+            continue
+        fired = fire(net, now, step.move, ReplayRng(step.events, pick))
+        if abst.invariant(abst.lift(fired.state))[0] is not True:
+            continue
+        if abst.covers(target, fired.state):
+            return fired.state
+    raise _Refuted(f"step {number}: the move cannot be taken concretely")
+
+
+def _stuck(abst, c: State, kind: str) -> str | None:
+    """Why ``c`` is not concretely stuck as ``kind`` says (None when it is)."""
+    lifted = abst.lift(c)
+    if abst.accepted(lifted) is not False:
+        return "the end state is accepted (goal or all final)"
+    if not abst.timed:
+        if abst.successors(c):
+            return "a move is enabled in the end state"
+        urgent = bool(abst.urgent(c))
+        return None if urgent == (kind == TIMELOCK) else f"the end state is not a {kind}"
+    if kind == TIMELOCK:
+        if abst.time(lifted).can_delay:
+            return "time can still pass in the end state"
+        return "a move is enabled in the end state" if abst.successors(lifted) else None
+    info = abst.time(lifted)
+    if info.bounded:
+        return "time is bounded in the end state"
+    if info.opaque:
+        return "an invariant the intervals cannot bound may stop time in the end state"
+    later = abst.close(lifted)
+    if abst.accepted(later) is not False:
+        return "the goal may hold after a delay"
+    return "a move may be enabled after a delay" if abst.successors(later) else None
+
+
+def replay(g: Graph, finding: Finding, predicate=None) -> Replay:
+    """Replay ``finding``'s witness concretely; ``predicate`` for reachability findings.
+
+    Real random draws are replayed at the middle of their range, then (if that does not
+    confirm the finding) at the low and at the high end."""
+    edges = finding.path + finding.cycle
+    real = any(ev[0] == "real" for e in edges for ev in g.steps[e].events) or any(
+        ev[0] == "real" for ev in g.initial_events.get(g.root(finding.target), ()))
+    result = None
+    for pick in PICKS if real else PICKS[:1]:
+        result = _replay(g, finding, predicate, pick)
+        if result.confirmed:
+            break
+    return result
+
+
+def _replay(g: Graph, finding: Finding, predicate, pick: str) -> Replay:
+    abst = g.abstraction
+    net = abst.net
+    root = g.root(finding.target)
+    c = net.initial_state(ReplayRng(g.initial_events.get(root, ()), pick))
+    states = [c]
+    try:
+        if not abst.covers(g.states[root], c):
+            raise _Refuted("the initial state differs")
+        for e in finding.path:
+            c = _step(abst, g, e, c, len(states), pick)
+            states.append(c)
+        why = None
+        if finding.kind in (DEADLOCK, TIMELOCK):
+            why = _stuck(abst, c, finding.kind)
+        elif finding.kind == ZENO:
+            start = c
+            for e in finding.cycle:
+                if not _frozen(abst, c):
+                    raise _Refuted("time can pass on the cycle")
+                c = _step(abst, g, e, c, len(states), pick)
+                states.append(c)
+            if c.modes != start.modes or not np.allclose(c.v, start.v):
+                why = "the cycle does not come back to the same state"
+        elif finding.kind == NON_PROGRESS:
+            if not finding.bottom:
+                why = "may moves lead out of the component: it may not be a trap"
+            elif not _goal_false(abst, g, finding):
+                why = "the goal may hold in the bottom component"
+        elif finding.kind == REACHABLE:
+            why = None if _holds(abst, c, predicate) else "the predicate is false in the end state"
+        if why is not None:
+            return Replay(False, why, states)
+    except _Refuted as err:
+        return Replay(False, str(err), states)
+    return Replay(True, "confirmed by concrete replay", states)
+
+
+def _frozen(abst, c: State) -> bool:
+    """Time cannot pass in the concrete state ``c``."""
+    if abst.timed:
+        return not abst.time(abst.lift(c)).can_delay
+    return bool(abst.urgent(c))
+
+
+def _goal_false(abst, g: Graph, finding: Finding) -> bool:
+    return all(abst.goal(g.states[m]) is False for m in finding.states)
+
+
+def _holds(abst, c: State, predicate) -> bool:
+    if abst.truth(predicate, abst.lift(c)) is True:
+        return True
+    if abst.timed:
+        later = _longest_delay(abst, c)
+        return later is not None and abst.truth(predicate, abst.lift(later)) is True
+    return False

@@ -1,0 +1,146 @@
+"""The searches: explore, run the checks, confirm candidates by replay, make the report."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from hyauto.errors import HyautoError, ModelErrors
+from hyauto.model import ir
+from hyauto.network import Network, build_network, compile_in
+from hyauto.verify.abstraction import abstraction_for
+from hyauto.verify.checks import (
+    CHECKS, DEADLOCK, NON_PROGRESS, REACHABLE, STUCK_KINDS, TIMELOCK, ZENO, Finding, non_progress, reachable, stuck, zeno,
+)
+from hyauto.verify.explore import DEFAULT_MAX_STATES, Graph, explore
+from hyauto.verify.progress import Progress
+from hyauto.verify.replay import Replay, replay
+from hyauto.verify.report import FOUND, FREE, INCONCLUSIVE, SKIPPED, Report
+from hyauto.verify.witness import explain, state_record, step_records, time_note
+
+MAX_REPLAYS = 64  # candidates replayed per check before giving up on confirming one
+PREDICATE_FILE = "<predicate>"
+
+
+@dataclass
+class Outcome:
+    report: Report
+    graph: Graph
+    finding: Finding | None  # the reported witness (None unless the verdict is found)
+
+
+def _confirm(g: Graph, candidates: list[Finding], predicate=None) -> tuple[Finding | None, Replay | None]:
+    for f in candidates[:MAX_REPLAYS]:
+        r = replay(g, f, predicate)
+        if r.confirmed:
+            return f, r
+    return None, None
+
+
+def _report(g: Graph, search: str, model: str, params: dict, max_states: int, **fields) -> Report:
+    abst = g.abstraction
+    return Report(search=search, model=model, params=dict(params), abstraction=abst.description,
+                  abstraction_name=abst.name, states=g.size, transitions=g.transitions, seconds=g.seconds,
+                  capped=g.capped, max_states=max_states, **fields)
+
+
+def _with_witness(report: Report, g: Graph, f: Finding, r: Replay) -> Report:
+    """The witness, with the concrete states of its replay, and the end state (concrete)."""
+    abst = g.abstraction
+    concrete = [abst.lift(c) for c in r.states]
+    report.witness = step_records(g, f.path)
+    report.cycle = step_records(g, f.cycle, len(f.path) + 1)
+    for record, c in zip(report.witness + report.cycle, concrete[1:]):
+        record["concrete"] = abst.values(c)
+    end = concrete[len(f.path)]
+    target = end if f.kind in STUCK_KINDS or f.kind == REACHABLE else g.states[f.target]
+    report.end_state = state_record(abst, target)
+    report.confirmed = True
+    report.replay = r.reason
+    if f.kind in STUCK_KINDS:
+        # a deadlock holds after any delay: explain it over the state closed under time
+        stuck_state = abst.close(target) if f.kind == DEADLOCK and abst.timed else target
+        report.explanation = explain(abst, stuck_state)
+        report.time = time_note(abst, stuck_state)
+    return report
+
+
+def deadlock_search(net: Network, checks=CHECKS, max_states: int = DEFAULT_MAX_STATES,
+                    progress: Progress | None = None, model: str = "", params: dict | None = None) -> Outcome:
+    """Explore ``net`` and run ``checks`` (deadlock, time-lock, zeno, non-progress)."""
+    unknown = [c for c in checks if c not in CHECKS]
+    if unknown:
+        raise HyautoError(f"unknown check '{unknown[0]}'; the checks are {', '.join(CHECKS)}")
+    g = explore(abstraction_for(net), max_states, progress)
+    found_stuck = stuck(g) if set(checks) & set(STUCK_KINDS) else []
+    finders = {
+        DEADLOCK: lambda: [f for f in found_stuck if f.kind == DEADLOCK],
+        TIMELOCK: lambda: [f for f in found_stuck if f.kind == TIMELOCK],
+        ZENO: lambda: zeno(g),
+        NON_PROGRESS: lambda: non_progress(g),
+    }
+    verdicts: dict[str, str] = {}
+    first: tuple[Finding, Replay] | None = None
+    unconfirmed = 0
+    for kind in CHECKS:
+        if kind not in checks:
+            continue
+        if kind == NON_PROGRESS and net.goal is None:
+            verdicts[kind] = SKIPPED
+            continue
+        candidates = finders[kind]()
+        f, r = _confirm(g, candidates)
+        if f is not None:
+            verdicts[kind] = FOUND
+            first = first or (f, r)
+        else:
+            verdicts[kind] = INCONCLUSIVE if (candidates or g.capped) else FREE
+            unconfirmed += len(candidates)
+    values = set(verdicts.values())
+    verdict = FOUND if FOUND in values else (INCONCLUSIVE if INCONCLUSIVE in values else FREE)
+    report = _report(g, "deadlock", model, params or {}, max_states, verdict=verdict,
+                     kind=first[0].kind if first else None, checks=verdicts, unconfirmed=unconfirmed)
+    if first is not None:
+        _with_witness(report, g, *first)
+    return Outcome(report, g, first[0] if first else None)
+
+
+def reach_search(net: Network, predicate, text: str, max_states: int = DEFAULT_MAX_STATES,
+                 progress: Progress | None = None, model: str = "", params: dict | None = None) -> Outcome:
+    """Explore ``net`` and look for a reachable state where ``predicate`` holds."""
+    g = explore(abstraction_for(net), max_states, progress)
+    candidates = reachable(g, predicate)
+    f, r = _confirm(g, candidates, predicate)
+    verdict = FOUND if f is not None else (INCONCLUSIVE if (candidates or g.capped) else FREE)
+    report = _report(g, "reach", model, params or {}, max_states, verdict=verdict,
+                     kind=REACHABLE if f is not None else None, predicate=text,
+                     unconfirmed=0 if f is not None else len(candidates))
+    if f is not None:
+        _with_witness(report, g, f, r)
+    return Outcome(report, g, f)
+
+
+def predicate(model: ir.Model, net: Network, text: str):
+    """The compiled predicate of ``hyauto reach``: a declared property's name, or an
+    expression over the system scope (shared variables, ``inst.x``, ``insts[i].Mode``)."""
+    from hyauto.lang.check import check_model
+    from hyauto.lang.parser import parse_tree
+    from hyauto.lang.syntax import to_expr
+
+    name = text.strip()
+    if name in net.properties:
+        return net.properties[name]
+    expr = to_expr(parse_tree(text, PREDICATE_FILE, start="expr"), PREDICATE_FILE, text)
+    system = model.system
+    checked = replace(model, system=replace(system, properties=system.properties + (ir.Property(" predicate", expr),)))
+    errors = [HyautoError(f.message, f.span, text) for f in check_model(checked)
+              if f.severity == "error" and f.span is not None and f.span.file == PREDICATE_FILE]
+    if errors:
+        raise errors[0] if len(errors) == 1 else ModelErrors(errors)
+    return compile_in(net, expr)
+
+
+def load_network(path: str, params: dict | None = None) -> tuple[ir.Model, Network]:
+    from hyauto.lang.load import load
+
+    model = load(path, params=params)
+    return model, build_network(model)

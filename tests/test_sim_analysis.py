@@ -1,0 +1,171 @@
+"""The simulator's static plan (which path each flow and atom takes) and its closed forms."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import hyauto
+from hyauto.lang.parser import parse_tree
+from hyauto.lang.syntax import to_expr
+from hyauto.sim import analysis as A
+from hyauto.sim import events as X
+
+MODEL = """
+param k = 2, W = 10
+shared real level = 1
+shared clock tick = 0
+automaton Bot {
+    continuous x = 0, y = 0, heading = 1, temp = 20, speed = 1
+    clock c = 0
+    discrete int n = 0
+    initial mode Go {
+        flow x' = speed * cos(heading), y' = x, temp' = -k * (temp - 5)
+        invariant c <= 3 and temp >= 6
+    }
+    edge a: Go -> Go when x >= W and cos(heading) > 0 do heading := 0
+    edge b: Go -> Go when y <= 0 or n == 2 do n := 1
+    edge d: Go -> Go when temp <= 10 - level
+    edge e: Go -> Go when x == 4
+    edge f: Go -> Go when not (c < 2 and tick <= 1)
+    edge g: Go -> Go when hypot(x, 1) >= 5
+}
+system { bot: Bot() }
+"""
+
+
+@pytest.fixture(scope="module")
+def plan():
+    model = hyauto.loads(MODEL)
+    a = model.automaton("Bot")
+    return A.plan_mode(model, a, 0, A.moving_shared(model)), a
+
+
+def paths(cond: A.Condition) -> dict[str, str]:
+    return {atom.text: atom.path for atom in cond.atoms}
+
+
+def test_flow_classes(plan):
+    p, _ = plan
+    assert {f.name: f.kind for f in p.flows} == {"x": A.RATE, "y": A.ODE, "temp": A.LINEAR}
+    assert p.moving == {"x", "y", "temp", "c", "tick"}
+    assert p.classes["c"] == A.RATE and p.classes["tick"] == A.RATE
+
+
+def test_atom_paths(plan):
+    p, a = plan
+    guards = {a.edges[k].name: cond for k, cond in p.guards}
+    assert paths(guards["a"]) == {"x >= W": A.CLOSED, "cos(heading) > 0": A.CONST}
+    assert paths(guards["b"]) == {"y <= 0": A.NUMERIC, "n == 2": A.CONST}
+    assert paths(guards["d"]) == {"temp <= 10 - level": A.CLOSED}
+    assert guards["d"].atoms[0].linear == "temp"
+    assert paths(guards["e"]) == {"x == 4": A.EQUALITY}
+    # not pushed inside: not (c < 2 and tick <= 1) = c >= 2 or tick > 1
+    assert guards["f"].tree[0] == "or"
+    assert paths(guards["f"]) == {"c >= 2": A.CLOSED, "tick > 1": A.CLOSED}
+    assert paths(guards["g"]) == {"hypot(x, 1) >= 5": A.NUMERIC}
+    assert paths(p.invariant) == {"c <= 3": A.CLOSED, "temp >= 6": A.CLOSED}
+    assert p.shared_reads == {"level", "tick"}
+
+
+def test_without_closed_forms_everything_is_numeric():
+    model = hyauto.loads(MODEL)
+    p = A.plan_mode(model, model.automaton("Bot"), 0, A.moving_shared(model), exact=False)
+    assert {f.kind for f in p.flows} == {A.ODE}
+    assert {a.path for a in p.invariant.atoms} == {A.NUMERIC}
+
+
+def expr(text):
+    return to_expr(parse_tree(text, "<test>", start="expr"), "<test>", text)
+
+
+def test_affine_and_derivative():
+    moving = frozenset({"x", "y"})
+    assert A.affine(expr("2 * x - y / 4 + sin(z)"), moving, {})
+    assert not A.affine(expr("x * y"), moving, {})
+    assert not A.affine(expr("sin(x)"), moving, {})
+    assert A.affine(expr("if z > 0 then x else -y"), moving, {})
+    assert not A.affine(expr("if x > 0 then x else -y"), moving, {})
+    d = A.derivative(expr("2 * x - y / 4 + 7"), moving, {})
+    # evaluated with x, y holding their rates x' = 3, y' = 8: 2*3 - 8/4 = 4
+    from hyauto.model.compile import MappingScope, compile_expr
+
+    assert compile_expr(d, MappingScope({"x": 3.0, "y": 8.0}))(None) == pytest.approx(4.0)
+
+
+def test_affine_through_functions():
+    model = hyauto.loads("""
+fun lin(a, b) = 3 * a - b
+fun sq(a) = a * a
+automaton T { continuous x = 0
+  initial mode M { flow x' = 1 }
+  edge M -> M when lin(x, 2) >= 1
+  edge M -> M when sq(x) >= 1
+}
+system { t: T() }
+""")
+    p = A.plan_mode(model, model.automaton("T"), 0, A.moving_shared(model))
+    assert [cond.atoms[0].path for _, cond in p.guards] == [A.CLOSED, A.NUMERIC]
+
+
+@pytest.fixture(autouse=True)
+def quiet_numpy():
+    # the simulator runs with numpy's floating-point warnings silenced (inf and nan are expected)
+    with np.errstate(all="ignore"):
+        yield
+
+
+def test_rise_and_fall_times():
+    # g(τ) = g0 + r τ
+    np.testing.assert_allclose(X.rise_time(np.array([-2.0, -2.0, 1.0]), np.array([1.0, -1.0, 1.0]), np.zeros(3)),
+                               [2.0, math.inf, math.inf])
+    # g(τ) = g0 + r (e^{ατ} - 1)/α: -1 + (e^τ - 1) = 0 at τ = ln 2
+    assert X.rise_time(np.array([-1.0]), np.array([1.0]), np.array([1.0]))[0] == pytest.approx(math.log(2), rel=1e-15)
+    # decaying towards an asymptote that never reaches 0: -1 + (1 - e^{-τ}) < 0 for all τ
+    assert X.rise_time(np.array([-1.0]), np.array([1.0]), np.array([-1.0]))[0] == math.inf
+    # -0.5 + (1 - e^{-τ}) = 0 at τ = ln 2
+    assert X.rise_time(np.array([-0.5]), np.array([1.0]), np.array([-1.0]))[0] == pytest.approx(math.log(2), rel=1e-15)
+    assert X.fall_time(np.array([3.0]), np.array([-1.5]), np.array([0.0]))[0] == pytest.approx(2.0)
+
+
+def test_open_atoms_after_constant_propagation():
+    model = hyauto.loads(MODEL)
+    p = A.plan_mode(model, model.automaton("Bot"), 0, A.moving_shared(model))
+    b = dict(p.guards)[1]  # y <= 0 or n == 2
+    shape = (1, 2)
+    leaf = {0: np.full(shape, 2, np.int8), 1: np.array([[0, 1]], np.int8)}
+    alive = X.open_atoms(b.tree, leaf, shape)
+    # where n == 2 holds the guard holds whatever y does: y <= 0 does not matter there
+    assert alive[0].tolist() == [[True, False]]
+    assert X.truth(b.tree, {0: np.array([[0, 0]], np.int8), 1: np.array([[0, 1]], np.int8)}, shape).tolist() == [[False, True]]
+
+
+def test_nudge_never_goes_back():
+    assert X.nudge(1.0, lambda t: t >= 1.0) == 1.0
+    t = X.nudge(1.0, lambda t: t > 1.0)
+    assert 1.0 < t < 1.0 + 1e-15
+    assert X.nudge(1.0, lambda t: False) is None
+
+
+def test_one_component_path_agrees_with_the_family_arrays():
+    """Crossing times computed for the whole family at once and one component at a time."""
+    from hyauto.network import build_network
+    from hyauto.sim.family import families
+    from hyauto.sim.flow import Engine
+
+    net = build_network(hyauto.load(Path(__file__).resolve().parent.parent / "models" / "swarm.ha", params={"N": 6}))
+    state = net.initial_state(np.random.default_rng(3))
+    fams, fam_of, local_of = families(net)
+    together = Engine(net, fams, fam_of, local_of, True, state.v)
+    together.refresh(range(6), 0.0, state.v, state.modes)
+    alone = Engine(net, fams, fam_of, local_of, True, state.v)
+    for c in range(6):
+        alone.refresh([c], 0.0, state.v, state.modes)
+    assert np.isfinite(together.next_t).all()
+    np.testing.assert_allclose(alone.next_t, together.next_t, rtol=1e-14)
+    for c in range(6):
+        a, b = alone.guard_hit[c], together.guard_hit[c]
+        assert (a.kind, a.atom, a.guard.edge if a.guard else None) == (b.kind, b.atom, b.guard.edge if b.guard else None)

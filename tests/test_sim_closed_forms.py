@@ -1,0 +1,151 @@
+"""Simulation against closed forms: the bouncing ball, the thermostat, the swarm.
+
+Expected values are computed here from the physics (free fall, exponential heating and
+cooling, straight legs), not by the simulator.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import hyauto
+from hyauto.sim import simulate
+
+MODELS = Path(__file__).resolve().parent.parent / "models"
+
+
+@pytest.fixture(scope="module")
+def ball_model():
+    return hyauto.load(MODELS / "bouncing_ball.ha")
+
+
+@pytest.fixture(scope="module")
+def ball(ball_model):
+    return simulate(ball_model, t_end=20)
+
+
+def ball_impacts(g, e, h0, n):
+    """t1 = sqrt(2 h0 / g); then each flight lasts 2 e^k sqrt(2 g h0) / g."""
+    times = [math.sqrt(2 * h0 / g)]
+    for k in range(1, n):
+        times.append(times[-1] + 2 * e ** k * math.sqrt(2 * g * h0) / g)
+    return np.array(times)
+
+
+def test_ball_impact_times_match_free_fall(ball):
+    p = ball.params
+    expected = ball_impacts(p["g"], p["e"], p["h0"], 20)
+    got = ball.event_times("ball", "bounce")[:20]
+    assert len(got) == 20
+    np.testing.assert_allclose(got, expected, rtol=1e-6)
+
+
+def test_ball_ends_zeno_at_the_accumulation_point(ball):
+    g, e, h0 = (ball.params[k] for k in ("g", "e", "h0"))
+    t1 = math.sqrt(2 * h0 / g)
+    t_inf = t1 + 2 * e * math.sqrt(2 * g * h0) / (g * (1 - e))
+    assert ball.status == "zeno"
+    assert "ball.bounce" in ball.reason
+    assert t_inf - 0.05 < ball.t_final <= t_inf + 1e-6
+
+
+def test_ball_velocity_after_an_impact_is_damped(ball):
+    p = ball.params
+    t1 = math.sqrt(2 * p["h0"] / p["g"])
+    rows = np.flatnonzero(np.isclose(ball.t, t1, rtol=0, atol=1e-12))
+    before, after = ball.values("ball.v")[rows[0]], ball.values("ball.v")[rows[-1]]
+    assert before == pytest.approx(-p["g"] * t1, rel=1e-9)
+    assert after == pytest.approx(p["e"] * p["g"] * t1, rel=1e-9)
+    assert ball.j[rows[0]] == 0 and ball.j[rows[-1]] == 1
+
+
+def test_ball_samples_follow_the_parabola(ball):
+    p = ball.params
+    t1 = math.sqrt(2 * p["h0"] / p["g"])
+    first = ball.t < t1
+    expected = p["h0"] - p["g"] * ball.t[first] ** 2 / 2
+    np.testing.assert_allclose(ball.values("ball.h")[first], expected, rtol=1e-9, atol=1e-9)
+    dt = 20 / 1000
+    grid = ball.t[(ball.t > 0) & (ball.t < t1 - dt)]
+    np.testing.assert_allclose(np.diff(grid), dt, rtol=1e-9)
+
+
+def test_ball_with_other_params(ball_model):
+    tr = simulate(ball_model, t_end=3, params={"h0": 2.0, "e": 0.5})
+    expected = ball_impacts(9.81, 0.5, 2.0, 3)
+    np.testing.assert_allclose(tr.event_times()[:3], expected, rtol=1e-9)
+    assert tr.params["h0"] == 2.0
+
+
+def thermostat_switches(a, H, lo, hi, x0, cycles):
+    """Off from x0 cools as x0 e^(-a t) to lo; On heats as H - (H - lo) e^(-a t) to hi."""
+    t_on = math.log(x0 / lo) / a
+    heat = math.log((H - lo) / (H - hi)) / a
+    cool = math.log(hi / lo) / a
+    period = heat + cool
+    ons = t_on + period * np.arange(cycles)
+    return ons, ons + heat, period
+
+
+@pytest.mark.parametrize("closed_forms", [True, False], ids=["closed-form", "numeric"])
+def test_thermostat_switch_times_and_period(closed_forms):
+    a = 0.1
+    ons, offs, period = thermostat_switches(a, 30, 18, 22, 20, 100)
+    assert period == pytest.approx((math.log(22 / 18) + math.log(12 / 8)) / a, rel=1e-15)
+    tr = simulate(MODELS / "thermostat.ha", t_end=float(offs[-1]) + 1.0, dt=0, closed_forms=closed_forms)
+    assert tr.status == "timeout"
+    got_on = tr.event_times("thermostat", "turn_on")
+    got_off = tr.event_times("thermostat", "turn_off")
+    assert len(got_on) == 100 and len(got_off) == 100
+    np.testing.assert_allclose(got_on, ons, rtol=1e-6)
+    np.testing.assert_allclose(got_off, offs, rtol=1e-6)
+    np.testing.assert_allclose(np.diff(got_on), period, rtol=1e-6)
+    assert (tr.stats["solver steps"] == 0) == closed_forms
+
+
+def test_thermostat_temperature_between_switches():
+    ons, offs, _ = thermostat_switches(0.1, 30, 18, 22, 20, 1)
+    tr = simulate(MODELS / "thermostat.ha", t_end=float(offs[0]), dt=0.5)
+    x, t, modes = tr.values("thermostat.x"), tr.t, tr.modes("thermostat")
+    cooling = (modes == "Off") & (t <= ons[0])
+    heating = modes == "On"
+    assert cooling.sum() > 3 and heating.sum() > 3
+    np.testing.assert_allclose(x[cooling], 20 * np.exp(-0.1 * t[cooling]), rtol=1e-12)
+    np.testing.assert_allclose(x[heating], 30 - 12 * np.exp(-0.1 * (t[heating] - ons[0])), rtol=1e-12)
+
+
+def test_swarm_straight_legs_between_events():
+    tr = simulate(MODELS / "swarm.ha", t_end=30, seed=4, params={"N": 3}, dt=0.25)
+    assert tr.status == "timeout"
+    for r in range(3):
+        x, y = tr.values(f"robots[{r}].x"), tr.values(f"robots[{r}].y")
+        heading = tr.values(f"robots[{r}].heading")
+        assert x.min() >= -1e-9 and x.max() <= 100 + 1e-9
+        assert y.min() >= -1e-9 and y.max() <= 100 + 1e-9
+        same = (np.diff(heading) == 0) & (np.diff(tr.t) > 0)
+        step = np.diff(tr.t)[same]
+        np.testing.assert_allclose(np.diff(x)[same], np.cos(heading[1:][same]) * step, atol=1e-9)
+        np.testing.assert_allclose(np.diff(y)[same], np.sin(heading[1:][same]) * step, atol=1e-9)
+
+
+def test_swarm_turns_every_turn_period():
+    tr = simulate(MODELS / "swarm.ha", t_end=40, seed=2, params={"N": 2})
+    for r in range(2):
+        turns = tr.event_times(f"robots[{r}]", "turn")
+        assert len(turns) >= 7
+        np.testing.assert_allclose(np.diff(turns), 5.0, rtol=1e-9)
+
+
+def test_swarm_walls_reflect_at_the_wall():
+    tr = simulate(MODELS / "swarm.ha", t_end=300, seed=1, params={"N": 4})
+    walls = [e for e in tr.events if e.edge in ("wall_x", "wall_y")]
+    assert walls
+    for e in walls:
+        row = np.flatnonzero((tr.t == e.t) & (tr.j == e.j))[0]
+        axis = "x" if e.edge == "wall_x" else "y"
+        pos = tr.values(f"{e.component}.{axis}")[row]
+        assert min(abs(pos), abs(pos - 100)) < 1e-9

@@ -1,0 +1,167 @@
+"""What a run leaves behind: the Trace API, trace.csv, events.csv, summary.json, plots,
+reproducibility by seed, and the ``hyauto simulate`` command."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import hyauto
+from hyauto.cli import main
+from hyauto.errors import HyautoError
+
+MODELS = Path(__file__).resolve().parent.parent / "models"
+BALL = str(MODELS / "bouncing_ball.ha")
+SWARM = str(MODELS / "swarm.ha")
+
+
+def read_csv(path: Path) -> list[dict]:
+    with path.open(newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_simulate_is_exported_and_takes_a_path_or_a_model():
+    model = hyauto.load(BALL)
+    a = hyauto.simulate(BALL, t_end=2)
+    b = hyauto.simulate(model, t_end=2)
+    assert a.status == b.status == "timeout"
+    np.testing.assert_array_equal(a.event_times(), b.event_times())
+
+
+def test_api_rejects_bad_options():
+    with pytest.raises(HyautoError, match="t_end"):
+        hyauto.simulate(BALL, t_end=-1)
+    with pytest.raises(HyautoError, match="method"):
+        hyauto.simulate(BALL, t_end=1, method="Euler")
+    with pytest.raises(HyautoError, match="unknown parameter 'hh0'"):
+        hyauto.simulate(BALL, t_end=1, params={"hh0": 1})
+    with pytest.raises(HyautoError, match="max_zero_steps"):
+        hyauto.simulate(BALL, t_end=1, max_zero_steps=0)
+
+
+def test_csv_files(tmp_path):
+    tr = hyauto.simulate(BALL, t_end=4, dt=0.5)
+    trace_csv, events_csv = tr.to_csv(tmp_path)
+    events = read_csv(events_csv)
+    assert list(events[0]) == ["t", "j", "component", "edge", "source", "target", "sync", "binding"]
+    t1 = math.sqrt(2 * 10 / 9.81)
+    assert float(events[0]["t"]) == pytest.approx(t1, rel=1e-12)
+    assert [e["j"] for e in events] == ["1", "2"]
+    assert events[0]["component"] == "ball" and events[0]["edge"] == "bounce"
+    assert events[0]["source"] == events[0]["target"] == "Fall"
+    rows = read_csv(trace_csv)
+    assert list(rows[0]) == ["t", "j", "ball.mode", "ball.h", "ball.v"]
+    times = [float(r["t"]) for r in rows]
+    assert times == sorted(times)
+    for k in range(1, 9):  # the dt grid
+        assert any(abs(t - 0.5 * k) < 1e-12 for t in times)
+    at_impact = [r for r in rows if abs(float(r["t"]) - t1) < 1e-12]
+    assert [r["j"] for r in at_impact] == ["0", "1"]  # before and after the jump
+    assert float(at_impact[0]["ball.v"]) < 0 < float(at_impact[1]["ball.v"])
+    assert float(rows[-1]["t"]) == 4.0
+
+
+def test_summary_json(tmp_path):
+    tr = hyauto.simulate(BALL, t_end=4, seed=3, params={"e": 0.5})
+    summary = json.loads(tr.to_json(tmp_path).read_text())
+    assert summary["status"] == "timeout" and summary["t_end"] == 4.0
+    assert summary["transitions"] == tr.transitions == len(tr.events)
+    assert summary["seed"] == 3 and summary["params"] == {"g": 9.81, "e": 0.5, "h0": 10}
+    assert summary["wall_time"] >= 0 and summary["reason"]
+
+
+def test_trace_accessors():
+    tr = hyauto.simulate(SWARM, t_end=20, params={"N": 2}, seed=1)
+    assert tr.components == ("robots[0]", "robots[1]")
+    assert set(tr.modes("robots[1]")) == {"Walk"}
+    assert tr.values("robots[1].x").shape == tr.t.shape
+    with pytest.raises(KeyError, match="no variable 'robots\\[2\\].x'"):
+        tr.values("robots[2].x")
+    assert len(tr.event_times("robots[0]", "turn")) == len([e for e in tr.events
+                                                            if e.component == "robots[0]" and e.edge == "turn"])
+
+
+def test_same_seed_same_events_other_seed_other_events(tmp_path):
+    files = []
+    for seed, name in ((5, "a"), (5, "b"), (6, "c")):
+        tr = hyauto.simulate(SWARM, t_end=50, seed=seed, params={"N": 4})
+        files.append(tr.to_csv(tmp_path / name)[1].read_bytes())
+    assert files[0] == files[1]
+    assert files[0] != files[2]
+
+
+def test_plots(tmp_path):
+    tr = hyauto.simulate(SWARM, t_end=20, params={"N": 3}, seed=1)
+    from hyauto.sim.plot import plot
+
+    paths = plot(tr, tmp_path)
+    assert sorted(p.name for p in paths) == ["arena.png", "modes.png", "variables.png"]
+    for p in paths:
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    ball = plot(hyauto.simulate(BALL, t_end=3), tmp_path / "ball")
+    assert sorted(p.name for p in ball) == ["modes.png", "variables.png"]  # no x and y: no arena
+
+
+# ---- the command
+
+
+def test_cli_timeout_writes_files(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["simulate", BALL, "--t-end", "3", "--out", str(out), "--plot"]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("timeout: t_end = 3 reached")
+    assert {p.name for p in out.iterdir()} == {"trace.csv", "events.csv", "summary.json", "variables.png", "modes.png"}
+
+
+def test_cli_zeno_exits_1_and_json(capsys):
+    assert main(["simulate", BALL, "--t-end", "20", "--json", "--max-zero-steps", "20"]) == 1
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["status"] == "zeno" and summary["files"] == []
+
+
+def test_cli_params_and_seed(tmp_path, capsys):
+    assert main(["simulate", SWARM, "--t-end", "10", "--param", "N=3", "--seed", "9", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["params"]["N"] == 3 and summary["seed"] == 9
+
+
+def test_cli_error_status_exits_2(tmp_path, capsys):
+    model = tmp_path / "nan.ha"
+    model.write_text("""automaton A {
+    continuous x = 1, y = 0
+    initial mode Go { flow x' = -1 }
+    mode Broken {}
+    edge Go -> Broken when x <= 0 do y := sqrt(x - 1)
+}
+system { a: A() }
+""")
+    assert main(["simulate", str(model), "--t-end", "5"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out.startswith("error:") and "a.y is nan" in captured.err
+
+
+def test_cli_usage_and_model_errors_exit_2(tmp_path, capsys):
+    assert main(["simulate", BALL, "--t-end", "3", "--plot"]) == 2
+    assert "--out" in capsys.readouterr().err
+    assert main(["simulate", BALL, "--t-end", "3", "--param", "nope=1"]) == 2
+    assert "unknown parameter 'nope'" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        main(["simulate", BALL])
+    assert exc.value.code == 2
+
+
+def test_cli_explain_names_the_paths(capsys):
+    assert main(["simulate", SWARM, "--t-end", "5", "--explain", "--param", "N=2"]) == 0
+    text = capsys.readouterr().out
+    assert "robots[0] .. robots[1] (Robot, 2 components, evaluated together as numpy arrays)" in text
+    assert "flow x' = speed * cos(heading): closed form (constant rate)" in text
+    assert "x <= 0: closed form" in text and "cos(heading) < 0: constant during a flow" in text
+    assert main(["simulate", BALL, "--t-end", "1", "--explain"]) == 0
+    text = capsys.readouterr().out
+    assert "flow h' = v: integrated numerically" in text
+    assert "h <= 0: numeric" in text and "v < 0: closed form" in text

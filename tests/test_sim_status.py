@@ -1,0 +1,280 @@
+"""Run statuses: each model is built so that its status and time are known by hand."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import hyauto
+from hyauto.sim import simulate
+
+
+def run(text: str, t_end: float = 10.0, **options):
+    return simulate(hyauto.loads(text, "test.ha"), t_end=t_end, **options)
+
+
+TANK = """
+automaton Tank {
+    continuous x = 0
+    initial mode Fill {
+        flow x' = FLOW
+        invariant x <= 5
+    }
+    mode Full {}
+    edge Fill -> Full when x >= 7
+}
+system { tank: Tank() }
+"""
+
+
+def test_time_lock_on_a_constant_flow():
+    tr = run(TANK.replace("FLOW", "2"))
+    assert tr.status == "time-lock"
+    assert tr.t_final == pytest.approx(2.5, rel=1e-6)
+    assert "tank" in tr.reason and "Fill" in tr.reason and "x <= 5" in tr.reason
+
+
+def test_time_lock_on_a_nonlinear_flow():
+    # x' = 1 + x^2 from 0: x = tan t reaches 5 at atan 5
+    tr = run(TANK.replace("FLOW", "1 + x ^ 2"))
+    assert tr.status == "time-lock"
+    assert tr.t_final == pytest.approx(math.atan(5), rel=1e-6)
+    assert tr.stats["numeric events"] >= 1
+
+
+def test_guard_on_the_invariant_boundary_fires_instead_of_a_time_lock():
+    tr = run(TANK.replace("FLOW", "2").replace("x >= 7", "x >= 5"))
+    assert tr.status == "deadlock"
+    assert tr.event_times("tank") == pytest.approx([2.5], rel=1e-12)
+
+
+def test_invariant_false_on_entry_is_a_time_lock():
+    tr = run("""
+automaton A {
+    continuous x = 9
+    initial mode Start {}
+    mode Low { invariant x <= 5 }
+    edge Start -> Low
+}
+system { a: A() }
+""")
+    assert tr.status == "time-lock"
+    assert tr.t_final == 0 and "does not hold" in tr.reason and "x = 9" in tr.reason
+
+
+def test_urgent_mode_without_an_enabled_edge_is_a_time_lock():
+    tr = run("""
+automaton A {
+    clock c = 0
+    initial mode Start {}
+    urgent mode Decide {}
+    mode Done {}
+    edge Start -> Decide when c >= 1
+    edge Decide -> Done when c >= 2
+}
+system { a: A() }
+""")
+    assert tr.status == "time-lock"
+    assert tr.t_final == pytest.approx(1.0, rel=1e-12)
+    assert "urgent" in tr.reason and "Decide" in tr.reason
+
+
+def test_nan_after_a_reset_is_an_error_naming_the_mode():
+    tr = run("""
+automaton A {
+    continuous x = 1, y = 0
+    initial mode Go { flow x' = -1 }
+    mode Broken {}
+    edge Go -> Broken when x <= 0 do y := sqrt(x - 1)
+}
+system { a: A() }
+""")
+    assert tr.status == "error"
+    assert tr.t_final == pytest.approx(1.0, rel=1e-12)
+    assert "a.y is nan" in tr.reason and "mode a.Broken" in tr.reason
+
+
+def test_nan_in_a_flow_is_an_error_naming_the_mode():
+    tr = run("""
+automaton A {
+    continuous x = 1, y = 0
+    initial mode Go { flow x' = -1, y' = log(x) }
+    mode Done {}
+    edge Go -> Done when y <= -100
+}
+system { a: A() }
+""")
+    assert tr.status == "error"
+    assert tr.t_final == pytest.approx(1.0, rel=1e-3)
+    assert "a.y" in tr.reason and "mode a.Go" in tr.reason
+
+
+def test_evaluation_error_is_an_error_status_with_its_place():
+    tr = run("""
+shared int k[2] = 0
+automaton A {
+    clock c = 0
+    discrete int i = 0
+    initial mode Go {}
+    edge Go -> Go when c >= 1 do c := 0, i := i + 1, k[i] := 1
+}
+system { a: A() }
+""")
+    assert tr.status == "error"
+    assert tr.t_final == pytest.approx(3.0, rel=1e-12)
+    assert "out of bounds" in tr.reason and "test.ha:" in tr.reason
+
+
+def test_deadlock_with_constant_flows():
+    tr = run("""
+automaton Pump {
+    continuous x = 0
+    initial mode Idle { flow x' = 0 }
+    mode Run {}
+    edge Idle -> Run when x >= 1
+}
+system { pump: Pump() }
+""")
+    assert tr.status == "deadlock"
+    assert tr.t_final == 0 and tr.transitions == 0
+
+
+def test_deadlock_decided_by_closed_forms_after_a_step():
+    # In Drain x falls from 3 and the guard wants x >= 5: no guard can ever hold.
+    tr = run("""
+automaton Pump {
+    continuous x = 3
+    clock c = 0
+    initial mode Prime {}
+    mode Drain { flow x' = -1 }
+    mode Run {}
+    edge Prime -> Drain when c >= 2
+    edge Drain -> Run when x >= 5
+}
+system { pump: Pump() }
+""", t_end=1000)
+    assert tr.status == "deadlock"
+    assert tr.t_final == pytest.approx(2.0, rel=1e-12)
+    assert "Drain" in tr.reason
+
+
+OFFER = """
+broadcast channel offer
+shared int accepted = 0
+automaton Leader {
+    clock c = 0
+    initial mode Wait { invariant c <= 1 }
+    edge offer: Wait -> Wait when c >= 1 on offer! do c := 0
+}
+automaton Robot(id in 0..2, utility = 1) {
+    initial mode Idle {}
+    mode Busy {}
+    edge join: Idle -> Busy on offer? when utility > 2 do accepted := accepted + 1
+}
+system { leader: Leader() robots: Robot[3](ARGS) goal: accepted >= 1 }
+"""
+
+
+def test_livelock_offers_nobody_accepts():
+    tr = run(OFFER.replace("(ARGS)", ""), t_end=100)
+    assert tr.status == "livelock"
+    # the state after the first offer (c = 0, nobody busy) is the initial state
+    assert tr.t_final == pytest.approx(1.0, rel=1e-12)
+    assert "leader.offer" in tr.reason
+
+
+def test_goal_reached_ends_completed_with_every_receiver_recorded():
+    tr = run(OFFER.replace("ARGS", "utility = 3"), t_end=100)
+    assert tr.status == "completed"
+    assert tr.t_final == pytest.approx(1.0, rel=1e-12)
+    rows = [(e.component, e.edge, e.j) for e in tr.events]
+    assert rows == [("leader", "offer", 1), ("robots[0]", "join", 1), ("robots[1]", "join", 1), ("robots[2]", "join", 1)]
+    assert tr.events[0].sync == "offer!" and tr.events[1].sync == "offer?"
+
+
+def test_no_livelock_without_a_goal():
+    # the thermostat-like periodic leader: no goal, so repetition is normal operation
+    text = OFFER.replace("(ARGS)", "").replace(" goal: accepted >= 1", "")
+    tr = run(text, t_end=10.5)
+    assert tr.status == "timeout"
+    np.testing.assert_allclose(tr.event_times("leader", "offer"), np.arange(1, 11), rtol=1e-12)
+
+
+def test_random_draws_reset_the_livelock_search():
+    text = OFFER.replace("(ARGS)", "").replace("do c := 0", "do c := uniform(-0.5, 0)")
+    tr = run(text, t_end=20)
+    assert tr.status == "timeout"
+
+
+PING = """
+automaton P {
+    initial mode A {}
+    mode B {}
+    edge go: A -> B
+    edge back: B -> A
+}
+system { p: P() }
+"""
+
+
+def test_zero_time_cycle_is_zeno_naming_the_cycle():
+    tr = run(PING, max_zero_steps=50)
+    assert tr.status == "zeno"
+    assert tr.t_final == 0 and tr.transitions == 51
+    assert "p.go -> p.back" in tr.reason or "p.back -> p.go" in tr.reason
+
+
+def test_zero_time_cycle_with_a_goal_is_zeno_not_livelock():
+    tr = run(PING.replace("system { p: P() }", "shared bool done = false\nsystem { p: P() goal: done }"))
+    assert tr.status == "zeno"
+
+
+def test_guards_that_hold_after_a_step_fire_at_the_same_time():
+    tr = run("""
+automaton A {
+    clock c = 0
+    initial mode S {}
+    mode M {}
+    mode E {}
+    edge first: S -> M when c >= 1
+    edge second: M -> E
+}
+system { a: A() }
+""")
+    assert [(e.edge, e.t, e.j) for e in tr.events] == [("first", pytest.approx(1.0), 1), ("second", pytest.approx(1.0), 2)]
+    assert tr.status == "deadlock"
+
+
+CHOICE = """
+automaton A {
+    clock c = 0
+    initial mode S {}
+    mode Low {}
+    mode High {}
+    edge low: S -> Low when c >= 1 PLOW
+    edge high: S -> High when c >= 1 PHIGH
+}
+system { a: A() }
+"""
+
+
+def test_highest_priority_fires():
+    tr = run(CHOICE.replace("PLOW", "priority 1").replace("PHIGH", "priority 2"))
+    assert [e.edge for e in tr.events] == ["high"]
+    tr = run(CHOICE.replace("PLOW", "priority 3").replace("PHIGH", "priority 2"))
+    assert [e.edge for e in tr.events] == ["low"]
+
+
+def test_ties_are_broken_by_the_seed_reproducibly():
+    text = CHOICE.replace("PLOW", "").replace("PHIGH", "")
+    picks = {seed: run(text, seed=seed).events[0].edge for seed in range(20)}
+    assert set(picks.values()) == {"low", "high"}
+    assert all(run(text, seed=s).events[0].edge == picks[s] for s in (0, 7, 13))
+
+
+def test_timeout_records_the_state_at_t_end():
+    tr = run(TANK.replace("FLOW", "0.25"), t_end=4)
+    assert tr.status == "timeout"
+    assert tr.t[-1] == 4 and tr.values("tank.x")[-1] == pytest.approx(1.0, rel=1e-12)

@@ -1,0 +1,215 @@
+"""``hyauto deadlock`` and ``hyauto reach``: exit codes, the text and JSON reports, the
+witness file, the drawing, parameter sweeps and the errors."""
+
+from __future__ import annotations
+
+import io
+import json
+import shutil
+
+import pytest
+
+from hyauto.cli import main
+from hyauto.verify.progress import Progress
+from hyauto.verify.sweep import points, values
+
+PHILS = """\
+param N = 3
+shared bool fork[N] = false
+automaton Phil(id in 0..N - 1) {
+    initial mode Think {}
+    mode HasLeft {}
+    mode Eat {}
+    edge take_left: Think -> HasLeft when not fork[id] do fork[id] := true
+    edge take_right: HasLeft -> Eat when not fork[(id + 1) % N] do fork[(id + 1) % N] := true
+    edge release: Eat -> Think do fork[id] := false, fork[(id + 1) % N] := false
+}
+system {
+    phils: Phil[N]
+    property both_eat: phils[0].Eat and phils[1].Eat
+}
+"""
+
+# follower id accepts the offer when id + 3 > tau: nobody for tau >= 4
+OFFERS = """\
+param tau = 5
+broadcast channel offer
+shared int joined in 0..2 = 0
+automaton Leader {
+    initial mode Lead {}
+    edge offer: Lead -> Lead on offer!
+}
+automaton Follower(id in 0..1) {
+    initial mode Idle {}
+    mode Busy {}
+    edge join: Idle -> Busy on offer? when id + 3 > tau do joined := joined + 1
+}
+system { l: Leader()  f: Follower[2]  goal: joined == 2 }
+"""
+
+
+@pytest.fixture
+def phils(tmp_path):
+    p = tmp_path / "phils.ha"
+    p.write_text(PHILS)
+    return str(p)
+
+
+@pytest.fixture
+def offers(tmp_path):
+    p = tmp_path / "offers.ha"
+    p.write_text(OFFERS)
+    return str(p)
+
+
+def test_deadlock_text(phils, capsys):
+    assert main(["deadlock", phils, "--no-progress"]) == 1
+    out = capsys.readouterr().out
+    assert "deadlock found" in out
+    assert "explored 14 states and 27 transitions" in out
+    assert "witness: 3 steps from the initial state (confirmed by concrete replay)" in out
+    for i in range(3):
+        assert f"phils[{i}] in HasLeft" in out
+        assert f"take_right -> Eat: guard false: not fork[(id + 1) % N] (fork[{(i + 1) % 3}] = true)" in out
+
+
+def test_deadlock_json(phils, capsys):
+    assert main(["deadlock", phils, "--json", "--param", "N=4"]) == 1
+    data = json.loads(capsys.readouterr().out)
+    assert {"verdict", "kind", "states", "transitions", "abstraction", "witness", "explanation"} <= set(data)
+    assert (data["verdict"], data["kind"], data["params"]) == ("found", "deadlock", {"N": 4})
+    # trace(A^4), A = [[1,1,1],[1,1,1],[1,0,0]]: A^2 = [[3,2,2],[3,2,2],[1,1,1]], and the
+    # diagonal of A^2 A^2 is 9+6+2, 6+4+2, 2+2+1: 17 + 12 + 5 = 34
+    assert data["states"] == 34
+    assert [s["step"] for s in data["witness"]] == [1, 2, 3, 4]
+    move = data["witness"][0]["moves"][0]
+    assert {k: move[k] for k in ("component", "edge", "sync", "resets")} == {
+        "component": "phils[0]", "edge": "take_left", "sync": None, "resets": ["fork[id] := true"]}
+    assert [c["component"] for c in data["explanation"]] == [f"phils[{i}]" for i in range(4)]
+
+
+def test_free_and_exit_zero(tmp_path, capsys):
+    p = tmp_path / "loop.ha"
+    p.write_text("automaton A { initial mode M {} mode K {} edge M -> K edge K -> M }\nsystem { a: A() }\n")
+    assert main(["deadlock", str(p), "--no-progress"]) == 0
+    assert "free: no deadlock, no time-lock, no zeno" in capsys.readouterr().out
+
+
+def test_cap_exits_three(phils, capsys):
+    assert main(["deadlock", phils, "--max-states", "3"]) == 3
+    assert "inconclusive: the search stopped at --max-states 3" in capsys.readouterr().out
+
+
+def test_check_selection(offers, capsys):
+    assert main(["deadlock", offers, "--check", "deadlock,zeno", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["checks"] == {"deadlock": "free", "zeno": "free"}
+    assert main(["deadlock", offers, "--check", "non-progress"]) == 1
+    capsys.readouterr()
+    assert main(["deadlock", offers, "--check", "livelock"]) == 2
+    assert "unknown check 'livelock'" in capsys.readouterr().err
+
+
+def test_sweep(offers, capsys):
+    assert main(["deadlock", offers, "--param", "tau=0:6:2"]) == 1
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split() == ["params", "verdict", "kind", "states", "witness"]
+    # tau = 0, 2: both join; tau = 4, 6: nobody does
+    assert [line.split()[:3] for line in lines[1:]] == [
+        ["tau=0", "free", "-"], ["tau=2", "free", "-"], ["tau=4", "found", "non-progress"], ["tau=6", "found", "non-progress"]]
+    assert main(["deadlock", offers, "--param", "tau=1,2", "--json"]) == 0
+    assert [r["params"] for r in json.loads(capsys.readouterr().out)] == [{"tau": 1}, {"tau": 2}]
+
+
+def test_sweep_refuses_one_witness_file(offers, tmp_path, capsys):
+    assert main(["deadlock", offers, "--param", "tau=0:6:2", "-o", str(tmp_path / "w.dot")]) == 2
+    assert "give every --param a single value" in capsys.readouterr().err
+
+
+def test_witness_out_and_drawing(phils, tmp_path, capsys):
+    w, d = tmp_path / "w.json", tmp_path / "w.dot"
+    assert main(["deadlock", phils, "--witness-out", str(w), "-o", str(d)]) == 1
+    data = json.loads(w.read_text())
+    assert data["format"] == "hyauto-witness" and data["kind"] == "deadlock"
+    assert [s["move"]["first"]["edge"] for s in data["steps"]] == ["take_left"] * 3
+    dot = d.read_text()
+    # all 14 states drawn; the stuck one filled red
+    assert dot.count("label=\"") >= 14
+    assert 'fillcolor="#f4a0a0"' in dot and "HasLeft HasLeft HasLeft" in dot
+
+
+def test_witness_out_without_witness(tmp_path, offers, capsys):
+    w = tmp_path / "w.json"
+    assert main(["deadlock", offers, "--param", "tau=0", "--witness-out", str(w)]) == 0
+    assert not w.exists() and "no witness to write: the verdict is free" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz 'dot' is not installed")
+def test_svg_drawing(phils, tmp_path):
+    out = tmp_path / "w.svg"
+    assert main(["deadlock", phils, "-o", str(out)]) == 1
+    assert out.read_text().lstrip().startswith(("<?xml", "<svg"))
+
+
+def test_svg_without_graphviz_is_an_error_with_advice(phils, tmp_path, capsys, monkeypatch):
+    import hyauto.render
+
+    monkeypatch.setattr(hyauto.render.shutil, "which", lambda name: None)
+    assert main(["deadlock", phils, "-o", str(tmp_path / "w.svg")]) == 2
+    assert "install Graphviz" in capsys.readouterr().err
+
+
+def test_reach(phils, capsys):
+    assert main(["reach", phils, "phils[0].Eat and phils[2].HasLeft"]) == 1
+    out = capsys.readouterr().out
+    assert "reachable: the predicate holds in a reachable state" in out
+    assert "witness: 3 steps" in out
+    # neighbours never eat together: fork 1 is shared
+    assert main(["reach", phils, "both_eat"]) == 0
+    assert "unreachable" in capsys.readouterr().out
+    assert main(["reach", phils, "fork[0] and fork[1] and fork[2]", "--json"]) == 1
+    assert json.loads(capsys.readouterr().out)["kind"] == "reachable"
+
+
+def test_reach_bad_predicate(phils, capsys):
+    assert main(["reach", phils, "phils[0].Eats"]) == 2
+    err = capsys.readouterr().err
+    assert "<predicate>:1:1: error:" in err and "did you mean 'Eat'?" in err and "phils[0].Eats\n^" in err
+    assert main(["reach", phils, "phils[0].Eat and"]) == 2
+    assert "<predicate>:1:" in capsys.readouterr().err
+
+
+def test_usage_errors(phils, capsys):
+    assert main(["deadlock", phils, "--max-states", "0"]) == 2
+    assert "--max-states must be at least 1" in capsys.readouterr().err
+    assert main(["deadlock", phils, "--param", "M=3"]) == 2
+    assert "unknown parameter 'M'" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        main(["deadlock"])
+    assert exc.value.code == 2
+
+
+def test_progress_line():
+    stream = io.StringIO()
+    p = Progress(stream, enabled=True, every=0.0)
+    p.update(5, 9, 10)
+    p.close()
+    text = stream.getvalue()
+    assert "exploring [############............] 5 states, 9 transitions" in text and "states/s" in text
+    assert text.endswith("\r")
+    quiet = io.StringIO()
+    Progress(quiet).update(5, 9, 10)  # not a terminal: nothing
+    assert quiet.getvalue() == ""
+
+
+def test_sweep_values():
+    assert values("tau", "0:30:2") == list(range(0, 31, 2))
+    # hi is included only when it lands on the grid
+    assert values("tau", "0:1:0.3") == [0, 0.3, 0.6, 0.9]
+    assert values("tau", "0:0.9:0.3") == [0, 0.3, 0.6, 0.9]
+    assert values("tau", "5:1:-2") == [5, 3, 1]
+    assert values("tau", "1,2.5,true") == [1, 2.5, True]
+    assert values("tau", "7") == [7]
+    assert points({"a": "1,2", "b": "0:1:1"}) == [{"a": 1, "b": 0}, {"a": 1, "b": 1}, {"a": 2, "b": 0}, {"a": 2, "b": 1}]
+    for bad in ("0:1", "0:1:0", "1:0:1", "0:x:1"):
+        with pytest.raises(Exception, match="--param tau"):
+            values("tau", bad)

@@ -306,8 +306,10 @@ def test_a_line_comment_never_swallows_a_block_comment_after_it():
 
 def test_format_keeps_semantic_errors_but_refuses_lost_structure():
     assert format_source("const N = unknown_name") == "const N = unknown_name\n"
-    with pytest.raises(HyautoError, match="second 'when'"):
-        format_source("automaton A { initial mode M {} edge M -> M when true when false }")
+    twice = "automaton A { initial mode M {} edge M -> M when true when false }"
+    with pytest.raises(HyautoError) as info:
+        format_source(twice)
+    assert info.value.span.column == twice.rindex("when") + 1
     with pytest.raises(HyautoError) as info:
         format_source("const N = ", "bad.ha")
     assert info.value.span.file == "bad.ha"

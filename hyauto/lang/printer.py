@@ -376,24 +376,6 @@ def _position(starts: list[int], offset: int) -> Pos:
     return line, offset - starts[line - 1] + 1
 
 
-def format_mode(m: ir.Mode) -> list[str]:
-    """The lines of a mode as printed inside an automaton."""
-    return _plain(_Layout().mode(m))
-
-
-def format_edge(e: ir.Edge) -> list[str]:
-    """The lines of an edge as printed inside an automaton."""
-    return _plain(_Layout().edge(e))
-
-
-def format_automaton(a: ir.Automaton) -> list[str]:
-    return _plain(_Layout().automaton(a))
-
-
-def format_system(s: ir.System) -> list[str]:
-    return _plain(_Layout().system(s))
-
-
 # ---------------------------------------------------------------- comments
 
 @dataclass(frozen=True)

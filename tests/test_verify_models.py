@@ -53,9 +53,12 @@ def test_shipped_philosophers_deadlock():
     n = int(net.values["N"])
     assert (r.verdict, r.kind) == ("found", "deadlock") and r.confirmed
     assert len(r.witness) == n
-    # every philosopher is named, each with an edge that cannot fire
-    named = [c["component"] for c in r.explanation if c["edges"]]
-    assert len(named) >= n
+    # every philosopher (the first instance array of the system) is named, each with an
+    # edge that cannot fire
+    first, count = next(iter(net.instances.values()))
+    philosophers = [net.components[first + i].name for i in range(count)]
+    assert count == n
+    assert {c["component"] for c in r.explanation if c["edges"]} >= set(philosophers)
 
 
 @pytest.mark.skipif(not ORDERED.exists(), reason="models/dining_philosophers_ordered.ha is not there yet")

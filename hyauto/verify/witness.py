@@ -41,11 +41,20 @@ def step_records(g: Graph, edges: list[int], first: int = 1) -> list[dict]:
         if step.move is None:
             record.update(delay=True, moves=[])
         else:
-            record.update(kind=step.move.kind, moves=[describe(net, t) for t in step.transitions])
+            record.update(kind=step.move.kind, moves=[_described(net, step.move, t) for t in step.transitions])
         record["may"] = step.may
         record["state"] = state_record(g.abstraction, g.states[g.dst[e]])
         out.append(record)
     return out
+
+
+def _described(net: Network, move: Move, t: Transition) -> dict:
+    """``compose.describe``, with the channel index of the move in the sync (``take[1]!``)."""
+    d = describe(net, t)
+    e = edge_of(net, t)
+    if move.channel_index is not None and e.sync_channel == move.channel:
+        d["sync"] = f"{e.sync_channel}[{move.channel_index}]{e.sync_dir}"
+    return d
 
 
 # ---------------------------------------------------------------------------
@@ -128,12 +137,12 @@ def why_not(abst, state: State, t: Transition, moves: list[Move]) -> str:
     if e.sync_channel is not None:
         label = _channel_label(enet, state, t)
         broadcast = net.channels[e.sync_channel].broadcast
-        if e.sync_dir == "!" and not broadcast and not any(True for _ in receivers(enet, state, e.sync_channel, channel_index(enet, state, t), t.component)):
+        idx = channel_index(enet, state, t)
+        if e.sync_dir == "!" and not broadcast and next(receivers(enet, state, e.sync_channel, idx, t.component), None) is None:
             return f"no partner: nobody can receive on {label}"
         if e.sync_dir == "?" and not _has_sender(enet, state, t):
             return f"no partner: nobody {'broadcasts' if broadcast else 'sends'} on {label}"
         if e.sync_dir == "?" and broadcast:
-            idx = channel_index(enet, state, t)
             involved = [m for m in moves if m.channel == e.sync_channel and m.channel_index == idx]
     for move in involved:
         pre = abst.firing_box(state, move)

@@ -20,7 +20,7 @@ VENV   := .venv
 VPY    := $(VENV)/bin/python
 HYAUTO := $(VENV)/bin/hyauto
 STAMP  := $(VENV)/.installed
-EXTRAS ?= test
+EXTRAS ?= test,dask
 
 MODELS   ?= models/*.ha
 DEMO_OUT ?= build/demo

@@ -289,10 +289,15 @@ def _math(draw, scope, depth):
 
 
 def _random(draw, scope, depth):
+    """A draw from a proper distribution: uniform/randint over lo <= hi (whole for randint),
+    normal with a finite mean and a deviation >= 0; choice over any numbers."""
     func = draw(st.sampled_from(sorted(E.RANDOM_FUNCTIONS)))
-    lo, hi = E.RANDOM_FUNCTIONS[func]
-    n = draw(st.integers(min_value=lo, max_value=hi if hi is not None else lo + 3))
-    return E.Call(func, tuple(_sub(draw, scope, NUM, depth) for _ in range(n)))
+    if func == "choice":
+        n = draw(st.integers(min_value=1, max_value=4))
+        return E.Call(func, tuple(_sub(draw, scope, NUM, depth) for _ in range(n)))
+    a = draw(st.integers(min_value=0, max_value=20))
+    b = draw(st.integers(min_value=0, max_value=20))
+    return E.Call(func, (E.Num(a), E.Num(a + b) if func != "normal" else E.Num(b)))
 
 
 def _call(type):
@@ -663,7 +668,10 @@ def _system(draw, names: Names, constants: Scope, globals: Scope, templates):
     properties = tuple(
         ir.Property(names.fresh(), draw(expressions(goal_scope, BOOL, 2))) for _ in range(draw(st.integers(0, 2)))
     )
-    return ir.System(tuple(instances), goal, properties)
+    metrics = tuple(
+        ir.Metric(names.fresh(), draw(expressions(goal_scope, NUM, 2))) for _ in range(draw(st.integers(0, 2)))
+    )
+    return ir.System(tuple(instances), goal, properties, metrics=metrics)
 
 
 @st.composite

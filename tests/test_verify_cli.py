@@ -11,7 +11,7 @@ import pytest
 
 from hyauto.cli import main
 from hyauto.verify.progress import Progress
-from hyauto.verify.sweep import points, values
+from hyauto.grid import points, values
 
 PHILS = """\
 param N = 3

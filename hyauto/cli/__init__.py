@@ -18,7 +18,7 @@ from hyauto.cli.common import EXIT_ERROR, EXIT_OK, print_finding
 from hyauto.errors import HyautoError
 
 # Subcommand modules, in the order --help lists them.
-COMMANDS = ["check", "fmt", "render", "simulate", "deadlock", "reach"]
+COMMANDS = ["check", "fmt", "render", "compose", "simulate", "deadlock", "reach", "sweep", "figures"]
 
 
 def build_parser() -> argparse.ArgumentParser:

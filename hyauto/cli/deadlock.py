@@ -68,7 +68,7 @@ def run_search(args, search) -> int:
     from hyauto.verify.progress import Progress
     from hyauto.verify.report import format_sweep, format_text
     from hyauto.verify.search import load_network
-    from hyauto.verify.sweep import points
+    from hyauto.grid import points
 
     grid = points(param_pairs(args.param))
     if len(grid) > 1 and (args.witness_out or args.output):

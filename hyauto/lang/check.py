@@ -64,7 +64,7 @@ def _name_span(node) -> Span | None:
 
 # What a value is, by where it is used: "<role> must be a number".
 _ROLES = {
-    "guard": "a guard", "invariant": "an invariant", "goal": "the goal", "property": "a property",
+    "guard": "a guard", "invariant": "an invariant", "goal": "the goal", "property": "a property", "metric": "a metric",
     "flow": "a flow", "priority": "a priority", "init": "an initial value", "reset": "a reset",
     "sync": "a channel index", "constant": "a constant", "function": "a function body",
 }
@@ -206,7 +206,7 @@ class Checker:
             return None
 
     def check_size(self, e: E.Expr, what: str, table) -> int | None:
-        self.check_expr(e, table, where="constant", want=NUM)
+        self.check_expr(e, table, where="constant", want=NUM, role="a size")
         for n in E.free_names(e):
             if n in table and table[n].kind not in (CONST, PARAM):
                 self.error(f"the size of {what} must be constant, but reads {table[n].kind} '{n}'", e.span)
@@ -252,7 +252,7 @@ class Checker:
             if v.type == "bool":
                 self.error(f"bool variable '{v.name}' cannot have a domain", v.domain.span)
             for bound in (v.domain.lo, v.domain.hi):
-                self.check_expr(bound, table, where="constant", want=NUM)
+                self.check_expr(bound, table, where="constant", want=NUM, role=f"a bound of '{v.name}'")
                 self.require_static(bound, table, f"a bound of '{v.name}'")
             lo, hi = self.constant(v.domain.lo), self.constant(v.domain.hi)
             both_closed = v.domain.lo_closed and v.domain.hi_closed
@@ -310,7 +310,8 @@ class Checker:
                 self.error(f"parameter '{p.name}' of '{a.name}' hides the {table[p.name].kind} '{p.name}' declared{_where(table[p.name].span)}; rename one of them", _name_span(p))
             for e in (p.lo, p.hi, p.default):
                 if e is not None:
-                    self.check_expr(e, self.globals, where="constant", want=NUM if e is not p.default else None)
+                    self.check_expr(e, self.globals, where="constant", want=NUM if e is not p.default else None,
+                                    role=f"a bound of '{p.name}'")
             table[p.name] = Entry(TPARAM, NUM if p.lo is not None else ANY, p.span)
         for v in a.variables:
             self.declare(table, v.name, Entry(LOCAL, _vtype(v), v.span, var=v), LOCAL, owner=a.name)
@@ -375,7 +376,7 @@ class Checker:
         if isinstance(target, E.Index):
             if v.size is None:
                 self.error(f"'{v.name}' is not an array: write {v.name}, not {v.name}[...]", target.span)
-            self.check_expr(target.index, table, where=where, want=NUM)
+            self.check_expr(target.index, table, where=where, want=NUM, role="an index")
             self.check_constant_index(v, target.index, target.span)
         elif v.size is not None:
             self.error(f"'{v.name}' is an array: write {v.name}[i]", target.span)
@@ -383,7 +384,9 @@ class Checker:
     def check_constant_index(self, v: ir.Variable, index: E.Expr, span) -> None:
         size = self.constant(v.size) if v.size is not None else None
         i = self.constant(index)
-        if _out_of_bounds(i, size):
+        if _number(i) and not _whole(i):
+            self.error(f"index {i} of '{v.name}' is not an integer", span)
+        elif _out_of_bounds(i, size):
             self.error(f"index {i} out of bounds for '{v.name}' (size {int(size)}, indices 0..{int(size) - 1})", span)
 
     def check_edge(self, a: ir.Automaton, e: ir.Edge, modes, table) -> None:
@@ -393,8 +396,8 @@ class Checker:
                              fallback=f"the modes of '{a.name}' are {', '.join(modes)}" if modes else None)
         local = dict(table)
         for s in e.selects:
-            self.check_expr(s.lo, table, where="constant", want=NUM)
-            self.check_expr(s.hi, table, where="constant", want=NUM)
+            self.check_expr(s.lo, table, where="constant", want=NUM, role=f"a bound of '{s.var}'")
+            self.check_expr(s.hi, table, where="constant", want=NUM, role=f"a bound of '{s.var}'")
             self.require_static(s.lo, table, f"the range of '{s.var}'")
             self.require_static(s.hi, table, f"the range of '{s.var}'")
             if s.var in local and local[s.var].kind == SELECT:
@@ -499,6 +502,12 @@ class Checker:
                 self.error(f"property '{p.name}' is already declared{_where(_name_span(seen[p.name]))}", _name_span(p))
             seen[p.name] = p
             self.check_expr(p.expr, table, where="property", want=BOOL)
+        for m in system.metrics:
+            if m.name in seen:
+                self.error(f"'{m.name}' is already declared as a {'metric' if isinstance(seen[m.name], ir.Metric) else 'property'}"
+                           f"{_where(_name_span(seen[m.name]))}", _name_span(m))
+            seen[m.name] = m
+            self.check_expr(m.expr, table, where="metric", want=NUM)
 
     def check_instance(self, inst: ir.Instance, a: ir.Automaton) -> None:
         params = {p.name: p for p in a.params}
@@ -554,10 +563,12 @@ class Checker:
                 self.warn(f"{where} '{v.name}' is never read", _name_span(v))
 
     # ---- expressions
-    def check_expr(self, e: E.Expr, table, where: str, want: str | None = None) -> str:
+    def check_expr(self, e: E.Expr, table, where: str, want: str | None = None, role: str | None = None) -> str:
+        """The type of ``e``; an error when it is not ``want``, naming ``role`` (by default,
+        what an expression is where it stands: "a guard", "an invariant", ...)."""
         t = self.type_of(e, table, where)
         if want is not None and t != ANY and t != want:
-            self.error(f"{_ROLES.get(where, 'this value')} must be {_a(want)}, but this is {_a(t)}", e.span)
+            self.error(f"{role or _ROLES.get(where, 'this value')} must be {_a(want)}, but this is {_a(t)}", e.span)
         return t
 
     def type_of(self, e: E.Expr, table, where: str) -> str:
@@ -587,7 +598,7 @@ class Checker:
                         self.error(f"'{ident}' is an array: index it, {ident}[i]", e.span)
                 return entry.type
             case E.Index(base, idx):
-                self.check_expr(idx, table, where, want=NUM)
+                self.check_expr(idx, table, where, want=NUM, role="an index")
                 if isinstance(base, E.Name):
                     entry = table.get(base.id)
                     if entry is not None and entry.var is not None:
@@ -614,10 +625,10 @@ class Checker:
             case E.Call(func, args):
                 return self.type_of_call(e, table, where)
             case E.Unary("-", operand):
-                self.check_expr(operand, table, where, want=NUM)
+                self.check_expr(operand, table, where, want=NUM, role="the operand of '-'")
                 return NUM
             case E.Unary("not", operand):
-                self.check_expr(operand, table, where, want=BOOL)
+                self.check_expr(operand, table, where, want=BOOL, role="the operand of 'not'")
                 return BOOL
             case E.Binary(op, left, right) if op in E.LOGICAL:
                 self.check_operand(left, table, where, BOOL, op)
@@ -638,7 +649,7 @@ class Checker:
                 self.check_operand(right, table, where, NUM, op)
                 return NUM
             case E.Cond(test, then, other):
-                self.check_expr(test, table, where, want=BOOL)
+                self.check_expr(test, table, where, want=BOOL, role="the condition of 'if'")
                 a, b = self.type_of(then, table, where), self.type_of(other, table, where)
                 if ANY not in (a, b) and a != b:
                     self.error(f"the branches of 'if' differ: 'then' gives {_a(a)}, 'else' gives {_a(b)}", other.span)
@@ -646,7 +657,7 @@ class Checker:
                 return a if a != ANY else b
             case E.Quant(kind, var, lo, hi, body):
                 for bound in (lo, hi):
-                    self.check_expr(bound, table, where, want=NUM)
+                    self.check_expr(bound, table, where, want=NUM, role=f"a bound of '{kind} {var}'")
                     value = self.constant(bound)
                     if _number(value) and not _whole(value):
                         self.error(f"the range of '{kind} {var}' needs integer bounds, got {value}", bound.span)
@@ -680,8 +691,8 @@ class Checker:
 
     def type_of_member(self, e: E.Member, table, where: str) -> str:
         base = e.base
-        if where not in ("goal", "property"):
-            self.error(f"'{_text(e)}' reads a member of an instance; only the system's goal and properties can do that", e.span)
+        if where not in ("goal", "property", "metric"):
+            self.error(f"'{_text(e)}' reads a member of an instance; only the system's goal, properties and metrics can do that", e.span)
             return ANY
         name = base.base if isinstance(base, E.Index) else base
         if not isinstance(name, E.Name) or name.id not in table or table[name.id].kind != INSTANCE:
@@ -689,9 +700,9 @@ class Checker:
             return ANY
         inst = table[name.id].instance
         if isinstance(base, E.Index):
-            self.check_expr(base.index, table, where, want=NUM)
+            self.check_expr(base.index, table, where, want=NUM, role="an index")
             if inst.count is None:
-                self.error(f"instance '{inst.name}' is not an array", base.span)
+                self.error(f"instance '{inst.name}' is not an array: write {inst.name}.{e.name}", base.span)
             else:
                 count, i = self.constant(inst.count), self.constant(base.index)
                 if _out_of_bounds(i, count):
@@ -723,7 +734,9 @@ class Checker:
             if func == "choice":
                 return self.choice_type(args, table, where)
             for a in args:
-                self.check_expr(a, table, where, want=NUM)
+                self.check_expr(a, table, where, want=NUM, role=f"an argument of '{func}'")
+            if func in ("uniform", "randint", "normal") and len(args) == 2:
+                self.check_draw(e)
             return NUM
         f = self.functions.get(func)
         if f is None:
@@ -736,6 +749,24 @@ class Checker:
         for a in args:
             self.type_of(a, table, where)
         return self.function_type(f)
+
+    def check_draw(self, e: E.Call) -> None:
+        """Constant arguments of uniform, randint and normal must describe a distribution."""
+        values = [self.constant(a) for a in e.args]
+        for a, value in zip(e.args, values):
+            if _number(value) and not math.isfinite(value):
+                self.error(f"an argument of '{e.func}' must be finite, got {value}", a.span)
+                return
+            if e.func == "randint" and _number(value) and not _whole(value):
+                self.error(f"the bounds of 'randint' are whole numbers, got {value}", a.span)
+                return
+        first, second = values
+        if not (_number(first) and _number(second)):
+            return
+        if e.func == "normal" and second < 0:
+            self.error(f"the standard deviation of 'normal' must be >= 0, got {second}", e.args[1].span)
+        elif e.func != "normal" and first > second:
+            self.error(f"'{e.func}({first}, {second})' draws from an empty range: the low end comes first", e.span)
 
     def choice_type(self, args, table, where: str) -> str:
         """``choice(a, b, ...)`` picks one of its arguments: they must share one type."""

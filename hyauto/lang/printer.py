@@ -317,6 +317,7 @@ class _Layout:
         if s.goal is not None:
             lines.append(_Line(1, f"goal: {format_expr(s.goal)}", self.at(s.goal)))
         lines += [_Line(1, f"property {p.name}: {format_expr(p.expr)}", self.at(p)) for p in s.properties]
+        lines += [_Line(1, f"metric {m.name}: {format_expr(m.expr)}", self.at(m)) for m in s.metrics]
         lines.append(_Line(0, "}", close=self.close_of(s.span)))
         return lines
 

@@ -15,6 +15,16 @@ from hyauto.lang.parser import scan_comments
 from hyauto.model import expr as E
 from hyauto.model import ir
 
+# The keyword of each edge clause, and how to write two of them as one.
+_SECOND_CLAUSE = {
+    "selects": ("select", "separate the variables with ',': select i in 0..1, j in 0..2"),
+    "guard": ("when", "join the conditions with 'and'"),
+    "sync": ("on", "an edge synchronises on at most one channel"),
+    "resets": ("do", "separate the assignments with ','"),
+    "priority": ("priority", "give one priority expression"),
+    "kind": ("kind", "give one kind"),
+}
+
 _MAX_DIGITS = 308  # a longer integer is beyond every float, so beyond any use in a model
 
 
@@ -281,10 +291,8 @@ class ToModel(Transformer):
         fields: dict[str, object] = {}
         for clause in clauses:
             if clause.kind in fields:
-                word = {"selects": "select", "guard": "when", "sync": "on", "resets": "do"}.get(
-                    clause.kind, clause.kind
-                )
-                self._problem(f"edge has a second '{word}' clause", clause.span)
+                word, hint = _SECOND_CLAUSE[clause.kind]
+                self._problem(f"an edge has one '{word}' clause: {hint}", clause.span)
                 continue
             fields[clause.kind] = clause.value
         return ir.Edge(
@@ -336,19 +344,25 @@ class ToModel(Transformer):
         name, e = children
         return ir.Property(str(name), e, self._span(meta), name_span=self._tok(name))
 
+    def metric(self, meta, children):
+        name, e = children
+        return ir.Metric(str(name), e, self._span(meta), name_span=self._tok(name))
+
     def system(self, meta, children):
-        instances, props, goals = [], [], []
+        instances, props, metrics, goals = [], [], [], []
         for item in children:
             if isinstance(item, ir.Instance):
                 instances.append(item)
             elif isinstance(item, ir.Property):
                 props.append(item)
+            elif isinstance(item, ir.Metric):
+                metrics.append(item)
             else:
                 goals.append(item)
         for _, _, span in goals[1:]:
-            self._problem("the system declares a second 'goal'", span)
+            self._problem("the system has one 'goal': join the conditions with 'and'", span)
         goal = goals[0][1] if goals else None
-        return ir.System(tuple(instances), goal, tuple(props), self._span(meta))
+        return ir.System(tuple(instances), goal, tuple(props), self._span(meta), tuple(metrics))
 
     def start(self, meta, children):
         groups: dict[type, list] = {k: [] for k in (ir.Const, ir.Param, ir.Variable, ir.Channel, ir.Function, ir.Automaton, ir.System)}

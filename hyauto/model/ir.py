@@ -225,11 +225,25 @@ class Property:
 
 
 @dataclass(frozen=True)
+class Metric:
+    """A named numeric observable, e.g. ``metric value: sum j in 0..M-1: if done[j] then v[j] else 0``.
+
+    Sweeps record each metric along every run; figures plot them against time.
+    """
+
+    name: str
+    expr: Expr
+    span: Span | None = _span()
+    name_span: Span | None = _span()
+
+
+@dataclass(frozen=True)
 class System:
     instances: tuple[Instance, ...] = ()
     goal: Expr | None = None
     properties: tuple[Property, ...] = ()
     span: Span | None = _span()
+    metrics: tuple[Metric, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""Parameter sweeps of verdicts: ``--param tau=0:30:2`` or ``--param tau=1,2,5``.
+"""Grids of param values: ``--param tau=0:30:2`` or ``--param tau=1,2,5`` (verdict sweeps, simulation sweeps).
 
 A value ``lo:hi:step`` is the grid lo, lo+step, ... up to hi (hi included when it lands
 on the grid); ``a,b,c`` is a list; anything else is one value.  Several swept params

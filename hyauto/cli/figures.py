@@ -1,0 +1,37 @@
+"""``hyauto figures``: draw a sweep's results (completion time, runs that do not complete, a metric vs time)."""
+
+from __future__ import annotations
+
+from hyauto.cli.common import EXIT_OK
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "figures", help="draw the figures of a sweep's results",
+        description="From the runs.jsonl of `hyauto sweep`, draw (PNG and SVG): completion_time (mean completion "
+                    "time of the completed runs vs the swept param, with the standard deviation), deadlocks "
+                    "(runs ending deadlock or livelock, and timeouts and errors, vs the swept param) and "
+                    "metric_NAME (a metric declared in the model vs time, averaged over the runs of several "
+                    "values of the swept param).")
+    p.add_argument("results", metavar="DIR", help="a directory written by hyauto sweep")
+    p.add_argument("-o", "--out", required=True, metavar="DIR", help="where the figures go")
+    p.add_argument("--metric", metavar="NAME", help="the metric to draw against time (default: the first one)")
+    p.add_argument("--values", metavar="A,B,...", help="values of the swept param to draw in the metric figure")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import json
+    from pathlib import Path
+
+    from hyauto.experiments.figures import figures
+    from hyauto.experiments.sweep import load_results
+    from hyauto.lang.params import parse_value
+
+    rows = load_results(args.results)
+    values = [parse_value(v, "--values") for v in args.values.split(",")] if args.values else None
+    spec = Path(args.results) / "sweep.json"
+    name = Path(json.loads(spec.read_text(encoding="utf-8"))["model"]).name if spec.exists() else ""
+    for path in figures(rows, args.out, metric=args.metric, values=values, model_name=name):
+        print(path)
+    return EXIT_OK

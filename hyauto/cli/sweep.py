@@ -1,0 +1,63 @@
+"""``hyauto sweep``: simulate a model over a grid of params × seeds, appending one row per run."""
+
+from __future__ import annotations
+
+import sys
+
+from hyauto.cli.common import EXIT_ERROR, EXIT_OK, param_pairs
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "sweep", help="simulate over a grid of params and seeds; results appended as runs finish",
+        description="Run `--runs` simulations at every point of the --param grid (lo:hi:step, a,b,c or one value "
+                    "per param; several params give every combination). Run r uses the same seed at every point, "
+                    "derived from --seed with numpy's SeedSequence, so results do not depend on the executor, "
+                    "the number of jobs or the order. Rows are appended to OUT/runs.jsonl as runs finish; "
+                    "--resume continues an interrupted sweep. Exit 0 when the sweep ran (whatever the runs' "
+                    "statuses), 2 on model or usage errors.")
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--param", action="append", metavar="NAME=VALUES", help="a param and its values (repeatable)")
+    p.add_argument("--runs", type=int, default=10, metavar="N", help="runs per grid point (default 10)")
+    p.add_argument("--t-end", type=float, required=True, metavar="T", help="simulated time of each run")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="the root seed (default 0)")
+    p.add_argument("--jobs", type=int, default=1, metavar="J", help="local worker processes (default 1)")
+    p.add_argument("--executor", choices=("local", "dask"), default="local",
+                   help="local processes (default) or an existing Dask cluster")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="the Dask scheduler, e.g. tcp://10.0.0.5:8786")
+    p.add_argument("--out", required=True, metavar="DIR", help="where runs.jsonl and sweep.json go")
+    p.add_argument("--resume", action="store_true", help="continue the sweep in DIR, skipping runs already done")
+    p.add_argument("--max-step", type=float, metavar="H", help="integrator step bound passed to each simulation")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--json", action="store_true", help="print the per-point summary as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import json
+
+    from hyauto.experiments.figures import completion_table, varying_params
+    from hyauto.experiments.sweep import sweep
+    from hyauto.grid import points
+
+    if args.jobs < 1:
+        print("error: --jobs must be at least 1", file=sys.stderr)
+        return EXIT_ERROR
+    options = {"max_step": args.max_step} if args.max_step is not None else {}
+    rows = sweep(args.file, points(param_pairs(args.param)), runs=args.runs, t_end=args.t_end, out=args.out,
+                 root_seed=args.seed, jobs=args.jobs, executor=args.executor, scheduler=args.scheduler,
+                 resume=args.resume, options=options, progress=False if args.no_progress else None)
+    varying = varying_params(rows)
+    param = varying[0] if len(varying) == 1 else None
+    table = completion_table(rows, param)
+    if args.json:
+        print(json.dumps(table, indent=2))
+        return EXIT_OK
+    name = param or "all"
+    print(f"{len(rows)} runs in {args.out}/runs.jsonl")
+    print(f"{name:>10} {'runs':>5} {'done':>5} {'stuck':>6} {'timeout':>8} {'error':>6} {'mean time':>10} {'std':>8}")
+    for t in table:
+        mean = f"{t['mean_completion']:.4g}" if t["mean_completion"] is not None else "-"
+        std = f"{t['std_completion']:.3g}" if t["std_completion"] is not None else "-"
+        print(f"{t[name]!s:>10} {t['runs']:>5} {t['completed']:>5} {t['stuck']:>6} {t['timeout']:>8} {t['error']:>6} {mean:>10} {std:>8}")
+    return EXIT_OK

@@ -1,0 +1,175 @@
+"""Figures from sweep results: the paper's Figures 4, 5 and 6, for any model and swept param.
+
+* ``completion``: mean completion time (runs that completed) vs the swept param, with the
+  standard deviation as error bars and the count of completed runs annotated;
+* ``stuck``: runs that ended ``deadlock`` or ``livelock`` (the paper's "deadlocks") out of
+  all runs, vs the swept param, with ``timeout`` and ``error`` runs drawn separately;
+* ``metric``: a declared metric (e.g. % of the total value delivered) vs time, averaged
+  over the runs of each value of the swept param (step curves held at their last value).
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from hyauto.errors import HyautoError
+
+STUCK = ("deadlock", "livelock")
+
+
+def varying_params(rows: list[dict]) -> list[str]:
+    """The params whose value differs between rows."""
+    names = sorted({k for r in rows for k in r["params"]})
+    return [n for n in names if len({repr(r["params"].get(n)) for r in rows}) > 1]
+
+
+def swept_param(rows: list[dict]) -> str:
+    """The one param whose value varies across the rows."""
+    varying = varying_params(rows)
+    if len(varying) != 1:
+        raise HyautoError(
+            f"figures need exactly one swept param, found {len(varying)}" + (f" ({', '.join(varying)})" if varying else "")
+        )
+    return varying[0]
+
+
+def by_value(rows: list[dict], param: str | None) -> dict:
+    """Rows grouped by the value of ``param`` (one group ``"all"`` when ``param`` is None)."""
+    groups: dict = defaultdict(list)
+    for r in rows:
+        groups[r["params"][param] if param is not None else "all"].append(r)
+    return dict(sorted(groups.items(), key=lambda kv: repr(kv[0]) if param is None else kv[0]))
+
+
+def completion_table(rows: list[dict], param: str | None) -> list[dict]:
+    """Per value of ``param`` (or over all rows): runs, completed, stuck, timeouts, errors,
+    mean and standard deviation of the completion time."""
+    table = []
+    for value, group in by_value(rows, param).items():
+        times = np.array([r["completion_time"] for r in group if r["status"] == "completed"], dtype=float)
+        table.append({
+            param or "all": value,
+            "runs": len(group),
+            "completed": int(len(times)),
+            "stuck": sum(r["status"] in STUCK for r in group),
+            "deadlock": sum(r["status"] == "deadlock" for r in group),
+            "livelock": sum(r["status"] == "livelock" for r in group),
+            "timeout": sum(r["status"] == "timeout" for r in group),
+            "error": sum(r["status"] == "error" for r in group),
+            "mean_completion": float(times.mean()) if len(times) else None,
+            "std_completion": float(times.std(ddof=1)) if len(times) > 1 else None,
+        })
+    return table
+
+
+def mean_curve(curves: list[list[list[float]]], grid: np.ndarray) -> np.ndarray:
+    """The mean over runs of step curves ``[[t, value], ...]`` sampled on ``grid``."""
+    if not curves:
+        return np.full(len(grid), np.nan)
+    samples = []
+    for c in curves:
+        arr = np.asarray(c, dtype=float)
+        idx = np.searchsorted(arr[:, 0], grid, side="right") - 1
+        samples.append(np.where(idx >= 0, arr[np.clip(idx, 0, None), 1], np.nan))
+    return np.nanmean(np.vstack(samples), axis=0)
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, out: Path, stem: str) -> list[Path]:
+    paths = []
+    for ext in ("png", "svg"):
+        p = out / f"{stem}.{ext}"
+        fig.savefig(p, dpi=150, bbox_inches="tight")
+        paths.append(p)
+    return paths
+
+
+def figures(rows: list[dict], out: str | Path, metric: str | None = None, values: list | None = None,
+            model_name: str = "") -> list[Path]:
+    """Write the completion-time, stuck-runs and metric-vs-time figures (PNG and SVG)."""
+    if not rows:
+        raise HyautoError("no runs to draw")
+    plt = _pyplot()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    param = swept_param(rows)
+    table = completion_table(rows, param)
+    xs = np.array([t[param] for t in table], dtype=float)
+    written: list[Path] = []
+    title = f" ({model_name})" if model_name else ""
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    means = np.array([np.nan if t["mean_completion"] is None else t["mean_completion"] for t in table])
+    stds = np.array([0.0 if t["std_completion"] is None else t["std_completion"] for t in table])
+    ax.errorbar(xs, means, yerr=stds, marker="o", capsize=3)
+    for x, t, m in zip(xs, table, means):
+        if np.isfinite(m):
+            ax.annotate(f"{t['completed']}/{t['runs']}", (x, m), textcoords="offset points", xytext=(0, 6),
+                        ha="center", fontsize=7)
+    ax.set_xlabel(param)
+    ax.set_ylabel("completion time (completed runs)")
+    ax.set_title(f"Completion time vs {param}{title}")
+    ax.grid(alpha=0.3)
+    written += _save(fig, out, "completion_time")
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    width = (np.min(np.diff(xs)) if len(xs) > 1 else 1.0) * 0.8
+    stuck = np.array([t["stuck"] for t in table])
+    timeouts = np.array([t["timeout"] for t in table])
+    errors = np.array([t["error"] for t in table])
+    ax.bar(xs, stuck, width=width, label="deadlock or livelock")
+    ax.bar(xs, timeouts, width=width, bottom=stuck, label="timeout", alpha=0.6)
+    ax.bar(xs, errors, width=width, bottom=stuck + timeouts, label="error", alpha=0.6)
+    runs = max(t["runs"] for t in table)
+    ax.set_ylim(0, runs)
+    ax.set_xlabel(param)
+    ax.set_ylabel(f"runs (of {runs})")
+    ax.set_title(f"Runs that do not complete vs {param}{title}")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, axis="y")
+    written += _save(fig, out, "deadlocks")
+    plt.close(fig)
+
+    names = sorted({name for r in rows for name in (r.get("metrics") or {})})
+    if names:
+        name = metric or names[0]
+        if name not in names:
+            raise HyautoError(f"no metric '{name}' in the results (metrics: {', '.join(names)})")
+        groups = by_value(rows, param)
+        chosen = values if values is not None else _spread(list(groups), 4)
+        horizon = max(r.get("t_end") or 0 for r in rows)
+        grid = np.linspace(0, horizon, 400)
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for value in chosen:
+            if value not in groups:
+                raise HyautoError(f"{param} = {value} is not in the sweep (values: {', '.join(map(str, groups))})")
+            curves = [r["metrics"][name] for r in groups[value] if r.get("metrics") and r["metrics"].get(name)]
+            ax.plot(grid, mean_curve(curves, grid), label=f"{param} = {value}")
+        ax.set_xlabel("time")
+        ax.set_ylabel(name)
+        ax.set_title(f"{name} vs time{title}")
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+        written += _save(fig, out, f"metric_{name}")
+        plt.close(fig)
+    return written
+
+
+def _spread(values: list, n: int) -> list:
+    """``n`` values spread over a sorted list (all of them when there are few)."""
+    if len(values) <= n:
+        return values
+    idx = np.unique(np.round(np.linspace(0, len(values) - 1, n)).astype(int))
+    return [values[i] for i in idx]

@@ -1,0 +1,119 @@
+"""One run of a sweep: simulate a model at one grid point with one seed, reduced to a row.
+
+The row is plain JSON data: the point's params, the run number and seed, the status,
+completion time, counts of transitions and reallocations, the declared metrics as
+step curves ``[[t, value], ...]`` (one point per change), and the wall time.  A run that
+raises is a row with status ``error`` and the message; it never stops the sweep.
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from hyauto.errors import HyautoError
+
+_CACHE: dict[tuple[str, str], Any] = {}
+
+
+@dataclass(frozen=True)
+class Task:
+    """Everything a worker needs; picklable, so it can cross to a process or a Dask worker."""
+
+    model_path: str
+    model_text: str
+    point: tuple[tuple[str, Any], ...]  # the grid point's params, in sweep order
+    run: int
+    seed: int
+    t_end: float
+    options: tuple[tuple[str, Any], ...] = ()
+
+    @property
+    def key(self) -> str:
+        return run_key(dict(self.point), self.run)
+
+
+def run_key(point: dict, run: int) -> str:
+    """The identity of a run in a results file: its params and run number."""
+    return ",".join(f"{k}={point[k]!r}" for k in sorted(point)) + f"#{run}"
+
+
+def _model(task: Task):
+    from hyauto.lang.load import loads
+
+    key = (task.model_path, task.model_text)
+    if key not in _CACHE:
+        _CACHE.clear()
+        _CACHE[key] = loads(task.model_text, filename=task.model_path)
+    return _CACHE[key]
+
+
+def _step_curve(t: np.ndarray, values: np.ndarray) -> list[list[float]]:
+    """The points where a sampled value changes (and the first one): a step curve."""
+    if len(t) == 0:
+        return []
+    keep = np.ones(len(values), dtype=bool)
+    keep[1:] = values[1:] != values[:-1]
+    return [[float(a), float(b)] for a, b in zip(t[keep], values[keep])]
+
+
+def metric_curves(model, trace) -> dict[str, list[list[float]]]:
+    """The model's declared metrics evaluated at every sample of the trace."""
+    from hyauto.network import Env, build_network, compile_in
+
+    metrics = model.system.metrics if model.system is not None else ()
+    if not metrics:
+        return {}
+    net = build_network(model)
+    out = {}
+    for m in metrics:
+        f = compile_in(net, m.expr)
+        values = np.array([float(f(Env(trace.data[r], tuple(trace.mode_index[r]))))
+                           for r in range(len(trace.t))])
+        out[m.name] = _step_curve(trace.t, values)
+    return out
+
+
+def _reallocations(model, trace) -> int:
+    kinds = {}
+    for a in model.automata:
+        for e in a.edges:
+            kinds.setdefault(e.name or f"{e.source}->{e.target}", set()).add(e.kind)
+    return sum(1 for e in trace.events if "reallocation" in kinds.get(e.edge, ()) and len(kinds[e.edge]) == 1)
+
+
+def execute(task: Task) -> dict:
+    """Run one task; always returns a row (errors are recorded, not raised)."""
+    from hyauto.sim.run import simulate
+
+    params = dict(task.point)
+    row: dict[str, Any] = {"key": task.key, "params": params, "run": task.run, "seed": task.seed}
+    start = time.perf_counter()
+    try:
+        model = _with(_model(task), params)
+        trace = simulate(model, t_end=task.t_end, seed=task.seed, **dict(task.options))
+        row.update(
+            status=trace.status,
+            reason=trace.reason,
+            t_end=trace.t_final,
+            completion_time=trace.t_final if trace.status == "completed" else None,
+            transitions=trace.transitions,
+            reallocations=_reallocations(model, trace),
+            metrics=metric_curves(model, trace),
+        )
+    except HyautoError as err:
+        row.update(status="error", reason=str(err).splitlines()[0], error=str(err))
+    except Exception as err:  # noqa: BLE001 - a failing run is data, the sweep goes on
+        row.update(status="error", reason=f"{type(err).__name__}: {err}", error=traceback.format_exc())
+    row["wall_time"] = round(time.perf_counter() - start, 6)
+    return row
+
+
+def _with(model, params: dict):
+    from hyauto.lang.params import override_params
+
+    return override_params(model, params) if params else model

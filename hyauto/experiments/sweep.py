@@ -1,0 +1,197 @@
+"""Parameter sweeps: every grid point × ``runs`` seeds, on local processes or a Dask cluster.
+
+Seeds: run ``r`` uses the seed drawn from ``numpy.random.SeedSequence(root_seed,
+spawn_key=(r,))`` at *every* grid point (common random numbers: the same arenas are
+compared across thresholds), so a row never depends on the executor, the number of
+jobs or the order in which runs finish.
+
+Results are appended to ``OUT/runs.jsonl`` as each run finishes (one JSON object a
+line), next to ``OUT/sweep.json`` which records what was asked.  An interrupted sweep
+loses nothing; ``resume=True`` skips the runs already in the file.  ``load_results``
+returns the rows sorted by grid point and run, so the final table is the same whatever
+the executor or the interruptions.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+import numpy as np
+
+from hyauto.errors import HyautoError
+from hyauto.experiments.runs import Task, execute, run_key
+from hyauto.progress import Bar
+
+EXECUTORS = ("local", "dask")
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """What a sweep runs: a model, a grid of params, a number of runs per point, a root seed."""
+
+    model: str
+    grid: tuple[dict, ...]
+    runs: int
+    t_end: float
+    root_seed: int = 0
+    options: dict = field(default_factory=dict)
+
+    def seeds(self) -> list[int]:
+        return [run_seed(self.root_seed, r) for r in range(self.runs)]
+
+    def tasks(self, text: str) -> list[Task]:
+        seeds = self.seeds()
+        return [
+            Task(self.model, text, tuple(point.items()), r, seeds[r], self.t_end, tuple(sorted(self.options.items())))
+            for point in self.grid for r in range(self.runs)
+        ]
+
+    def to_json(self) -> dict:
+        return {"model": self.model, "grid": list(self.grid), "runs": self.runs, "t_end": self.t_end,
+                "root_seed": self.root_seed, "options": self.options}
+
+
+def run_seed(root_seed: int, run: int) -> int:
+    """The seed of run ``run``: the same at every grid point, independent of everything else."""
+    return int(np.random.SeedSequence(root_seed, spawn_key=(run,)).generate_state(1, dtype=np.uint64)[0] >> 1)
+
+
+def _order(row: dict, grid: list[dict]) -> tuple:
+    keys = [run_key(p, 0).rsplit("#", 1)[0] for p in grid]
+    point = run_key(row["params"], 0).rsplit("#", 1)[0]
+    return (keys.index(point) if point in keys else len(keys), row["run"])
+
+
+def load_results(out: str | Path) -> list[dict]:
+    """The rows of a sweep directory, in grid order then run order (one row per run)."""
+    out = Path(out)
+    path = out / "runs.jsonl"
+    if not path.exists():
+        raise HyautoError(f"{out}: no sweep results here (no runs.jsonl)")
+    rows: dict[str, dict] = {}
+    with path.open(encoding="utf-8") as fh:
+        for n, line in enumerate(fh, 1):
+            line = line.strip()
+            if not line:
+                continue
+            try:
+                row = json.loads(line)
+            except json.JSONDecodeError:
+                # A line cut short by an interruption: the run is done again on resume.
+                continue
+            rows[row["key"]] = row
+    grid = _spec(out).get("grid", [])
+    return sorted(rows.values(), key=lambda r: _order(r, grid))
+
+
+def _spec(out: Path) -> dict:
+    path = out / "sweep.json"
+    if not path.exists():
+        return {}
+    return json.loads(path.read_text(encoding="utf-8"))
+
+
+def _local(tasks: list[Task], jobs: int) -> Iterable[dict]:
+    if jobs <= 1:
+        for t in tasks:
+            yield execute(t)
+        return
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("spawn" if sys.platform == "darwin" else "fork")
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+        futures = [pool.submit(execute, t) for t in tasks]
+        try:
+            for f in as_completed(futures):
+                yield f.result()
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
+
+
+def _dask(tasks: list[Task], scheduler: str | Any) -> Iterable[dict]:
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise HyautoError("the Dask executor needs dask[distributed]: pip install 'hyauto[dask]'") from None
+    if isinstance(scheduler, str):
+        try:
+            client = Client(scheduler, timeout=10)
+        except OSError as err:
+            raise HyautoError(f"cannot reach the Dask scheduler at {scheduler}: {err}") from None
+        close = True
+    else:
+        client, close = scheduler, False
+    try:
+        futures = client.map(execute, tasks, pure=False)
+        for f in as_completed(futures):
+            yield f.result()
+    finally:
+        if close:
+            client.close()
+
+
+def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str | Path,
+          root_seed: int = 0, jobs: int = 1, executor: str = "local", scheduler: str | Any = None,
+          resume: bool = False, options: dict | None = None, progress: bool | None = None,
+          on_row: Callable[[dict], None] | None = None) -> list[dict]:
+    """Run the sweep and write its results under ``out``; return the rows (see :func:`load_results`).
+
+    ``grid`` is a list of param dicts (``[{"tau": 0}, {"tau": 1}]``); ``executor`` is
+    ``local`` (``jobs`` processes) or ``dask`` (``scheduler``: an address or a Client).
+    ``options`` are passed to :func:`hyauto.simulate` (``rtol``, ``max_step`` ...).
+    """
+    if runs < 1:
+        raise HyautoError(f"runs must be at least 1, not {runs}")
+    if executor not in EXECUTORS:
+        raise HyautoError(f"unknown executor '{executor}': use {' or '.join(EXECUTORS)}")
+    if executor == "dask" and scheduler is None:
+        raise HyautoError("the Dask executor needs a scheduler address (--scheduler tcp://host:8786)")
+    from hyauto.lang.load import loads, read_source
+    from hyauto.lang.params import override_params
+
+    text = read_source(model)
+    base = loads(text, filename=str(model))
+    for point in grid:
+        if point:
+            override_params(base, point)  # every grid point must be a valid model before anything runs
+    spec = Sweep(str(model), tuple(dict(p) for p in grid), runs, float(t_end), root_seed, dict(options or {}))
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    spec_path = out / "sweep.json"
+    if spec_path.exists() and resume:
+        old = json.loads(spec_path.read_text(encoding="utf-8"))
+        if old != json.loads(json.dumps(spec.to_json())):
+            raise HyautoError(f"{out}: --resume needs the same sweep as before (model, grid, runs, t_end, seed, options)"
+                              f"; it was {json.dumps(old)}")
+    elif (out / "runs.jsonl").exists() and not resume:
+        raise HyautoError(f"{out} already holds sweep results: pass --resume to continue them, or choose another --out")
+    spec_path.write_text(json.dumps(spec.to_json(), indent=2) + "\n", encoding="utf-8")
+    done = {r["key"] for r in load_results(out)} if (out / "runs.jsonl").exists() else set()
+    todo = [t for t in spec.tasks(text) if t.key not in done]
+    bar = Bar(len(spec.grid) * runs, "runs", enabled=progress)
+    bar.update(len(done))
+    source = _local(todo, jobs) if executor == "local" else _dask(todo, scheduler)
+    results = out / "runs.jsonl"
+    if results.exists() and results.stat().st_size and not results.read_bytes().endswith(b"\n"):
+        with results.open("a", encoding="utf-8") as fh:
+            fh.write("\n")  # end the line an interruption cut short, so the next row starts afresh
+    with results.open("a", encoding="utf-8") as fh:
+        for row in source:
+            fh.write(json.dumps(row) + "\n")
+            fh.flush()
+            done.add(row["key"])
+            bar.update(len(done), row["status"])
+            if on_row is not None:
+                on_row(row)
+    bar.close()
+    return load_results(out)
+
+
+__all__ = ["Sweep", "sweep", "load_results", "run_seed", "EXECUTORS"]

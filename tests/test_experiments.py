@@ -1,0 +1,163 @@
+"""Sweeps: seeds independent of the executor, results appended and resumable, errors recorded."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from hyauto.errors import HyautoError
+from hyauto.experiments import load_results, sweep
+from hyauto.experiments.figures import completion_table, figures, mean_curve
+from hyauto.experiments.sweep import run_seed
+
+# A run waits for a draw d > tau, one draw per time unit: with d ~ U(0, 2) the number of
+# draws is geometric with success probability 1 - tau/2, so larger tau takes longer.
+# tau = 2.5 can never succeed and the run times out; cap = 3 makes the counter n leave its range.
+MODEL = """\
+param tau = 1.0
+param cap = 1000
+shared bool done = false
+automaton A() {
+    clock c = 0
+    discrete real d = 0
+    discrete int n in 0..cap = 0
+    initial mode S {
+        invariant c <= 1
+    }
+    mode T {}
+    edge S -> S when c >= 1 do d := uniform(0, 2), c := 0, n := n + 1
+    edge S -> T when d > tau do done := true
+}
+system {
+    a: A()
+    goal: done
+    metric finished: if done then 100 else 0
+}
+"""
+
+
+def strip(rows):
+    return [{k: v for k, v in r.items() if k != "wall_time"} for r in rows]
+
+
+@pytest.fixture
+def model(tmp_path):
+    path = tmp_path / "m.ha"
+    path.write_text(MODEL)
+    return path
+
+
+GRID = [{"tau": 0.5}, {"tau": 1.5}]
+
+
+def test_rows_do_not_depend_on_jobs(model, tmp_path):
+    one = sweep(model, GRID, runs=6, t_end=200, out=tmp_path / "one", jobs=1)
+    two = sweep(model, GRID, runs=6, t_end=200, out=tmp_path / "two", jobs=2)
+    assert strip(one) == strip(two)
+    assert [(r["params"]["tau"], r["run"]) for r in one] == [(t, r) for t in (0.5, 1.5) for r in range(6)]
+
+
+def test_same_seed_at_every_point_and_seeds_differ_between_runs(model, tmp_path):
+    rows = sweep(model, GRID, runs=4, t_end=200, out=tmp_path / "s")
+    seeds = {(r["params"]["tau"], r["run"]): r["seed"] for r in rows}
+    assert [seeds[(0.5, r)] for r in range(4)] == [seeds[(1.5, r)] for r in range(4)]
+    assert len({seeds[(0.5, r)] for r in range(4)}) == 4
+    assert seeds[(0.5, 2)] == run_seed(0, 2) != run_seed(1, 2)
+
+
+def test_direction_of_the_threshold(model, tmp_path):
+    rows = sweep(model, GRID, runs=30, t_end=1000, out=tmp_path / "d", jobs=2)
+    table = {t["tau"]: t for t in completion_table(rows, "tau")}
+    # Expected draws: 1 / (1 - tau/2) = 4/3 at tau = 0.5 and 4 at tau = 1.5.
+    assert table[0.5]["completed"] == table[1.5]["completed"] == 30
+    assert 1.0 <= table[0.5]["mean_completion"] < 2.0 < table[1.5]["mean_completion"] < 6.5
+
+
+def test_interrupted_sweep_resumes_to_the_same_table(model, tmp_path):
+    full = sweep(model, GRID, runs=5, t_end=200, out=tmp_path / "full")
+    seen = []
+
+    def stop_after_three(row):
+        seen.append(row)
+        if len(seen) == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        sweep(model, GRID, runs=5, t_end=200, out=tmp_path / "cut", on_row=stop_after_three)
+    assert len(load_results(tmp_path / "cut")) == 3
+    with (tmp_path / "cut" / "runs.jsonl").open("a") as fh:
+        fh.write('{"key": "tau=1.5#4", "para')  # a line cut short by the interruption
+    with pytest.raises(HyautoError, match="--resume"):
+        sweep(model, GRID, runs=5, t_end=200, out=tmp_path / "cut")
+    with pytest.raises(HyautoError, match="same sweep"):
+        sweep(model, GRID, runs=6, t_end=200, out=tmp_path / "cut", resume=True)
+    resumed = sweep(model, GRID, runs=5, t_end=200, out=tmp_path / "cut", resume=True)
+    assert strip(resumed) == strip(full)
+
+
+def test_failing_runs_are_recorded_and_the_sweep_goes_on(model, tmp_path):
+    rows = sweep(model, [{"tau": 2.5, "cap": 3}, {"tau": 2.5, "cap": 1000}], runs=2, t_end=20, out=tmp_path / "e")
+    by = {(r["params"]["cap"], r["run"]): r for r in rows}
+    assert by[(3, 0)]["status"] == "error" and "outside its range" in by[(3, 0)]["reason"]
+    assert by[(1000, 0)]["status"] == "timeout" and by[(1000, 0)]["completion_time"] is None
+
+
+def test_bad_grid_is_an_error_before_anything_runs(model, tmp_path):
+    with pytest.raises(HyautoError, match="unknown parameter 'taux'"):
+        sweep(model, [{"taux": 1}], runs=1, t_end=10, out=tmp_path / "b")
+    assert not (tmp_path / "b" / "runs.jsonl").exists()
+
+
+def test_dask_local_cluster_gives_the_same_rows(model, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    local = sweep(model, GRID, runs=3, t_end=200, out=tmp_path / "l")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            remote = sweep(model, GRID, runs=3, t_end=200, out=tmp_path / "r", executor="dask", scheduler=client)
+    assert strip(local) == strip(remote)
+
+
+def test_completion_table_by_hand():
+    rows = [
+        {"params": {"tau": 0}, "status": "completed", "completion_time": 10.0},
+        {"params": {"tau": 0}, "status": "completed", "completion_time": 14.0},
+        {"params": {"tau": 0}, "status": "timeout", "completion_time": None},
+        {"params": {"tau": 3}, "status": "deadlock", "completion_time": None},
+        {"params": {"tau": 3}, "status": "livelock", "completion_time": None},
+        {"params": {"tau": 3}, "status": "completed", "completion_time": 30.0},
+    ]
+    t0, t3 = completion_table(rows, "tau")
+    assert (t0["runs"], t0["completed"], t0["stuck"], t0["timeout"]) == (3, 2, 0, 1)
+    assert t0["mean_completion"] == 12.0 and t0["std_completion"] == pytest.approx(np.sqrt(8.0))
+    assert (t3["stuck"], t3["deadlock"], t3["livelock"], t3["mean_completion"], t3["std_completion"]) == (2, 1, 1, 30.0, None)
+
+
+def test_mean_of_step_curves():
+    curves = [[[0, 0], [2, 50], [4, 100]], [[0, 0], [3, 100]]]
+    got = mean_curve(curves, np.array([0, 1, 2, 3, 5]))
+    assert got.tolist() == [0, 0, 25, 75, 100]
+
+
+def test_figures_are_written(model, tmp_path):
+    rows = sweep(model, GRID, runs=3, t_end=100, out=tmp_path / "f")
+    paths = figures(rows, tmp_path / "figs")
+    names = sorted(p.name for p in paths)
+    assert names == sorted(f"{s}.{e}" for s in ("completion_time", "deadlocks", "metric_finished") for e in ("png", "svg"))
+    assert all(p.stat().st_size > 1000 for p in paths)
+    with pytest.raises(HyautoError, match="no metric 'x'"):
+        figures(rows, tmp_path / "figs", metric="x")
+
+
+def test_cli_sweep_and_figures(model, tmp_path, capsys):
+    from hyauto.cli import main
+
+    out = tmp_path / "c"
+    assert main(["sweep", str(model), "--param", "tau=0.5,1.5", "--runs", "3", "--t-end", "100",
+                 "--out", str(out), "--json", "--no-progress"]) == 0
+    table = json.loads(capsys.readouterr().out)
+    assert [t["tau"] for t in table] == [0.5, 1.5] and all(t["runs"] == 3 for t in table)
+    assert main(["sweep", str(model), "--runs", "3", "--t-end", "100", "--out", str(out)]) == 2
+    assert main(["figures", str(out), "-o", str(tmp_path / "figs")]) == 0
+    assert (tmp_path / "figs" / "deadlocks.png").exists()

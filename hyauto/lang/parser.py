@@ -1,13 +1,18 @@
 """Parse .ha text: lark (LALR) over the grammar shipped as package data.
 
 Syntax errors come out as :class:`HyautoError` with a position and a message in words.
-Messages come from, in this order: brackets that do not pair up, the characters at the
-fault (``&&``, ``1.``, an unclosed ``/*``), and a table of sample bad inputs that name
-the parser states they fail in (lark's ``match_examples`` idiom, keyed here by the LALR
-state and the set of tokens it accepts, so that an example made at the top of a file
-also labels the same slip deep inside an automaton).  Anything else reads
-"unexpected X; expected Y".  Keywords are reserved: a keyword where a name belongs is
-an error, even where lark's contextual lexer could have taken it as a name.
+The message is the first that applies of: brackets that do not pair up (or an unclosed
+``/*``), a malformed number (``1.``, ``.5``, ``2e``), a keyword where a name belongs,
+a slip recognised by its token alone (``!x``, ``x = 1`` in a guard, ``=>``, ``c ? a :
+b``, a stray prime), the table of sample bad inputs below (lark's ``match_examples``
+idiom, keyed here by LALR state and accepted tokens, so that an example written at the
+top of a file also labels the same slip deep inside an automaton), and last
+"unexpected X; expected Y".
+
+Keywords are reserved and recognised as whole words only: ``counter`` is a name, and
+``mode`` where a name belongs is an error (lark's contextual lexer alone would take it
+for a name there, and would split ``modes`` into ``mode`` ``s`` where a keyword belongs).
+Trees nested deeper than ``MAX_DEPTH`` are refused, since later passes recurse on them.
 """
 
 from __future__ import annotations
@@ -356,9 +361,9 @@ def _terminal_names() -> dict[str, str]:
 
 
 def _describe(token) -> str:
-    if token is None or token.type == "$END":
+    if token.type == "$END":
         return "the end of the file"
-    return f"'{token}'"
+    return f'"{token}"' if "'" in token else f"'{token}'"
 
 
 def _expected(names) -> str:

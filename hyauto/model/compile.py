@@ -29,7 +29,8 @@ class Scope:
     def name(self, node: E.Name) -> Getter:
         raise HyautoError(f"'{node.id}' cannot be used here", node.span)
 
-    def member(self, node: E.Member) -> Getter:
+    def member(self, node: E.Member, scope: "Scope | None" = None) -> Getter:
+        """``inst.x`` or ``insts[i].Mode``; ``scope`` (default: this one) compiles the index ``i``."""
         raise HyautoError("instance members can only be read in the system's goal and properties", node.span)
 
     def random(self, node: E.Call, args: list[Getter]) -> Getter:
@@ -78,8 +79,8 @@ class _Bound(Scope):
             return lambda env: cell.value
         return self.parent.name(node)
 
-    def member(self, node):
-        return self.parent.member(node)
+    def member(self, node, scope=None):
+        return self.parent.member(node, scope or self)
 
     def random(self, node, args):
         return self.parent.random(node, args)
@@ -407,8 +408,8 @@ class _FunctionScope(Scope):
     def name(self, node):
         return self.parent.name(node)
 
-    def member(self, node):
-        return self.parent.member(node)
+    def member(self, node, scope=None):
+        return self.parent.member(node, scope)
 
     def random(self, node, args):
         return self.parent.random(node, args)

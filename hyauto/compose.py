@@ -94,15 +94,39 @@ def channel_index(net: Network, state: State, t: Transition) -> int | None:
     return k
 
 
-def local_transitions(net: Network, state: State, component: int):
-    """Every (edge, binding) of ``component`` leaving its current mode whose guard holds."""
+def _candidates(e: CompiledEdge, state: State, component: int, among: tuple[int, ...] | None = None) -> list[int]:
+    """Positions in ``e.bindings`` (or in ``among``) where the guard may hold.
+
+    Over many bindings the guard is first evaluated once, element-wise, on numpy arrays
+    of the select values; the bindings it keeps are then confirmed one by one below, so
+    the result is exactly the scalar semantics.  A guard that cannot be evaluated
+    element-wise (an index that is only valid for some bindings) is evaluated per binding.
+    """
+    positions = range(len(e.bindings)) if among is None else among
+    if e.guard is None or len(positions) < 4 or not e.columns:
+        return list(positions)
+    sel = tuple(col if among is None else col[list(among)] for col in e.columns)
+    try:
+        with np.errstate(all="ignore"):
+            mask = np.broadcast_to(np.asarray(e.guard(Env(state.v, state.modes, sel, None, component)), dtype=bool),
+                                   (len(positions),))
+    except (HyautoError, TypeError, ValueError, IndexError, ArithmeticError):
+        return list(positions)
+    return [p for p, keep in zip(positions, mask) if keep]
+
+
+def local_transitions(net: Network, state: State, component: int, skip_receivers: bool = False):
+    """Every (edge, binding) of ``component`` leaving its current mode whose guard holds
+    (without the ``?`` edges when ``skip_receivers``)."""
     c = net.components[component]
     for k in c.edges_from[state.modes[component]]:
         e = c.edges[k]
-        for b in e.bindings:
-            t = Transition(component, k, b)
+        if skip_receivers and e.sync_dir == "?":
+            continue
+        for n in _candidates(e, state, component):
+            b = e.bindings[n]
             if e.guard is None or e.guard(Env(state.v, state.modes, b, None, component)):
-                yield t
+                yield Transition(component, k, b)
 
 
 def receivers(net: Network, state: State, channel: str, index: int | None, exclude: int):
@@ -114,7 +138,11 @@ def receivers(net: Network, state: State, channel: str, index: int | None, exclu
             e = c.edges[k]
             if e.sync_channel != channel or e.sync_dir != "?":
                 continue
-            for b in e.bindings:
+            if e.by_channel_index is not None:
+                bindings = [e.bindings[n] for n in e.by_channel_index.get(index, ())]
+            else:
+                bindings = e.bindings
+            for b in bindings:
                 t = Transition(ci, k, b)
                 env = Env(state.v, state.modes, b, None, ci)
                 if e.sync_index is not None and channel_index(net, state, t) != index:
@@ -132,7 +160,7 @@ def enabled_moves(net: Network, state: State, components=None) -> list[Move]:
     """
     moves: list[Move] = []
     for ci in range(len(net.components)) if components is None else components:
-        for t in local_transitions(net, state, ci):
+        for t in local_transitions(net, state, ci, skip_receivers=True):
             e = edge_of(net, t)
             if e.sync_channel is None:
                 moves.append(Move("local", t))

@@ -77,6 +77,8 @@ class CompiledEdge:
     resets: tuple[Reset, ...]
     priority: Getter | None
     label: str  # "name" or "Source->Target"
+    columns: tuple[np.ndarray, ...] = ()  # per select variable, its value in each binding (vector evaluation)
+    by_channel_index: dict[int, tuple[int, ...]] | None = None  # sync index -> bindings, when the index is a select variable
 
 
 @dataclass
@@ -236,13 +238,13 @@ class _SystemScope(_ComponentScope):
     def __init__(self, builder: "_Builder"):
         super().__init__(builder, {}, {})
 
-    def member(self, node: E.Member) -> Getter:
+    def member(self, node: E.Member, scope: Scope | None = None) -> Getter:
         base = node.base
         inst = base.base if isinstance(base, E.Index) else base
         first, count = self.b.instances[inst.id]
         template = self.b.components[first].template
         if isinstance(base, E.Index):
-            idx = compile_expr(base.index, self)
+            idx = compile_expr(base.index, scope or self)
             span = base.span
 
             def comp_of(env):
@@ -478,6 +480,14 @@ class _Builder:
             for r in e.resets
         )
         sync = e.sync
+        columns = tuple(np.array([b[i] for b in bindings]) for i in range(len(select_names)))
+        by_channel_index = None
+        if sync is not None and isinstance(sync.index, E.Name) and sync.index.id in select_names:
+            position = select_names.index(sync.index.id)
+            groups: dict[int, list[int]] = {}
+            for n, b in enumerate(bindings):
+                groups.setdefault(b[position], []).append(n)
+            by_channel_index = {value: tuple(ns) for value, ns in groups.items()}
         return CompiledEdge(
             index=k, edge=e, source=mode_index[e.source], target=mode_index[e.target],
             select_names=select_names, bindings=bindings,
@@ -488,6 +498,7 @@ class _Builder:
             resets=resets,
             priority=compile_expr(e.priority, scope) if e.priority is not None else None,
             label=e.name or f"{e.source}->{e.target}",
+            columns=columns, by_channel_index=by_channel_index,
         )
 
 

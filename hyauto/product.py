@@ -45,18 +45,15 @@ import numpy as np
 
 from hyauto.compose import Transition, describe
 from hyauto.errors import HyautoError
+from hyauto.lang.printer import format_expr
 from hyauto.model import expr as E
 from hyauto.model import ir
-from hyauto.model.compile import const_eval
+from hyauto.model.rewrite import (FALSE, TRUE, RandomRead, Rewriter, Write, conj, constant_expr, disj, fresh,
+                                  map_children, neg, same_value, substitute)
 from hyauto.network import Network
 
 DEFAULT_MAX_MODES = 10_000
 DEFAULT_MAX_EDGES = 100_000
-
-TRUE, FALSE = E.BoolLit(True), E.BoolLit(False)
-
-Write = tuple[ir.LValue, E.Expr]  # an assignment: target, value (both in flat names)
-
 
 @dataclass(frozen=True)
 class ProductEdge:
@@ -106,124 +103,6 @@ class Product:
                 and not all(m in f for m, f in zip(q, final))]
 
 
-# ---------------------------------------------------------------------------
-# expressions
-
-
-def _map_children(e: E.Expr, f) -> E.Expr:
-    """``e`` with ``f`` applied to its direct sub-expressions (``e`` itself when none changes)."""
-    return _remake(e, tuple(f(c) for c in E.children(e)))
-
-
-def _remake(e: E.Expr, new: tuple[E.Expr, ...]) -> E.Expr:
-    """``e`` with the direct sub-expressions ``new`` (in :func:`expr.children` order)."""
-    if all(a is b for a, b in zip(new, E.children(e))):
-        return e
-    match e:
-        case E.Index():
-            return replace(e, base=new[0], index=new[1])
-        case E.Member():
-            return replace(e, base=new[0])
-        case E.Call():
-            return replace(e, args=new)
-        case E.ArrayLit():
-            return replace(e, items=new)
-        case E.Unary():
-            return replace(e, operand=new[0])
-        case E.Binary():
-            return replace(e, left=new[0], right=new[1])
-        case E.Cond():
-            return replace(e, test=new[0], then=new[1], other=new[2])
-        case E.Quant():
-            return replace(e, lo=new[0], hi=new[1], body=new[2])
-    raise TypeError(f"not an expression: {e!r}")
-
-
-def _fresh(base: str, taken: set[str]) -> str:
-    k = 1
-    while f"{base}_{k}" in taken:
-        k += 1
-    return f"{base}_{k}"
-
-
-def substitute(e: E.Expr, mapping: dict[str, E.Expr]) -> E.Expr:
-    """``e`` with its free names replaced by ``mapping`` (capture-avoiding under quantifiers)."""
-    if not mapping:
-        return e
-    match e:
-        case E.Name(ident):
-            return mapping.get(ident, e)
-        case E.Quant(_, var, lo, hi, body):
-            inner = {k: v for k, v in mapping.items() if k != var and k in E.free_names(body)}
-            free = set().union(*(E.free_names(v) for v in inner.values())) if inner else set()
-            if var in free:
-                fresh = _fresh(var, free | E.free_names(body))
-                body, var = substitute(body, {var: E.Name(fresh)}), fresh
-            return replace(e, var=var, lo=substitute(lo, mapping), hi=substitute(hi, mapping),
-                           body=substitute(body, inner))
-    return _map_children(e, lambda c: substitute(c, mapping))
-
-
-def constant_expr(value) -> E.Expr | None:
-    """A literal for a constant value (bool, int or real); None for what has no literal (nan, arrays)."""
-    if isinstance(value, (bool, np.bool_)):
-        return E.BoolLit(bool(value))
-    if isinstance(value, (int, np.integer)):
-        v = int(value)
-        return E.Num(v) if v >= 0 else E.Unary("-", E.Num(-v))
-    if isinstance(value, (float, np.floating)):
-        x = float(value)
-        if math.isnan(x):
-            return None
-        body = E.Name("inf") if math.isinf(x) else E.Num(abs(x))
-        return body if x >= 0 else E.Unary("-", body)
-    return None
-
-
-def _and(*parts: E.Expr) -> E.Expr:
-    """The conjunction of ``parts``, flattened, without duplicates and ``true``; ``false`` absorbs."""
-    seen: list[E.Expr] = []
-    for p in parts:
-        for c in E.conjuncts(p):
-            if c == FALSE or _not(c) in seen or (isinstance(c, E.Unary) and c.op == "not" and c.operand in seen):
-                return FALSE
-            if c != TRUE and c not in seen:
-                seen.append(c)
-    if not seen:
-        return TRUE
-    out = seen[0]
-    for c in seen[1:]:
-        out = E.Binary("and", out, c)
-    return out
-
-
-def _or(a: E.Expr, b: E.Expr) -> E.Expr:
-    if TRUE in (a, b):
-        return TRUE
-    if a == FALSE:
-        return b
-    if b == FALSE or a == b:
-        return a
-    return E.Binary("or", a, b)
-
-
-def _not(a: E.Expr) -> E.Expr:
-    if isinstance(a, E.BoolLit):
-        return E.BoolLit(not a.value)
-    return E.Unary("not", a)
-
-
-def _literal(e: E.Expr) -> bool:
-    return isinstance(e, (E.Num, E.BoolLit)) or (isinstance(e, E.Unary) and e.op == "-" and isinstance(e.operand, E.Num))
-
-
-def _same(a: E.Expr | None, b: E.Expr | None) -> bool | None:
-    """Whether two index expressions (over the same state) are equal: True, False, or None (unknown)."""
-    if isinstance(a, E.Num) and isinstance(b, E.Num):
-        return a.value == b.value
-    return True if a == b else None
-
-
 class _Inexact(Exception):
     """Raised inside the construction of one edge that no single assignment can express."""
 
@@ -233,7 +112,7 @@ class _Budget(Exception):
 
 
 # ---------------------------------------------------------------------------
-# instantiation and sequential composition of resets
+# component transitions in flat names
 
 
 @dataclass(frozen=True)
@@ -256,170 +135,62 @@ class _Flattener:
         self.net = net
         model = net.model
         self.group = group
-        self.values = dict(net.values)
-        self.functions = {f.name: f for f in model.functions}
-        self.fn_reads: dict[str, set[str]] = {}
-        for f in model.functions:
-            self._reads(f.name)
-        taken = set(self.values) | set(net.shared) | set(self.functions) | {a.name for a in model.automata}
-        taken |= {i.name for i in model.system.instances}
+        self.rw = Rewriter(net.values, {f.name: f for f in model.functions})
+        self.taken = set(net.values) | set(net.shared) | set(self.rw.functions) | {a.name for a in model.automata}
+        self.taken |= {i.name for i in model.system.instances}
         self.flat: dict[int, dict[str, str]] = {}  # component -> local name -> flat name
         self.names: dict[int, dict[str, E.Expr]] = {}  # component -> substitution for its expressions
         for ci in group:
-            c = net.components[ci]
-            prefix = f"{c.instance}_{c.position}_" if c.position is not None else f"{c.instance}_"
-            flat = {}
-            for v in c.template.variables:
-                name = prefix + v.name
-                if name in taken:
-                    name = _fresh(name, taken)
-                taken.add(name)
-                flat[v.name] = name
-            self.flat[ci] = flat
-            mapping: dict[str, E.Expr] = {}
-            for p, value in c.params.items():
-                mapping[p] = constant_expr(value)
-                if mapping[p] is None:
-                    raise HyautoError(f"parameter '{p}' of {c.name} is {value!r}, which has no literal to flatten to")
-            mapping.update({v: E.Name(n) for v, n in flat.items()})
-            self.names[ci] = mapping
-        self.taken = taken
+            self._rename(net.components[ci])
         self.cache: dict[Transition, _Local] = {}
-        members = set(group)
+        self.open = self._open_channels()
+
+    def _rename(self, c) -> None:
+        prefix = f"{c.instance}_{c.position}_" if c.position is not None else f"{c.instance}_"
+        flat = {}
+        for v in c.template.variables:
+            name = prefix + v.name
+            if name in self.taken:
+                name = fresh(name, self.taken)
+            self.taken.add(name)
+            flat[v.name] = name
+        self.flat[c.index] = flat
+        mapping: dict[str, E.Expr] = {}
+        for p, value in c.params.items():
+            mapping[p] = constant_expr(value)
+            if mapping[p] is None:
+                raise HyautoError(f"parameter '{p}' of {c.name} is {value!r}, which has no literal to flatten to")
+        mapping.update({v: E.Name(n) for v, n in flat.items()})
+        self.names[c.index] = mapping
+
+    def _open_channels(self) -> set[str]:
+        """Channels that composed components share with components outside: their syncs are kept."""
+        members = set(self.group)
         outside: set[str] = set()
         inside: dict[str, set[int]] = {}
-        for c in net.components:
+        for c in self.net.components:
             for e in c.edges:
-                if e.sync_channel is None:
-                    continue
-                if c.index in members:
-                    inside.setdefault(e.sync_channel, set()).add(c.index)
-                else:
-                    outside.add(e.sync_channel)
-        self.open = {ch for ch in inside if ch in outside}
-        for ch in sorted(self.open):
-            if net.channels[ch].broadcast and len(inside[ch]) > 1:
-                users = ", ".join(net.components[ci].name for ci in sorted(inside[ch]))
+                if e.sync_channel is not None:
+                    if c.index in members:
+                        inside.setdefault(e.sync_channel, set()).add(c.index)
+                    else:
+                        outside.add(e.sync_channel)
+        shared = {ch for ch in inside if ch in outside}
+        for ch in sorted(shared):
+            if self.net.channels[ch].broadcast and len(inside[ch]) > 1:
+                users = ", ".join(self.net.components[ci].name for ci in sorted(inside[ch]))
                 raise HyautoError(
                     f"cannot compose {users} apart from the rest: they share broadcast channel '{ch}' with "
                     "components outside, and the order of its receivers crosses the boundary; compose them all"
                 )
-
-    def _reads(self, name: str) -> set[str]:
-        if name not in self.fn_reads:
-            f = self.functions[name]
-            reads = E.free_names(f.body) - set(f.params) - E.CONSTANTS
-            for callee in E.calls(f.body):
-                if callee in self.functions:
-                    reads |= self._reads(callee)
-            self.fn_reads[name] = reads
-        return self.fn_reads[name]
-
-    # ---- constants
-    def _eval(self, e: E.Expr):
-        try:
-            return const_eval(e, self.values, self.functions)
-        except (HyautoError, ArithmeticError, TypeError, ValueError, IndexError):
-            return None
-
-    def value(self, e: E.Expr):
-        """The value of ``e`` if it reads only consts and params, else None."""
-        out, closed = self._simp(e)
-        return self._eval(out) if closed else None
-
-    def number(self, e: E.Expr | None) -> E.Expr | None:
-        """An index expression, folded to an integer literal when it is constant."""
-        return None if e is None else self._number(*self._simp(e))
-
-    def _number(self, e: E.Expr, closed: bool) -> E.Expr:
-        if isinstance(e, E.Num) or not closed:
-            return e
-        v = self._eval(e)
-        if v is None or isinstance(v, (bool, np.bool_, np.ndarray)):
-            return e
-        return E.Num(int(v)) if float(v).is_integer() and v >= 0 else e
-
-    def simplify(self, e: E.Expr) -> E.Expr:
-        """``e`` with constant boolean parts folded, and/or/not/if simplified, constant indices and
-        literal arithmetic (``0 + 1``) folded; named constants are kept (``x <= W`` stays)."""
-        return self._simp(e)[0]
-
-    def _simp(self, e: E.Expr) -> tuple[E.Expr, bool]:
-        """``e`` simplified, and whether it reads only consts and params."""
-        match e:
-            case E.Num() | E.BoolLit():
-                return e, True
-            case E.Name(ident):
-                if ident in E.CONSTANTS:
-                    return e, True
-                if ident not in self.values:
-                    return e, False
-                v = self.values[ident]
-                return (E.BoolLit(bool(v)) if isinstance(v, (bool, np.bool_)) else e), True
-            case E.Member() | E.ArrayLit():
-                return _map_children(e, self.simplify), False
-            case E.Binary("and" | "or" as op, left, right):
-                (a, ca), (b, cb) = self._simp(left), self._simp(right)
-                out, closed = (_and(a, b) if op == "and" else _or(a, b)), ca and cb
-            case E.Unary("not", operand):
-                a, closed = self._simp(operand)
-                out = _not(a)
-            case E.Cond(test, then, other):
-                t, ct = self._simp(test)
-                if isinstance(t, E.BoolLit):
-                    return self._simp(then if t.value else other)
-                (a, ca), (b, cb) = self._simp(then), self._simp(other)
-                out, closed = _remake(e, (t, a, b)), ct and ca and cb
-            case E.Index(base, index):
-                (b, cb), (i, ci) = self._simp(base), self._simp(index)
-                out, closed = _remake(e, (b, self._number(i, ci))), cb and ci
-            case E.Quant(_, var, lo, hi, body):
-                if var in self.values:
-                    return e, False  # a bound variable hiding a constant: left alone
-                out = _remake(e, (self.simplify(lo), self.simplify(hi), self.simplify(body)))
-                closed = self._closed_quant(out)
-            case E.Call(func, args):
-                parts = [self._simp(a) for a in args]
-                out = _remake(e, tuple(a for a, _ in parts))
-                closed = (all(c for _, c in parts) and func not in E.RANDOM_FUNCTIONS
-                          and (func not in self.functions or self.fn_reads[func] <= self.values.keys()))
-            case E.Unary(_, operand):
-                a, closed = self._simp(operand)
-                out = _remake(e, (a,))
-            case E.Binary(_, left, right):
-                (a, ca), (b, cb) = self._simp(left), self._simp(right)
-                out, closed = _remake(e, (a, b)), ca and cb
-            case _:
-                return e, False
-        if not closed or isinstance(out, (E.Num, E.BoolLit)):
-            return out, closed
-        v = self._eval(out)
-        if isinstance(v, (bool, np.bool_)):
-            return E.BoolLit(bool(v)), True
-        if v is not None and all(_literal(c) for c in E.children(out)):  # literal arithmetic: 0 + 1 is 1
-            return constant_expr(v) or out, True
-        return out, True
-
-    def _closed_quant(self, q: E.Quant) -> bool:
-        if not E.free_names(q) - E.CONSTANTS <= self.values.keys():
-            return False
-        for n in E.walk(q):
-            if isinstance(n, E.Member) or (isinstance(n, E.Quant) and n.var in self.values):
-                return False
-            if isinstance(n, E.Call) and (n.func in E.RANDOM_FUNCTIONS or (
-                    n.func in self.functions and not self.fn_reads[n.func] <= self.values.keys())):
-                return False
-        return True
+        return shared
 
     # ---- component expressions in flat names
     def inst(self, ci: int, e: E.Expr | None, binding: dict[str, E.Expr] | None = None) -> E.Expr | None:
         if e is None:
             return None
         mapping = self.names[ci] if not binding else {**self.names[ci], **binding}
-        return self.simplify(substitute(e, mapping))
-
-    def target(self, ci: int, t: ir.LValue, binding) -> ir.LValue:
-        return self.inst(ci, t, binding)
+        return self.rw.simplify(substitute(e, mapping))
 
     def local(self, t: Transition) -> _Local:
         if t not in self.cache:
@@ -428,86 +199,23 @@ class _Flattener:
             e = ce.edge
             binding = {name: E.Num(v) for name, v in zip(ce.select_names, t.binding)}
             guard = self.inst(t.component, e.guard, binding) if e.guard is not None else TRUE
-            index = self.number(self.inst(t.component, e.sync.index, binding)) if e.sync and e.sync.index is not None else None
-            writes = tuple((self.target(t.component, r.target, binding), self.inst(t.component, r.value, binding))
+            index = self.rw.number(self.inst(t.component, e.sync.index, binding)) if e.sync and e.sync.index is not None else None
+            writes = tuple((self.inst(t.component, r.target, binding), self.inst(t.component, r.value, binding))
                            for r in e.resets)
             prio = self.inst(t.component, e.priority, binding)
-            pv = 0.0 if prio is None else self.value(prio)
+            pv = 0.0 if prio is None else self.rw.value(prio)
             self.cache[t] = _Local(t, guard, index, writes, prio,
                                    None if pv is None or isinstance(pv, np.ndarray) else float(pv), e)
         return self.cache[t]
-
-    # ---- reading after writes
-    def after(self, e: E.Expr | None, writes) -> E.Expr | None:
-        """``e``, which reads the state after ``writes``, rewritten to read the state before them."""
-        if e is None or not writes:
-            return e
-        table: dict[str, list[tuple[E.Expr | None, E.Expr]]] = {}
-        for tgt, rhs in writes:
-            if isinstance(tgt, E.Index):
-                table.setdefault(tgt.base.id, []).append((tgt.index, rhs))
-            else:
-                table.setdefault(tgt.id, []).append((None, rhs))
-        out = self._after(e, table)
-        return e if out is e else self.simplify(out)
-
-    def _after(self, e: E.Expr, table) -> E.Expr:
-        match e:
-            case E.Name(ident) if ident in table:
-                rhs = table[ident][-1][1]
-                _no_random(rhs, ident)
-                return rhs
-            case E.Index(E.Name(ident) as base, index) if ident in table:
-                i = self.number(self.simplify(self._after(index, table)))
-                out: E.Expr = E.Index(base, i)
-                for c, rhs in table[ident]:
-                    same = _same(i, c)
-                    if same is False:
-                        continue
-                    _no_random(rhs, ident)
-                    out = rhs if same else E.Cond(E.Binary("==", i, c), rhs, out)
-                return out
-            case E.Call(func, args) if func in self.functions and self.fn_reads[func] & table.keys():
-                f = self.functions[func]
-                return self._after(substitute(f.body, dict(zip(f.params, args))), table)
-            case E.Quant(_, var, lo, hi, body):
-                inner = {k: v for k, v in table.items() if k != var}
-                free: set[str] = set()
-                for entries in inner.values():
-                    for c, rhs in entries:
-                        free |= E.free_names(rhs) | (E.free_names(c) if c is not None else set())
-                if var in free:
-                    fresh = _fresh(var, free | E.free_names(body))
-                    body, var = substitute(body, {var: E.Name(fresh)}), fresh
-                return replace(e, var=var, lo=self._after(lo, table), hi=self._after(hi, table),
-                               body=self._after(body, inner))
-        return _map_children(e, lambda c: self._after(c, table))
-
-    def seq(self, writes: tuple[Write, ...], more: tuple[Write, ...]) -> tuple[Write, ...]:
-        """One assignment doing ``writes`` and then ``more`` (whose sides read the state after ``writes``)."""
-        moved = []
-        for tgt, rhs in more:
-            if isinstance(tgt, E.Index):
-                tgt = replace(tgt, index=self.number(self.after(tgt.index, writes)))
-            moved.append((tgt, self.after(rhs, writes)))
-        out = list(writes)
-        for tgt, rhs in moved:
-            out = [w for w in out if w[0] != tgt] + [(tgt, rhs)]
-        return tuple(out)
-
-
-def _no_random(rhs: E.Expr, name: str) -> None:
-    if E.has_random(rhs):
-        raise _Inexact(f"a later update reads '{name}', which an earlier one draws at random")
 
 
 def _index_match(f: _Flattener, a: E.Expr | None, b: E.Expr | None) -> E.Expr:
     if a is None and b is None:
         return TRUE
-    same = _same(a, b)
+    same = same_value(a, b)
     if same is not None:
         return E.BoolLit(same)
-    return f.simplify(E.Binary("==", a, b))
+    return f.rw.simplify(E.Binary("==", a, b))
 
 
 # ---------------------------------------------------------------------------
@@ -575,13 +283,13 @@ class _Explorer:
         f = self.f
         for _, rs in self.receivers(q, s):
             for r in rs:
-                guard = f.simplify(_and(s.guard, r.guard, _index_match(f, s.index, r.index)))
+                guard = f.rw.simplify(conj(s.guard, r.guard, _index_match(f, s.index, r.index)))
                 if guard == FALSE:
                     continue
                 self.spend(1)
                 try:
-                    writes, why = f.seq(s.writes, r.writes), None
-                except _Inexact as err:
+                    writes, why = f.rw.seq(s.writes, r.writes), None
+                except RandomRead as err:
                     writes, why = None, str(err)
                 yield ProductEdge(q, self.moved(q, [s.t, r.t]), "binary", (s.t, r.t), _guard(guard), writes,
                                   s.priority, None, s.edge.kind, why)
@@ -589,7 +297,7 @@ class _Explorer:
     def broadcast(self, q, s: _Local):
         try:
             edges = list(self.broadcast_exact(q, s))
-        except _Inexact as err:
+        except (_Inexact, RandomRead) as err:
             edges = list(self.broadcast_may(q, s, str(err)))
         yield from edges
 
@@ -604,8 +312,8 @@ class _Explorer:
         for cj, rs in self.receivers(q, s):
             ranked = []
             for r in rs:
-                index = f.number(f.after(r.index, s.writes))
-                cand = f.simplify(_and(_index_match(f, index, s.index), f.after(r.guard, s.writes)))
+                index = f.rw.number(f.rw.after(r.index, s.writes))
+                cand = f.rw.simplify(conj(_index_match(f, index, s.index), f.rw.after(r.guard, s.writes)))
                 if cand != FALSE:
                     ranked.append((r, cand))
             if ranked:
@@ -630,16 +338,16 @@ class _Explorer:
             chosen = sorted((r for r in combo if r is not None), key=key)
             states = [s.writes]
             for r in chosen:
-                states.append(f.seq(states[-1], r.writes))
+                states.append(f.rw.seq(states[-1], r.writes))
             conds = [s.guard]
             for (cj, ranked), pick in zip(pots, combo):
                 for rank, (r, cand) in enumerate(ranked):
                     if pick is not None and r is not pick:
                         continue
-                    best = _and(cand, *[_not(c) for _, c in ranked[:rank]])
-                    turn = f.after(r.guard, states[sum(1 for c in chosen if key(c) < key(r))])
-                    conds += [best, turn] if r is pick else [_or(_not(best), _not(turn))]
-            guard = _and(*conds)  # every part is simplified already
+                    best = conj(cand, *[neg(c) for _, c in ranked[:rank]])
+                    turn = f.rw.after(r.guard, states[sum(1 for c in chosen if key(c) < key(r))])
+                    conds += [best, turn] if r is pick else [disj(neg(best), neg(turn))]
+            guard = conj(*conds)  # every part is simplified already
             if guard == FALSE:
                 continue
             taken = (s.t, *(r.t for r in chosen))
@@ -647,7 +355,7 @@ class _Explorer:
                               s.priority, None, s.edge.kind)
 
     def broadcast_may(self, q, s: _Local, why: str):
-        pots = [(cj, [r for r in rs if _same(r.index, s.index) is not False]) for cj, rs in self.receivers(q, s)]
+        pots = [(cj, [r for r in rs if same_value(r.index, s.index) is not False]) for cj, rs in self.receivers(q, s)]
         for combo in self.combinations([(cj, rs) for cj, rs in pots if rs]):
             taken = (s.t, *(r.t for r in combo if r is not None))
             yield ProductEdge(q, self.moved(q, taken), "broadcast", taken, None, None, s.priority, None,
@@ -759,7 +467,7 @@ def mode_names(p: Product) -> dict[tuple[int, ...], str]:
     for q in p.modes:
         name = "_".join(p.mode_names(q))
         if name in used:
-            name = _fresh(name, used)
+            name = fresh(name, used)
         used.add(name)
         out[q] = name
     return out
@@ -784,8 +492,8 @@ def to_model(p: Product) -> ir.Model:
     model = net.model
     names = mode_names(p)
     members = [net.components[ci] for ci in p.components]
-    auto_name = "Product" if "Product" not in f.taken else _fresh("Product", f.taken)
-    inst_name = "product" if "product" not in f.taken else _fresh("product", f.taken)
+    auto_name = "Product" if "Product" not in f.taken else fresh("Product", f.taken)
+    inst_name = "product" if "product" not in f.taken else fresh("product", f.taken)
     variables = []
     for c in members:
         for v in c.template.variables:
@@ -807,13 +515,18 @@ def to_model(p: Product) -> ir.Model:
     before = sum(1 for i in model.system.instances[:first] if i.name not in grouped)
     instances = (*kept[:before], ir.Instance(inst_name, auto_name), *kept[before:])
     used_templates = {i.template for i in kept}
-    goal_of = _Members(p, names, inst_name)
+    members_of = _Members(p, names, inst_name)
+
+    def goal_of(e: E.Expr) -> E.Expr:
+        return f.rw.simplify(members_of(e))
+
     system = ir.System(
         instances=instances,
         goal=goal_of(model.system.goal) if model.system.goal is not None else None,
         properties=tuple(replace(pr, expr=goal_of(pr.expr)) for pr in model.system.properties),
     )
-    channels = tuple(c for c in model.channels if c.name in f.open)
+    kept_syncs = {e.sync.channel for a in model.automata if a.name in used_templates for e in a.edges if e.sync}
+    channels = tuple(c for c in model.channels if c.name in f.open or c.name in kept_syncs)
     return ir.Model(
         consts=model.consts + tuple(ir.Const(pr.name, pr.value) for pr in model.params),
         shared=model.shared, channels=channels, functions=model.functions,
@@ -836,7 +549,8 @@ def _product_mode(p: Product, q: tuple[int, ...], name: str) -> ir.Mode:
             if target in owner:
                 raise HyautoError(
                     f"product mode {name}: {owner[target]} and {c.name} both give a flow to the shared "
-                    f"variable in '{fl.target}'; a shared variable can flow in one component at a time", fl.span
+                    f"variable '{format_expr(fl.target)}'; a shared variable can flow in one component at a time",
+                    fl.span
                 )
             owner[target] = c.name
             flows.append(ir.Flow(target, f.inst(ci, fl.rhs)))
@@ -844,7 +558,7 @@ def _product_mode(p: Product, q: tuple[int, ...], name: str) -> ir.Mode:
             invariants.append(f.inst(ci, mode.invariant))
         final &= mode.final
         urgent |= mode.urgent
-    invariant = _and(*invariants) if invariants else TRUE
+    invariant = conj(*invariants) if invariants else TRUE
     return ir.Mode(name, tuple(flows), None if invariant == TRUE else invariant,
                    initial=q == p.modes[0], final=final, urgent=urgent)
 
@@ -864,14 +578,14 @@ class _Members:
                 return e
             if not isinstance(e.base, E.Index):
                 return self.member(first, e.name)
-            index = self.p.flattener.number(self(e.base.index))
+            index = self.p.flattener.rw.number(self(e.base.index))
             if isinstance(index, E.Num):
                 return self.member(first + int(index.value), e.name)
             out = self.member(first + count - 1, e.name)
             for k in reversed(range(count - 1)):
                 out = E.Cond(E.Binary("==", index, E.Num(k)), self.member(first + k, e.name), out)
             return out
-        return _map_children(e, self)
+        return map_children(e, self)
 
     def member(self, ci: int, name: str) -> E.Expr:
         c = self.p.net.components[ci]
@@ -880,6 +594,6 @@ class _Members:
             out: E.Expr = FALSE
             for q in self.p.modes:
                 if q[self.pos[ci]] == m:
-                    out = _or(out, E.Member(self.inst, self.names[q]))
+                    out = disj(out, E.Member(self.inst, self.names[q]))
             return out
         return E.Member(self.inst, self.p.flattener.flat[ci][name])

@@ -129,6 +129,32 @@ def model_dot(model: Model, automaton: str | None = None, detail: bool = False) 
     return graph.source
 
 
+def product_dot(graph, name: str = "product") -> str:
+    """The DOT source of a product mode graph (a DiGraph of :func:`hyauto.product.product_graph`).
+
+    A box per product mode labelled with its component modes; the initial one has an
+    entry arrow, final ones a double border, urgent ones a bold one, modes without
+    outgoing edges a red one, and modes whose successors a cap cut off a dashed one.
+    An edge lists its moves, one a line, in the line style of the first move's kind.
+    """
+    dot = _digraph(name)
+    for modes, attrs in graph.nodes(data=True):
+        style = ",".join(["rounded"] + ["bold"] * attrs["urgent"] + ["dashed"] * (not attrs["complete"]))
+        extra = {"peripheries": "2"} if attrs["final"] else {}
+        if attrs["deadend"]:
+            extra["color"] = "red"
+        dot.node(attrs["name"], label=_label(", ".join(modes), []), shape="box", style=style, **extra)
+        if attrs["initial"]:
+            entry = f"{attrs['name']} entry"  # a space: never the name of a mode
+            dot.node(entry, label="", shape="point", width="0.08")
+            dot.edge(entry, attrs["name"])
+    for u, v, attrs in graph.edges(data=True):
+        moves = attrs["moves"]
+        dot.edge(graph.nodes[u]["name"], graph.nodes[v]["name"], label=_label("", [m["label"] for m in moves]),
+                 style=EDGE_STYLES[moves[0]["edge_kind"]])
+    return dot.source
+
+
 def _missing_dot(fmt: str) -> HyautoError:
     return HyautoError(
         f"cannot write {fmt}: the Graphviz 'dot' program is not installed; install Graphviz "

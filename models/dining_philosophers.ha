@@ -11,11 +11,12 @@
 // state graph: its product mode without outgoing edges is the deadlock
 // (all HasLeft, all Taken).
 param N = 5
-// Choice: a philosopher thinks for a random time in think_min..think_max and eats
-// for eat time units.
+// Choice: a philosopher thinks for a random time in think_min..think_max, needs reach
+// time units to reach for its second fork, and eats for eat time units.
 param think_min = 0.5
 param think_max = 2.0
 param eat = 1.0
+param reach = 1.0
 
 channel take[N]
 channel put[N]
@@ -32,9 +33,9 @@ automaton Philosopher(id in 0..N - 1) {
     // Holding the left fork, waiting for the right one for as long as it takes.
     mode HasLeft {}
 
-    mode Eat {
-        invariant t <= eat
-    }
+    // Eats for eat time units: edges fire as soon as their guard holds, so no
+    // invariant is needed to make it stop.
+    mode Eat {}
 
     // The left fork is back on the table, the right one not yet.
     mode HasRight {}
@@ -42,8 +43,10 @@ automaton Philosopher(id in 0..N - 1) {
     edge Think -> HasLeft
         when t >= wait
         on take[left(id)]!
+        do t := 0
 
     edge HasLeft -> Eat
+        when t >= reach
         on take[right(id)]!
         do t := 0
 

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-from hyauto.cli.common import EXIT_OK, add_param_option, param_pairs
+import sys
+
+from hyauto.cli.common import EXIT_INCONCLUSIVE, EXIT_OK, add_param_option, param_pairs
+from hyauto.errors import HyautoError
 
 
 def register(sub) -> None:
@@ -15,6 +18,8 @@ def register(sub) -> None:
     p.add_argument("--detail", action="store_true",
                    help="print guards and resets in full, plus select ranges, priorities, flows and invariants")
     p.add_argument("-o", "--output", required=True, metavar="OUT", help="output file: .svg, .png, .pdf or .dot")
+    p.add_argument("--product", action="store_true",
+                   help="draw the product mode graph of the system instead (see hyauto compose); exit 3 if truncated")
     add_param_option(p)
     p.set_defaults(func=run)
 
@@ -24,6 +29,25 @@ def run(args) -> int:
     from hyauto.render import model_dot, write_dot
 
     model = load(args.file, params=param_pairs(args.param))
+    if args.product:
+        return _product(model, args)
     source = model_dot(model, args.automaton, args.detail)
     print(write_dot(source, args.output))
+    return EXIT_OK
+
+
+def _product(model, args) -> int:
+    from pathlib import Path
+
+    from hyauto.network import build_network
+    from hyauto.product import product, product_graph
+    from hyauto.render import product_dot, write_dot
+
+    if args.automaton:
+        raise HyautoError("--product draws the whole system: drop --automaton")
+    p = product(build_network(model))
+    print(write_dot(product_dot(product_graph(p), Path(model.filename).stem), args.output))
+    if p.truncated:
+        print(f"truncated: {p.reason}; modes with successors cut off are dashed", file=sys.stderr)
+        return EXIT_INCONCLUSIVE
     return EXIT_OK

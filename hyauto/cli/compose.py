@@ -1,0 +1,86 @@
+"""``hyauto compose``: the parallel product of a network, flattened into one automaton."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from hyauto.cli.common import EXIT_INCONCLUSIVE, EXIT_OK, add_param_option, param_pairs
+from hyauto.errors import HyautoError
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "compose", help="flatten a network into one automaton (the parallel product)",
+        description="Build the parallel product of the model's components from the initial product mode "
+                    "(edges whose guard is constant false left out) and print its size; with -o, write it as "
+                    "one automaton in a .ha file that check, render and simulate read like any other. Params "
+                    "become consts in that file. Exit 0, 3 when a cap was hit (nothing is written then), "
+                    "2 on errors.")
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("-o", "--output", metavar="OUT", help="write the flattened automaton here (.ha)")
+    p.add_argument("--max-modes", type=int, default=None, metavar="N",
+                   help="stop after N product modes (default 10,000)")
+    p.add_argument("--max-edges", type=int, default=None, metavar="N",
+                   help="stop after N product edges (default 100,000)")
+    p.add_argument("--json", action="store_true",
+                   help="print {components, modes, edges, graph_edges, deadends, truncated, reason, exact, "
+                        "notes, output} as JSON")
+    add_param_option(p)
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from hyauto import load
+    from hyauto.lang.printer import format_model
+    from hyauto.network import build_network
+    from hyauto.product import DEFAULT_MAX_EDGES, DEFAULT_MAX_MODES, mode_names, product, to_model
+
+    net = build_network(load(args.file, params=param_pairs(args.param)))
+    p = product(net, max_modes=args.max_modes or DEFAULT_MAX_MODES, max_edges=args.max_edges or DEFAULT_MAX_EDGES)
+    names = mode_names(p)
+    pairs = {(e.source, e.target) for e in p.edges}
+    summary = {
+        "components": [net.components[ci].name for ci in p.components],
+        "modes": len(p.modes),
+        "edges": len(p.edges),
+        "graph_edges": len(pairs),
+        "deadends": [names[q] for q in p.deadends()],
+        "truncated": p.truncated,
+        "reason": p.reason,
+        "exact": p.exact,
+        "notes": p.notes,
+        "output": None,
+    }
+    text = None
+    if args.output and not p.truncated:
+        text = format_model(to_model(p))
+        try:
+            Path(args.output).write_text(text, encoding="utf-8")
+        except OSError as err:
+            raise HyautoError(f"{args.output}: cannot write ({err.strerror})") from None
+        summary["output"] = str(args.output)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        _print(summary, args)
+    return EXIT_INCONCLUSIVE if p.truncated else EXIT_OK
+
+
+def _print(s: dict, args) -> None:
+    print(f"{args.file}: product of {_count(len(s['components']), 'component')}: {_count(s['modes'], 'mode')}, "
+          f"{_count(s['edges'], 'edge')} ({_count(s['graph_edges'], 'mode pair')})")
+    if s["truncated"]:
+        print(f"  truncated: {s['reason']}; the product is incomplete"
+              + ("; nothing written" if args.output else ""))
+    if s["deadends"]:
+        shown = ", ".join(s["deadends"][:5]) + (", ..." if len(s["deadends"]) > 5 else "")
+        print(f"  {_count(len(s['deadends']), 'mode')} without outgoing edges (not final): {shown}")
+    for note in s["notes"]:
+        print(f"  inexact: {note}")
+    if s["output"]:
+        print(f"  wrote {s['output']}")
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'s' if n != 1 else ''}"

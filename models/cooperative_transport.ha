@@ -7,24 +7,25 @@
 // roles (Figure 2); edge kinds follow the figure: `kind allocation` for its solid arrows,
 // `kind reallocation` for its dashed ones.
 //
-// Choices the paper leaves open are marked "Choice:".
+// Every choice the paper leaves open is a param or marked "Choice:" (docs/experiments.md
+// lists them).  Motion is straight lines at constant speed, so every guard on time and
+// position has a closed-form crossing time in the simulator (hyauto simulate --explain).
 // Paper: 20 robots, 30 objects.
 param N = 20
 param M = 30
 // Reallocation threshold: a robot in role r takes an offered role r' when mu_r' - mu_r > tau.
 param tau = 1.0
 // Choice: arena side, robot speed, sensing radius, contact distance and goal size are
-// not given in the paper; these are plausible values for its Figure 3 (time unit: the
-// time a robot takes to cover one length unit at full speed).
+// not given in the paper.
 param W = 100.0
 param speed = 1.0
 param sense = 6.0
 param reach = 1.0
 param goal_size = 10.0
 // Choice: a leader re-broadcasts its offer every offer_period time units; an explorer
-// walks straight for turn_period time units, then turns to a new random heading.
-param offer_period = 1.0
-param turn_period = 8.0
+// walks straight for turn_period time units (or to a wall), then turns at random.
+param offer_period = 5.0
+param turn_period = 25.0
 
 // Objects, {k, v} drawn as in the paper: k in {2..5}, v in {1..5}.
 shared int k[M] in 2..5 = randint(2, 5)
@@ -39,9 +40,8 @@ shared int committed[M] in 0..N = 0
 shared int attached[M] in 0..N = 0
 shared bool delivered[M] = false
 
-// A leader offers the roles of its object on offer[j].  A committed robot that gives its
-// role up resigns: it gives its place back in committed[] (and attached[]), and tells the
-// leader on resign[j] where its edge has no other sync (see Approach -> Approach).
+// A leader offers the roles of its object on offer[j]; an approacher that leaves its
+// object to lead another resigns on resign[j].
 broadcast channel offer[M]
 channel resign[M]
 
@@ -51,25 +51,28 @@ fun dist(ax, ay, bx, by) = hypot(ax - bx, ay - by)
 // robots the transport still waits for.  Explore has utility 0 and Transport inf
 // (never reallocated): those roles take no offers below.
 fun mu(j, px, py) = v[j] ^ 2 / (k[j] - attached[j] + 1) + 1 / (1 + dist(px, py, ox[j], oy[j]))
-// Choice: the paper's "potential field like controller" is a pull towards the target at
-// full speed, slowing down linearly inside the contact distance.
-fun pull(px, py, qx, qy) = speed / max(dist(px, py, qx, qy), reach)
-fun goal_dist(px, py) = dist(px, py, goal_size / 2, goal_size / 2)
+// Choice: the sensor is a disc of radius sense around the robot.
+fun senses(j, px, py) = (px - ox[j]) ^ 2 + (py - oy[j]) ^ 2 <= sense ^ 2
+// Choice: approachers drive straight to the object and stop at the contact distance.
+fun leg(j, px, py) = max(dist(px, py, ox[j], oy[j]) - reach, 0) / speed
+fun towards(j, px, py) = atan2(oy[j] - py, ox[j] - px)
+// Choice: each carrier drives straight from where it is to the centre of the goal square
+// (the object between them); the object is put there when the first carrier arrives.
+fun goal_trip(px, py) = dist(px, py, goal_size / 2, goal_size / 2) / speed
 fun goal_heading(px, py) = atan2(goal_size / 2 - py, goal_size / 2 - px)
 
 automaton Robot(id in 0..N - 1) {
     // Choice: robots start anywhere in the arena, heading anywhere.
     continuous x in [0, W] = uniform(0, W)
     continuous y in [0, W] = uniform(0, W)
-    continuous heading = uniform(0, 2 * pi)
+    discrete real heading = uniform(0, 2 * pi)
+    // The timer of the role: the leg of a walk, the offer period, an approach, a trip.
     clock c = 0
+    discrete real trip = 0
     // The object of the current role (-1: none).
     discrete int target in -1..M - 1 = -1
-    // Choice: the duration of the transport, fixed when it starts (the carriers move the
-    // object as one rigid body, straight to the centre of the goal square).
-    discrete real trip = 0
     // A leader that leaves its object for a better role remembers the object and where it
-    // was, to come back to it after the new role.
+    // was, to head back towards it after the new role.
     discrete int mem in -1..M - 1 = -1
     discrete real mem_x = 0
     discrete real mem_y = 0
@@ -79,28 +82,24 @@ automaton Robot(id in 0..N - 1) {
         invariant c <= turn_period and x >= 0 and x <= W and y >= 0 and y <= W
     }
 
-    // The leader waits by its object and broadcasts offers until enough robots are
-    // committed.  Choice: while it waits it closes in on the object like an attacher.
+    // The leader waits by its object and broadcasts offers until enough robots are committed.
     mode AttachLead {
-        flow x' = pull(x, y, ox[target], oy[target]) * (ox[target] - x), y' = pull(x, y, ox[target], oy[target]) * (oy[target] - y)
         invariant c <= offer_period or committed[target] >= k[target]
     }
 
     mode Approach {
-        flow x' = pull(x, y, ox[target], oy[target]) * (ox[target] - x), y' = pull(x, y, ox[target], oy[target]) * (oy[target] - y)
+        flow x' = speed * cos(heading), y' = speed * sin(heading)
+        invariant c <= trip
     }
 
-    mode Attach {
-        flow x' = pull(x, y, ox[target], oy[target]) * (ox[target] - x), y' = pull(x, y, ox[target], oy[target]) * (oy[target] - y)
-    }
+    mode Attach {}
 
     mode Transport {
         flow x' = speed * cos(heading), y' = speed * sin(heading)
         invariant c <= trip
     }
 
-    // Choice: the random walk of Explore is straight legs of turn_period time units,
-    // reflected at the walls.
+    // Choice: the random walk of Explore is straight legs, reflected at the walls.
     edge wander: Explore -> Explore
         when c >= turn_period
         do heading := uniform(0, 2 * pi), c := 0
@@ -113,23 +112,31 @@ automaton Robot(id in 0..N - 1) {
         when y <= 0 and sin(heading) < 0 or y >= W and sin(heading) > 0
         do heading := -heading
 
-    // Allocation: an explorer senses an object nobody leads and becomes its leader.
-    // Choice: it offers at once (its clock starts at offer_period).
-    edge Explore -> AttachLead
+    // Allocation: an explorer senses an object nobody leads and becomes its leader; it
+    // offers at once (its clock starts at offer_period).
+    edge lead: Explore -> AttachLead
         select j in 0..M - 1
-        when leader[j] == -1 and not delivered[j] and dist(x, y, ox[j], oy[j]) <= sense
+        when leader[j] == -1 and not delivered[j] and senses(j, x, y)
         do target := j, leader[j] := id, committed[j] := committed[j] + 1, attached[j] := attached[j] + 1, c := offer_period
+        kind allocation
+
+    // Allocation: an explorer that senses an object whose leader still needs robots
+    // joins it (no utility involved: the role is found, not offered).
+    edge join: Explore -> Approach
+        select j in 0..M - 1
+        when leader[j] >= 0 and committed[j] < k[j] and senses(j, x, y)
+        do target := j, committed[j] := committed[j] + 1, heading := towards(j, x, y), trip := leg(j, x, y), c := 0
         kind allocation
 
     // Reallocation: an explorer (utility 0) volunteers for an offered role when its
     // utility exceeds tau, and is recruited while the object still needs robots.  The
     // leader's bidding "recruit the volunteers of highest utility" is the broadcast's
     // receiver order: highest priority first, each guard seeing the previous updates.
-    edge Explore -> Approach
+    edge volunteer: Explore -> Approach
         select j in 0..M - 1
         when committed[j] < k[j] and mu(j, x, y) > tau
         on offer[j]?
-        do target := j, committed[j] := committed[j] + 1
+        do target := j, committed[j] := committed[j] + 1, heading := towards(j, x, y), trip := leg(j, x, y), c := 0
         priority mu(j, x, y)
         kind reallocation
 
@@ -139,7 +146,7 @@ automaton Robot(id in 0..N - 1) {
         do c := 0
 
     // A resignation makes the leader offer again at once.
-    edge AttachLead -> AttachLead
+    edge resigned: AttachLead -> AttachLead
         on resign[target]?
         do c := offer_period
 
@@ -147,66 +154,63 @@ automaton Robot(id in 0..N - 1) {
     // better offer, and remembers it.  Choice: "no attachers" is read as no robot
     // committed besides the leader, so no approacher is left heading for a leaderless
     // object; the object is free again for any explorer that senses it.
-    edge AttachLead -> Approach
+    edge abandon: AttachLead -> Approach
         select j in 0..M - 1
         when j != target and committed[target] == 1 and committed[j] < k[j] and mu(j, x, y) - mu(target, x, y) > tau
         on offer[j]?
-        do mem := target, mem_x := ox[target], mem_y := oy[target], leader[target] := -1, committed[target] := 0, attached[target] := 0, target := j, committed[j] := committed[j] + 1
+        do mem := target, mem_x := ox[target], mem_y := oy[target], leader[target] := -1, committed[target] := 0, attached[target] := 0, target := j, committed[j] := committed[j] + 1, heading := towards(j, x, y), trip := leg(j, x, y), c := 0
         priority mu(j, x, y)
         kind reallocation
 
-    edge AttachLead -> Transport
+    edge lift: AttachLead -> Transport
         when attached[target] >= k[target]
-        do c := 0, trip := goal_dist(ox[target], oy[target]) / speed, heading := goal_heading(ox[target], oy[target])
+        do c := 0, trip := goal_trip(x, y), heading := goal_heading(x, y)
         kind allocation
 
-    // Allocation: the object is within reach.  Choice: the paper attaches "when the
-    // object is within the robot's sensor range"; we attach on contact (within reach), so
-    // the carriers sit around the object when the transport starts.
-    edge Approach -> Attach
-        when dist(x, y, ox[target], oy[target]) <= reach
+    // Allocation: the approacher reaches the object.
+    edge arrive: Approach -> Attach
+        when c >= trip
         do attached[target] := attached[target] + 1
         kind allocation
 
     // Reallocation: an approacher of object i takes a better offer for object j; it
     // resigns from i by giving its place back.  (An edge has one sync, here offer[j]?,
     // so the resignation is the counter update rather than a resign[i]! message.)
-    edge Approach -> Approach
+    edge switch: Approach -> Approach
         select j in 0..M - 1
         when j != target and committed[j] < k[j] and mu(j, x, y) - mu(target, x, y) > tau
         on offer[j]?
-        do committed[target] := committed[target] - 1, target := j, committed[j] := committed[j] + 1
+        do committed[target] := committed[target] - 1, target := j, committed[j] := committed[j] + 1, heading := towards(j, x, y), trip := leg(j, x, y), c := 0
         priority mu(j, x, y)
         kind reallocation
 
     // Reallocation: an approacher senses an object nobody leads, worth more than its
     // current role, and becomes its leader; it resigns from its old object.
-    edge Approach -> AttachLead
+    edge take_lead: Approach -> AttachLead
         select j in 0..M - 1
-        when j != target and leader[j] == -1 and not delivered[j] and dist(x, y, ox[j], oy[j]) <= sense and mu(j, x, y) - mu(target, x, y) > tau
+        when j != target and leader[j] == -1 and not delivered[j] and senses(j, x, y) and mu(j, x, y) - mu(target, x, y) > tau
         on resign[target]!
         do committed[target] := committed[target] - 1, target := j, leader[j] := id, committed[j] := committed[j] + 1, attached[j] := attached[j] + 1, c := offer_period
         kind reallocation
 
     // Reallocation: an attacher takes a better offer, detaching and resigning as above.
-    edge Attach -> Approach
+    edge detach: Attach -> Approach
         select j in 0..M - 1
         when j != target and committed[j] < k[j] and mu(j, x, y) - mu(target, x, y) > tau
         on offer[j]?
-        do committed[target] := committed[target] - 1, attached[target] := attached[target] - 1, target := j, committed[j] := committed[j] + 1
+        do committed[target] := committed[target] - 1, attached[target] := attached[target] - 1, target := j, committed[j] := committed[j] + 1, heading := towards(j, x, y), trip := leg(j, x, y), c := 0
         priority mu(j, x, y)
         kind reallocation
 
     // Allocation: enough robots are attached; leader and attachers leave together.
-    edge Attach -> Transport
+    edge carry: Attach -> Transport
         when attached[target] >= k[target]
-        do c := 0, trip := goal_dist(ox[target], oy[target]) / speed, heading := goal_heading(ox[target], oy[target])
+        do c := 0, trip := goal_trip(x, y), heading := goal_heading(x, y)
         kind allocation
 
-    // Allocation: the object is delivered; it now lies at the centre of the goal square.
-    // A robot that remembers an object heads back towards it first (only the first leg
-    // of its walk).
-    edge Transport -> Explore
+    // Allocation: the object is delivered to the goal.  A robot that remembers an object
+    // heads back towards it first (only the first leg of its walk).
+    edge deliver: Transport -> Explore
         when c >= trip
         do delivered[target] := true, ox[target] := goal_size / 2, oy[target] := goal_size / 2, target := -1, mem := -1, c := 0, heading := if mem >= 0 then atan2(mem_y - y, mem_x - x) else uniform(0, 2 * pi)
         kind allocation
@@ -215,4 +219,7 @@ automaton Robot(id in 0..N - 1) {
 system {
     robots: Robot[N]
     goal: forall j in 0..M - 1: delivered[j]
+    // The paper's Figure 6: the percentage of the total value delivered.
+    metric value_delivered: 100 * (sum j in 0..M - 1: if delivered[j] then v[j] else 0) / (sum j in 0..M - 1: v[j])
+    metric robots_exploring: count i in 0..N - 1: robots[i].Explore
 }

@@ -40,6 +40,10 @@ ALLOCATIONS = Counter([
     ("Attach", "Transport"),     # enough robots attached
     ("AttachLead", "Transport"),
     ("Transport", "Explore"),    # delivered
+    # Not in Figure 2 but in the protocol of the study (issue: "an explorer that senses an
+    # object becomes its leader, or joins it when it already has one"): joining is found,
+    # not offered, so it is an allocation.
+    ("Explore", "Approach"),
 ])
 REALLOCATIONS = Counter([
     ("Explore", "Approach"),     # volunteers and is recruited

@@ -19,11 +19,11 @@ param k = 2, W = 10
 shared real level = 1
 shared clock tick = 0
 automaton Bot {
-    continuous x = 0, y = 0, heading = 1, temp = 20, speed = 1
+    continuous x = 0, y = 0, heading = 1, temp = 20, speed = 1, z = 1
     clock c = 0
     discrete int n = 0
     initial mode Go {
-        flow x' = speed * cos(heading), y' = x, temp' = -k * (temp - 5)
+        flow x' = speed * cos(heading), y' = x + c, temp' = -k * (temp - 5), z' = z * x
         invariant c <= 3 and temp >= 6
     }
     edge a: Go -> Go when x >= W and cos(heading) > 0 do heading := 0
@@ -32,6 +32,7 @@ automaton Bot {
     edge e: Go -> Go when x == 4
     edge f: Go -> Go when not (c < 2 and tick <= 1)
     edge g: Go -> Go when hypot(x, 1) >= 5
+    edge h: Go -> Go when z + y >= 3
 }
 system { bot: Bot() }
 """
@@ -50,8 +51,8 @@ def paths(cond: A.Condition) -> dict[str, str]:
 
 def test_flow_classes(plan):
     p, _ = plan
-    assert {f.name: f.kind for f in p.flows} == {"x": A.RATE, "y": A.ODE, "temp": A.LINEAR}
-    assert p.moving == {"x", "y", "temp", "c", "tick"}
+    assert {f.name: f.kind for f in p.flows} == {"x": A.RATE, "y": A.QUADRATIC, "temp": A.LINEAR, "z": A.ODE}
+    assert p.moving == {"x", "y", "temp", "z", "c", "tick"}
     assert p.classes["c"] == A.RATE and p.classes["tick"] == A.RATE
 
 
@@ -59,7 +60,8 @@ def test_atom_paths(plan):
     p, a = plan
     guards = {a.edges[k].name: cond for k, cond in p.guards}
     assert paths(guards["a"]) == {"x >= W": A.CLOSED, "cos(heading) > 0": A.CONST}
-    assert paths(guards["b"]) == {"y <= 0": A.NUMERIC, "n == 2": A.CONST}
+    assert paths(guards["b"]) == {"y <= 0": A.CLOSED, "n == 2": A.CONST}
+    assert guards["b"].atoms[0].quadratic and not guards["a"].atoms[0].quadratic
     assert paths(guards["d"]) == {"temp <= 10 - level": A.CLOSED}
     assert guards["d"].atoms[0].linear == "temp"
     assert paths(guards["e"]) == {"x == 4": A.EQUALITY}
@@ -67,6 +69,7 @@ def test_atom_paths(plan):
     assert guards["f"].tree[0] == "or"
     assert paths(guards["f"]) == {"c >= 2": A.CLOSED, "tick > 1": A.CLOSED}
     assert paths(guards["g"]) == {"hypot(x, 1) >= 5": A.NUMERIC}
+    assert paths(guards["h"]) == {"z + y >= 3": A.NUMERIC}
     assert paths(p.invariant) == {"c <= 3": A.CLOSED, "temp >= 6": A.CLOSED}
     assert p.shared_reads == {"level", "tick"}
 
@@ -100,15 +103,24 @@ def test_affine_through_functions():
     model = hyauto.loads("""
 fun lin(a, b) = 3 * a - b
 fun sq(a) = a * a
+fun cube(a) = a * sq(a)
+fun near(a, c) = a >= c - 1 and not (a > c + 1)
 automaton T { continuous x = 0
   initial mode M { flow x' = 1 }
   edge M -> M when lin(x, 2) >= 1
   edge M -> M when sq(x) >= 1
+  edge M -> M when cube(x) >= 1
+  edge M -> M when near(x, 4)
 }
 system { t: T() }
 """)
     p = A.plan_mode(model, model.automaton("T"), 0, A.moving_shared(model))
-    assert [cond.atoms[0].path for _, cond in p.guards] == [A.CLOSED, A.NUMERIC]
+    lin, sq, cube = (cond.atoms[0] for _, cond in p.guards[:3])
+    assert (lin.path, sq.path, cube.path) == (A.CLOSED, A.CLOSED, A.NUMERIC)
+    assert sq.poly and not lin.poly  # x^2 along x' = 1 is quadratic in time
+    # a boolean function is split into the comparisons of its body
+    near = p.guards[3][1]
+    assert near.tree[0] == "and" and paths(near) == {"x >= 4 - 1": A.CLOSED, "x <= 4 + 1": A.CLOSED}
 
 
 @pytest.fixture(autouse=True)
@@ -116,6 +128,17 @@ def quiet_numpy():
     # the simulator runs with numpy's floating-point warnings silenced (inf and nan are expected)
     with np.errstate(all="ignore"):
         yield
+
+
+def test_degree():
+    moving = frozenset({"x", "y"})
+    assert A.degree(expr("(x - 3) ^ 2 + (y - 1) ^ 2 - 36"), moving, {}) == 2
+    assert A.degree(expr("x * y + 2 * x"), moving, {}) == 2
+    assert A.degree(expr("x ^ 3"), moving, {}) == 3
+    assert A.degree(expr("x / 2 + z ^ 5"), moving, {}) == 1
+    assert A.degree(expr("2 / x"), moving, {}) is None
+    assert A.degree(expr("x ^ z"), moving, {}) is None
+    assert A.degree(expr("hypot(x, y)"), moving, {}) is None
 
 
 def test_rise_and_fall_times():
@@ -129,6 +152,31 @@ def test_rise_and_fall_times():
     # -0.5 + (1 - e^{-τ}) = 0 at τ = ln 2
     assert X.rise_time(np.array([-0.5]), np.array([1.0]), np.array([-1.0]))[0] == pytest.approx(math.log(2), rel=1e-15)
     assert X.fall_time(np.array([3.0]), np.array([-1.5]), np.array([0.0]))[0] == pytest.approx(2.0)
+
+
+@pytest.mark.parametrize("vectorised", [True, False])
+def test_quadratic_rise_and_fall_times(vectorised):
+    def rise(g0, g1, g2):
+        if vectorised:
+            return float(X.rise_time2(np.array([g0]), np.array([g1]), np.array([g2]))[0])
+        return X.rise_time2_1(g0, g1, g2)
+
+    # a ball dropped from 10: g = -h = -10 + 9.81 t^2 / 2 reaches 0 at sqrt(20 / 9.81)
+    assert rise(-10.0, 0.0, 9.81) == pytest.approx(math.sqrt(20 / 9.81), rel=1e-15)
+    # just bounced (h = 0, h' = 5): -h is 0 now, falls below 0, and rises through 0 at 2 v / g
+    assert rise(0.0, -5.0, 9.81) == pytest.approx(10 / 9.81, rel=1e-15)
+    assert rise(1e-17, -5.0, 9.81) == pytest.approx(10 / 9.81, rel=1e-15)
+    # concave from below: -1 + 2 t - t^2 = -(t - 1)^2 only touches 0 at t = 1
+    assert rise(-1.0, 2.0, -2.0) == pytest.approx(1.0, rel=1e-7)
+    # concave, never reaching 0; concave from above: never rises again
+    assert rise(-1.0, 1.0, -2.0) == math.inf
+    assert rise(1.0, 1.0, -2.0) == math.inf
+    # no acceleration: the linear case
+    assert rise(-3.0, 1.5, 0.0) == pytest.approx(2.0) and rise(3.0, 1.5, 0.0) == math.inf
+    # invariant h >= 0 left by a falling ball: h = 2 + t - 4.905 t^2
+    fall = X.fall_time2(np.array([2.0]), np.array([1.0]), np.array([-9.81]))[0] if vectorised \
+        else X.fall_time2_1(2.0, 1.0, -9.81)
+    assert fall == pytest.approx((1 + math.sqrt(1 + 8 * 4.905)) / (2 * 4.905), rel=1e-14)
 
 
 def test_open_atoms_after_constant_propagation():
@@ -154,7 +202,7 @@ def test_one_component_path_agrees_with_the_family_arrays():
     """Crossing times computed for the whole family at once and one component at a time."""
     from hyauto.network import build_network
     from hyauto.sim.family import families
-    from hyauto.sim.flow import Engine
+    from hyauto.sim.engine import Engine
 
     net = build_network(hyauto.load(Path(__file__).resolve().parent.parent / "models" / "swarm.ha", params={"N": 6}))
     state = net.initial_state(np.random.default_rng(3))

@@ -23,9 +23,9 @@ def ball_model():
     return hyauto.load(MODELS / "bouncing_ball.ha")
 
 
-@pytest.fixture(scope="module")
-def ball(ball_model):
-    return simulate(ball_model, t_end=20)
+@pytest.fixture(scope="module", params=[True, False], ids=["closed-form", "numeric"])
+def ball(ball_model, request):
+    return simulate(ball_model, t_end=20, closed_forms=request.param)
 
 
 def ball_impacts(g, e, h0, n):
@@ -149,3 +149,29 @@ def test_swarm_walls_reflect_at_the_wall():
         axis = "x" if e.edge == "wall_x" else "y"
         pos = tr.values(f"{e.component}.{axis}")[row]
         assert min(abs(pos), abs(pos - 100)) < 1e-9
+
+
+SENSE = """
+param ox = 10, oy = 8, r = 3
+fun senses(px, py) = (px - ox) ^ 2 + (py - oy) ^ 2 <= r ^ 2
+automaton Walker {
+    continuous x = 0, y = 0
+    initial mode Walk {
+        flow x' = 1, y' = 0.5
+    }
+    mode Found {}
+    edge Walk -> Found when senses(x, y)
+}
+system { w: Walker() }
+"""
+
+
+def test_sensing_a_disc_along_a_straight_leg():
+    # |(t, t/2) - (10, 8)|^2 = 9: 1.25 t^2 - 28 t + 155 = 0, t = (28 -+ 3) / 2.5: first 10
+    # (the walker is inside the disc only until 12.4: sampling at the ends would miss it)
+    tr = simulate(hyauto.loads(SENSE, "sense.ha"), t_end=30)
+    assert tr.event_times("w") == pytest.approx([10.0], rel=1e-12)
+    assert tr.stats["numeric events"] == 0 and tr.status == "deadlock"
+    # an object 4 > r away from the line y = x / 2 (at (10, 5 + 2 sqrt 5)) is never sensed
+    far = simulate(hyauto.loads(SENSE.replace("oy = 8", "oy = 5 + 2 * sqrt(5)"), "far.ha"), t_end=30)
+    assert far.events == [] and far.status == "deadlock"

@@ -163,5 +163,8 @@ def test_cli_explain_names_the_paths(capsys):
     assert "x <= 0: closed form" in text and "cos(heading) < 0: constant during a flow" in text
     assert main(["simulate", BALL, "--t-end", "1", "--explain"]) == 0
     text = capsys.readouterr().out
-    assert "flow h' = v: integrated numerically" in text
-    assert "h <= 0: numeric" in text and "v < 0: closed form" in text
+    assert "flow h' = v: closed form (x' affine in constant-rate variables: quadratic in time)" in text
+    assert "h <= 0: closed form" in text and "v < 0: closed form" in text
+    assert main(["simulate", BALL, "--t-end", "1", "--explain", "--no-closed-forms"]) == 0
+    text = capsys.readouterr().out
+    assert "flow h' = v: integrated numerically" in text and "h <= 0: numeric" in text

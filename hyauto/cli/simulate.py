@@ -42,6 +42,7 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--explain", action="store_true",
                    help="print the path (closed form or numeric) of every flow, guard and invariant")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on standard error")
     p.set_defaults(func=run)
 
 
@@ -57,7 +58,7 @@ def run(args) -> int:
     model = load(args.file, params=param_pairs(args.param))
     trace = simulate(model, t_end=args.t_end, seed=args.seed, rtol=args.rtol, atol=args.atol,
                      max_step=args.max_step, method=args.method, dt=args.dt,
-                     max_zero_steps=args.max_zero_steps, closed_forms=not args.no_closed_forms, progress=True)
+                     max_zero_steps=args.max_zero_steps, closed_forms=not args.no_closed_forms, progress=not args.no_progress)
     written = []
     if args.out:
         written = trace.save(args.out)

@@ -3,8 +3,10 @@
 Modules: ``analysis`` (what each mode's flows, guards and invariants are, from the IR),
 ``family`` (one template's expressions evaluated over all its instances as numpy
 arrays), ``events`` (closed-form crossing times, root location, condition trees),
-``flow`` (continuous evolution and the integrator), ``run`` (the main loop and the run
-status), ``trace`` (the result), ``plot`` and ``explain``.
+``kinematics`` (the closed-form variables at any time), ``engine`` (crossing times per
+component, which components may move), ``phase`` (one flow: the integrator and the
+numeric atoms), ``run`` (the main loop and the run status), ``trace`` (the result),
+``plot``, ``explain`` and ``progress``.
 """
 
 from hyauto.sim.run import simulate

@@ -4,20 +4,24 @@ For every (template, mode) this module decides, from the IR alone:
 
 * which variables **move** in the mode (clocks, the targets of its flows, and shared
   variables that some mode flows), and how: ``rate`` (x' is constant during a flow:
-  clocks, ``x' = speed * cos(heading)`` with ``heading`` constant), ``linear``
+  clocks, ``x' = speed * cos(heading)`` with ``heading`` constant), ``quadratic`` (x' is
+  affine in rate variables, so x'' is constant: ``h' = v`` with ``v' = -g``), ``linear``
   (x' = a·x + b with a, b constant: x follows an exponential) or ``ode`` (anything else,
   integrated numerically);
 * how each guard and invariant splits into **atoms** ``lhs op rhs`` under and/or (``not``
   pushed into the comparisons), and the path each atom takes:
   ``const`` (reads nothing that moves: evaluated once per flow), ``closed`` (affine in
-  moving variables that are all ``rate``, or in a single ``linear`` one: its crossing time
-  has a closed form), ``numeric`` (sampled at the integrator's steps and located by root
+  moving variables that are all ``rate`` or ``quadratic``, or a polynomial of degree 2 in
+  ``rate`` variables (a squared distance between straight legs) — in both cases a
+  polynomial of degree <= 2 in time — or affine in a single ``linear`` variable: its
+  crossing time has a closed form), ``numeric`` (sampled at the integrator's steps and located by root
   finding) or ``equality`` (``==``/``!=`` over moving values: holds only at isolated
   instants, never located).
 
 Closed atoms carry their time derivative along the flow as an expression
 (:func:`derivative`): evaluated on a valuation whose moving entries hold their rates,
-it is exact, with no cancellation against constants.
+it is exact, with no cancellation against constants; evaluated on one whose moving
+entries hold their second derivatives, it gives the atom's second derivative.
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ from hyauto.model import expr as E
 from hyauto.model import ir
 from hyauto.lang.printer import format_expr
 
-RATE, LINEAR, ODE = "rate", "linear", "ode"
+RATE, QUADRATIC, LINEAR, ODE = "rate", "quadratic", "linear", "ode"
 CONST, CLOSED, NUMERIC, EQUALITY = "const", "closed", "numeric", "equality"
 
 _NEGATE = {"<": ">=", "<=": ">", ">": "<=", ">=": "<", "==": "!=", "!=": "=="}
@@ -49,6 +53,9 @@ class Atom:
     moving: frozenset[str]  # moving variables it reads
     linear: str | None = None  # the linear variable of a closed atom over an exponential flow
     deriv: E.Expr | None = None  # d(lhs - rhs)/dt, for closed atoms
+    quadratic: bool = False  # a closed atom reading a quadratic variable (degree 2 in time)
+    opaque: bool = False  # a boolean that is not a comparison, read as +1 (true) or -1
+    poly: bool = False  # a closed atom of degree 2 in rate variables (no derivative expression)
 
 
 # A condition tree: ("atom", i) | ("and", children) | ("or", children) | ("const", bool)
@@ -70,7 +77,8 @@ class FlowPlan:
     kind: str  # rate | linear | ode
     rhs: E.Expr
     text: str
-    deriv: E.Expr | None = None  # d rhs / d target, for linear flows
+    deriv: E.Expr | None = None  # d rhs / d target (linear flows), d rhs / dt over rates (quadratic)
+    reads: frozenset[str] = frozenset()  # the variables (local and shared) the right-hand side reads
 
 
 @dataclass(frozen=True)
@@ -142,6 +150,39 @@ def _inline(e: E.Call, functions: Functions) -> E.Expr:
     return substitute(f.body, dict(zip(f.params, e.args)))
 
 
+def degree(e: E.Expr, moving: frozenset[str], functions: Functions) -> int | None:
+    """The degree of ``e`` as a polynomial in the variables of ``moving`` (None: not one)."""
+    if not reads(e, moving, functions):
+        return 0
+    match e:
+        case E.Name():
+            return 1
+        case E.Index(_, index):
+            return None if reads(index, moving, functions) else 1
+        case E.Unary("-", operand):
+            return degree(operand, moving, functions)
+        case E.Binary("+" | "-" | "*", left, right):
+            a, b = degree(left, moving, functions), degree(right, moving, functions)
+            if a is None or b is None:
+                return None
+            return a + b if e.op == "*" else max(a, b)
+        case E.Binary("/", left, right):
+            return None if reads(right, moving, functions) else degree(left, moving, functions)
+        case E.Binary("^", left, E.Num(n)) if isinstance(n, int) and n >= 0:
+            a = degree(left, moving, functions)
+            return None if a is None else a * n
+        case E.Cond(test, then, other):
+            if reads(test, moving, functions):
+                return None
+            a, b = degree(then, moving, functions), degree(other, moving, functions)
+            return None if a is None or b is None else max(a, b)
+        case E.Quant("sum", _, lo, hi, body):
+            return degree(body, moving, functions)
+        case E.Call(func) if func in functions:
+            return degree(_inline(e, functions), moving, functions)
+    return None
+
+
 def affine(e: E.Expr, moving: frozenset[str], functions: Functions) -> bool:
     """Whether ``e`` is affine in the variables of ``moving`` (the others being constants)."""
     if not reads(e, moving, functions):
@@ -210,16 +251,18 @@ def derivative(e: E.Expr, moving: frozenset[str], functions: Functions) -> E.Exp
 Leaf = tuple[E.Expr, str, E.Expr, str]  # lhs, op, rhs, text
 
 
-def _leaves(e: E.Expr, negate: bool, out: list[Leaf]) -> Tree:
+def _leaves(e: E.Expr, negate: bool, out: list[Leaf], functions: Functions) -> Tree:
     match e:
+        case E.Call(func) if func in functions:  # a boolean function: split its body
+            return _leaves(_inline(e, functions), negate, out, functions)
         case E.Binary("and" | "or", left, right):
             op = e.op if not negate else ("or" if e.op == "and" else "and")
             kids = []
-            for child in (_leaves(left, negate, out), _leaves(right, negate, out)):
+            for child in (_leaves(left, negate, out, functions), _leaves(right, negate, out, functions)):
                 kids.extend(child[1] if child[0] == op else (child,))
             return (op, tuple(kids))
         case E.Unary("not", operand):
-            return _leaves(operand, not negate, out)
+            return _leaves(operand, not negate, out, functions)
         case E.BoolLit(value):
             return ("const", value != negate)
         case E.Binary(op, left, right) if op in _NEGATE:
@@ -232,10 +275,11 @@ def _leaves(e: E.Expr, negate: bool, out: list[Leaf]) -> Tree:
     return ("atom", len(out) - 1)
 
 
-def split(e: E.Expr) -> tuple[Tree, list[Leaf]]:
-    """A boolean expression as an and/or tree over comparisons, with ``not`` pushed inside."""
+def split(e: E.Expr, functions: Functions) -> tuple[Tree, list[Leaf]]:
+    """A boolean expression as an and/or tree over comparisons, with ``not`` pushed inside
+    and calls of boolean functions replaced by their bodies."""
     leaves: list[Leaf] = []
-    tree = _leaves(e, False, leaves)
+    tree = _leaves(e, False, leaves, functions)
     return tree, leaves
 
 
@@ -245,17 +289,23 @@ def _atom(leaf: Leaf, moving: frozenset[str], classes: dict, functions: Function
     read = frozenset(reads(phi, moving, functions))
     side = _SIDE[op]
 
+    opaque = isinstance(lhs, E.Cond) and rhs is _ZERO
+
     def make(path, linear=None, deriv=None):
-        return Atom(lhs, op, rhs, text, side, path, read, linear, deriv)
+        quadratic = path == CLOSED and any(classes[n] == QUADRATIC for n in read)
+        return Atom(lhs, op, rhs, text, side, path, read, linear, deriv, quadratic, opaque)
 
     if not read:
         return make(CONST)
     if side == 0:
         return make(EQUALITY)
     kinds = {classes[n] for n in read}
+    if kinds == {RATE} and degree(phi, read, functions) == 2:
+        # along straight lines a degree-2 polynomial is quadratic in time
+        return Atom(lhs, op, rhs, text, side, CLOSED, read, opaque=opaque, poly=True)
     if ODE in kinds or not affine(phi, read, functions):
         return make(NUMERIC)
-    if kinds == {RATE}:
+    if kinds <= {RATE, QUADRATIC}:
         return make(CLOSED, deriv=derivative(phi, read, functions))
     if len(read) == 1 and kinds == {LINEAR}:
         (name,) = read
@@ -266,7 +316,7 @@ def _atom(leaf: Leaf, moving: frozenset[str], classes: dict, functions: Function
 def condition(e: E.Expr | None, moving: frozenset[str], classes: dict, functions: Functions) -> Condition | None:
     if e is None:
         return None
-    tree, leaves = split(e)
+    tree, leaves = split(e, functions)
     atoms = tuple(_atom(leaf, moving, classes, functions) for leaf in leaves)
     return Condition(tree, atoms, format_expr(e))
 
@@ -320,7 +370,15 @@ def plan_mode(model: ir.Model, a: ir.Automaton, index: int, shared_moving: froze
         if scalar_local:
             classes[base.id] = kind
         flows.append(FlowPlan(fl.target, base.id, scalar_local, kind, fl.rhs,
-                              f"{format_expr(fl.target)}' = {format_expr(fl.rhs)}", deriv))
+                              f"{format_expr(fl.target)}' = {format_expr(fl.rhs)}", deriv,
+                              frozenset(reads(fl.rhs, frozenset(local) | frozenset(shared), functions))))
+    # x' affine in rate variables (not x): x'' is constant
+    for k, fp in enumerate(flows):
+        read = frozenset(reads(fp.rhs, moving, functions))
+        if (fp.kind == ODE and fp.scalar_local and exact and read and fp.name not in read
+                and all(classes[n] == RATE for n in read) and affine(fp.rhs, read, functions)):
+            flows[k] = replace(fp, kind=QUADRATIC, deriv=derivative(fp.rhs, read, functions))
+            classes[fp.name] = QUADRATIC
     invariant = condition(m.invariant, moving, classes, functions)
     guards = tuple(
         (k, condition(e.guard, moving, classes, functions)) for k, e in enumerate(a.edges) if e.source == m.name

@@ -12,7 +12,8 @@ boundary (``h <= 0`` against ``h >= 0``) is not mistaken for a violation.
 
 Along a flow where every variable an atom reads is ``rate`` (x' constant) or the atom
 reads a single ``linear`` variable (x' = a·x + b), g(τ) = g0 + g'·E(α, τ) with
-E = τ for α = 0 and expm1(α·τ)/α otherwise (α = a); g' is g's rate at τ = 0.
+E = τ for α = 0 and expm1(α·τ)/α otherwise (α = a); g' is g's rate at τ = 0.  When it
+reads ``quadratic`` variables (x'' constant), g(τ) = g0 + g'·τ + g''·τ²/2.
 """
 
 from __future__ import annotations
@@ -49,6 +50,30 @@ def fall_time(h0: np.ndarray, rate: np.ndarray, alpha: np.ndarray) -> np.ndarray
     return rise_time(-h0, -rate, alpha)
 
 
+def rise_time2(g0: np.ndarray, rate: np.ndarray, accel: np.ndarray) -> np.ndarray:
+    """The first τ where g(τ) = g0 + g'·τ + g''·τ²/2 crosses 0 upwards: τ > 0, or τ >= 0
+    from g0 < 0 (from g0 >= 0, g must have fallen below 0 first); inf where it never does.
+
+    The roots are computed without cancellation (q = -(b + sign(b)·sqrt(D))/2, roots q/a
+    and c/q); of a convex g the upward root is the larger, of a concave one the smaller.
+    """
+    a, b, c = accel / 2, rate, g0
+    disc = b * b - 4 * a * c
+    q = -(b + np.copysign(np.sqrt(np.maximum(disc, 0.0)), b)) / 2
+    safe_a = np.where(a == 0, 1.0, a)
+    r1 = np.where(a == 0, -c / np.where(b == 0, 1.0, b), q / safe_a)
+    r2 = np.where((a == 0) | (q == 0), r1, c / np.where(q == 0, 1.0, q))
+    up = np.where(a > 0, np.maximum(r1, r2), np.minimum(r1, r2))
+    rising = np.where(a == 0, b > 0, disc >= 0)
+    ok = rising & np.isfinite(up) & ((up > 0) | ((up >= 0) & (c < 0)))
+    return np.where(ok, up, INF)
+
+
+def fall_time2(h0: np.ndarray, rate: np.ndarray, accel: np.ndarray) -> np.ndarray:
+    """The first τ where h crosses 0 downwards (h0 > 0), for a quadratic h."""
+    return rise_time2(-h0, -rate, -accel)
+
+
 def rise_time1(g0: float, rate: float, alpha: float) -> float:
     """:func:`rise_time` for one atom, in Python floats."""
     if not (g0 < 0 and rate > 0):
@@ -65,6 +90,28 @@ def rise_time1(g0: float, rate: float, alpha: float) -> float:
 
 def fall_time1(h0: float, rate: float, alpha: float) -> float:
     return rise_time1(-h0, -rate, alpha)
+
+
+def rise_time2_1(g0: float, rate: float, accel: float) -> float:
+    """:func:`rise_time2` for one atom, in Python floats."""
+    a, b, c = accel / 2, rate, g0
+    if a == 0:
+        if b <= 0:
+            return INF
+        up = -c / b
+    else:
+        disc = b * b - 4 * a * c
+        if disc < 0:
+            return INF
+        q = -(b + math.copysign(math.sqrt(disc), b)) / 2
+        r1 = q / a
+        r2 = c / q if q != 0 else r1
+        up = max(r1, r2) if a > 0 else min(r1, r2)
+    return up if math.isfinite(up) and (up > 0 or (up >= 0 and c < 0)) else INF
+
+
+def fall_time2_1(h0: float, rate: float, accel: float) -> float:
+    return rise_time2_1(-h0, -rate, -accel)
 
 
 def slack1(lhs: float, rhs: float) -> float:

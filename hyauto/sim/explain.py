@@ -14,6 +14,7 @@ _PATH = {
 }
 _FLOW = {
     A.RATE: "closed form (constant rate)",
+    A.QUADRATIC: "closed form (x' affine in constant-rate variables: quadratic in time)",
     A.LINEAR: "closed form (x' = a·x + b, exponential)",
     A.ODE: "integrated numerically",
 }
@@ -28,7 +29,7 @@ def _who(fam: Family, net: Network) -> str:
 
 
 def _atoms(cond: A.Condition) -> list[str]:
-    return [f"{a.text}: {_PATH[a.path]}" for a in cond.atoms]
+    return [f"{a.text}: {_PATH[a.path]}{' (quadratic in time)' if a.poly or a.quadratic else ''}" for a in cond.atoms]
 
 
 def explain(net: Network, exact: bool = True, stats: dict | None = None) -> str:
@@ -48,14 +49,17 @@ def explain(net: Network, exact: bool = True, stats: dict | None = None) -> str:
             if plan.invariant is not None:
                 lines.append(f"    invariant {plan.invariant.text}")
                 lines.extend(f"      {x}" for x in _atoms(plan.invariant))
-            for k, cond in plan.guards:
-                edge = fam.template.edges[k]
+            for cg in cm.guards:
+                edge = fam.template.edges[cg.edge]
                 label = edge.name or f"{edge.source}->{edge.target}"
+                note = "" if cg.watch else " (broadcast receiver: evaluated when its sender fires, not watched)"
+                cond = cg.cond.cond if cg.cond is not None else None
                 if cond is None:
-                    lines.append(f"    edge {label}: no guard")
+                    lines.append(f"    edge {label}: no guard{note}")
                     continue
-                lines.append(f"    edge {label}: when {cond.text}")
-                lines.extend(f"      {x}" for x in _atoms(cond))
+                lines.append(f"    edge {label}: when {cond.text}{note}")
+                if cg.watch:
+                    lines.extend(f"      {x}" for x in _atoms(cond))
     if stats:
         lines.append("run: " + ", ".join(f"{v} {k}" for k, v in stats.items()))
     return "\n".join(lines)

@@ -63,7 +63,7 @@ class FamilyScope(Scope):
                 return lambda env: env.v[env.starts[r]:env.starts[r] + size]
         return compile_in(self.net, node, int(fam.comps[0]), self.selects)
 
-    def member(self, node: E.Member) -> Getter:
+    def member(self, node: E.Member, scope=None) -> Getter:
         raise HyautoError("instance members can only be read in the system's goal and properties", node.span)
 
     def random(self, node: E.Call, args: list[Getter]) -> Getter:
@@ -78,6 +78,7 @@ class CAtom:
     atom: A.Atom
     lhs: Getter
     rhs: Getter
+    phi: Getter  # lhs - rhs
     deriv: Getter | None
 
 
@@ -106,6 +107,7 @@ class CGuard:
     edge: int
     watch: bool  # may enable a move when it becomes true (local, sender, binary receiver)
     binary_receiver: bool
+    receiver: bool  # a ``?`` edge: it never starts a move
     bindings: np.ndarray  # (B, number of selects)
     sel: tuple  # (B, 1) columns, or () when the edge has no select
     cond: CCondition | None
@@ -171,6 +173,7 @@ class Family:
             return None
         atoms = [
             CAtom(a, self.compile(a.lhs, selects), self.compile(a.rhs, selects),
+                  self.compile(E.Binary("-", a.lhs, a.rhs), selects),
                   self.compile(a.deriv, selects) if a.deriv is not None else None)
             for a in cond.atoms
         ]
@@ -190,7 +193,7 @@ class Family:
             receiver = ce.sync_dir == "?"
             bindings = np.array(ce.bindings, dtype=int).reshape(len(ce.bindings), len(ce.select_names))
             sel = tuple(bindings[:, i].reshape(-1, 1) for i in range(bindings.shape[1]))
-            guards.append(CGuard(k, not (receiver and broadcast), receiver and not broadcast, bindings, sel,
+            guards.append(CGuard(k, not (receiver and broadcast), receiver and not broadcast, receiver, bindings, sel,
                                  self._condition(cond, ce.select_names)))
         return CMode(plan, flows, self._condition(plan.invariant, ()), guards)
 
@@ -222,12 +225,14 @@ class Family:
 
 
 def evaluate(fam: Family, getter: Getter, members: np.ndarray, v: np.ndarray, guard: CGuard | None = None,
-             env: FamEnv | None = None) -> np.ndarray:
+             env: FamEnv | None = None, strict: bool = True) -> np.ndarray:
     """``getter`` over ``members`` (and over ``guard``'s bindings): a float array (B, G).
 
     The vectorised evaluation falls back to one component (and binding) at a time when it
     raises, so an error is only reported if the scalar evaluation — the network's
-    semantics — raises too.  (The caller silences numpy's floating-point warnings.)
+    semantics — raises too.  With ``strict=False`` such an entry is NaN instead (an atom
+    behind a short-circuit ``and`` may raise where the network never evaluates it).
+    (The caller silences numpy's floating-point warnings.)
     """
     nb = len(guard.bindings) if guard is not None else 1
     shape = (nb, len(members))
@@ -235,7 +240,13 @@ def evaluate(fam: Family, getter: Getter, members: np.ndarray, v: np.ndarray, gu
         env = fam.env(members, v, guard)
     env.v = v
     if env.scalar:
-        return np.array([[float(getter(env))]]) if shape == (1, 1) else np.full(shape, float(getter(env)))
+        try:
+            x = float(getter(env))
+        except HyautoError:
+            if strict:
+                raise
+            x = np.nan
+        return np.array([[x]]) if shape == (1, 1) else np.full(shape, x)
     if fam.vectorised:
         try:
             return np.broadcast_to(np.asarray(getter(env), dtype=float), shape)
@@ -245,7 +256,12 @@ def evaluate(fam: Family, getter: Getter, members: np.ndarray, v: np.ndarray, gu
     binds = [tuple(int(x) for x in row) for row in guard.bindings] if guard is not None else [()]
     for g, m in enumerate(members):
         for b, binding in enumerate(binds):
-            out[b, g] = float(getter(fam.env1(int(m), v, binding)))
+            try:
+                out[b, g] = float(getter(fam.env1(int(m), v, binding)))
+            except HyautoError:
+                if strict:
+                    raise
+                out[b, g] = np.nan
     return out
 
 

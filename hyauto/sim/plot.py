@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -29,21 +30,14 @@ def _figure(width: float, height: float):
     return fig
 
 
-def _split(name: str) -> tuple[str, str]:
-    """``robots[3].x`` -> (``robots[3]``, ``x``); a shared ``k[0]`` -> (``""``, ``k[0]``)."""
-    comp, dot, var = name.rpartition(".")
-    return (comp, var) if dot else ("", name)
-
-
 def _panels(trace: Trace) -> list[tuple[str, list[int]]]:
-    """Columns grouped by variable name over the instances of a family: ``robots[*].x``."""
+    """Columns grouped by name with every index starred: ``robots[*].x``, ``k[*]``;
+    the components' variables first, shared ones after."""
     groups: dict[str, list[int]] = {}
     for i, name in enumerate(trace.names):
-        comp, var = _split(name)
-        family = comp.split("[")[0]
-        key = f"{family}[*].{var}" if "[" in comp else (f"{comp}.{var}" if comp else var)
-        groups.setdefault(key, []).append(i)
-    return list(groups.items())[:MAX_PANELS]
+        groups.setdefault(re.sub(r"\[\d+\]", "[*]", name), []).append(i)
+    ordered = sorted(groups.items(), key=lambda kv: "." not in kv[0])
+    return ordered[:MAX_PANELS]
 
 
 def plot_variables(trace: Trace, path: Path) -> Path:

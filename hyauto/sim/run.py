@@ -2,7 +2,7 @@
 
 A run alternates **discrete steps** at a fixed time — every move enabled now is found
 by ``compose.enabled_moves`` and fired by ``compose.fire``, the network's one
-implementation of synchronisation — and **flows** (``flow.Phase``), which stop at the
+implementation of synchronisation — and **flows** (``phase.Phase``), which stop at the
 earliest instant a guard may start to hold or an invariant be left.  See
 ``docs/semantics.md`` ("Simulation") for the rules; the statuses are ``completed``,
 ``deadlock``, ``livelock``, ``timeout``, ``zeno``, ``time-lock`` and ``error``.
@@ -26,7 +26,8 @@ from hyauto.model import ir
 from hyauto.network import Env, Network, State, build_network
 from hyauto.sim import events as X
 from hyauto.sim.family import families, scalar
-from hyauto.sim.flow import Engine, Phase, SolverFailure, solver_class
+from hyauto.sim.engine import Engine
+from hyauto.sim.phase import Phase, SolverFailure, solver_class
 from hyauto.sim.progress import Progress, progress_for
 from hyauto.sim.trace import Event, Recorder, Trace
 
@@ -79,6 +80,9 @@ class Run:
         self.stretch_start = 0
         self.eng: Engine | None = None
         self.urgent = [c for c in net.components if c.urgent]
+        self.changed: set[int] = set()  # valuation entries written by the discrete steps at this time
+        # entries that may not be infinite (a discrete real may hold inf)
+        self.flowing = np.array([k in ("continuous", "clock") for k in net.kinds], dtype=bool)
 
     # -- the loop
 
@@ -89,7 +93,7 @@ class Run:
         except Stop as s:
             return s.status, s.reason
         except SolverFailure as f:
-            self.t = f.t
+            self.t = float(f.t)
             if f.position is not None:
                 return "error", f"{_at(f.t)}: {f.message} in {self._where(f.position)}"
             return "error", f"{_at(f.t)}: the integrator failed in {self._where()}: {f.message}"
@@ -113,22 +117,25 @@ class Run:
         self.fams, self.fam_of = fams, fam_of
         self.readers = self._shared_readers()
         self.eng = Engine(net, fams, fam_of, local_of, self.opts.exact, self.v)
-        candidates, moves = None, None
+        candidates, moves, phase = None, None, None
         while True:
             dirty = self._settle(candidates, moves)
             if dirty:
                 self.eng.refresh(sorted(dirty), self.t, self.v, self.modes)
-            phase = self._begin()
+            phase = self._begin(phase, dirty)
+            self.changed.clear()
             while True:
                 ev = phase.next_event()
                 if self.progress is not None:
                     self.progress.update(ev.t, self.j)
-                self.t, self.v = ev.t, ev.v
+                self.t, self.v = float(ev.t), ev.v
                 self._check_finite()
                 if ev.timeout:
                     self.recorder.row(self.t, self.j, self.modes, self.v)
                     raise Stop("timeout", f"t_end = {self.opts.t_end:g} reached after {self.j} discrete steps")
-                moves = compose.enabled_moves(net, State(self.modes, self.v), ev.candidates)
+                ask = self.eng.possible(range(len(net.components)) if ev.candidates is None else ev.candidates,
+                                        self.v, self.modes)
+                moves = compose.enabled_moves(net, State(self.modes, self.v), ask)
                 if moves:
                     candidates = set(ev.candidates) if ev.candidates is not None else None
                     break
@@ -142,8 +149,9 @@ class Run:
         dirty = set(candidates) if candidates is not None else set(everyone)
         while True:
             if moves is None:
-                moves = compose.enabled_moves(net, State(self.modes, self.v),
-                                              None if candidates is None else sorted(candidates))
+                ask = self.eng.possible(range(len(net.components)) if candidates is None else sorted(candidates),
+                                        self.v, self.modes)
+                moves = compose.enabled_moves(net, State(self.modes, self.v), ask)
             if not moves:
                 return dirty
             self.recorder.row(self.t, self.j, self.modes, self.v)
@@ -159,6 +167,7 @@ class Run:
             self._check_goal()
             self._livelock(fired, tie, label)
             changed = np.flatnonzero(old != self.v)
+            self.changed.update(changed.tolist())
             step = {t.component for t in fired.transitions} | self._readers_of(changed)
             self.eng.rebase(changed, self.t, self.v)
             dirty |= step
@@ -167,7 +176,9 @@ class Run:
                 candidates = None
             moves = None
 
-    def _begin(self) -> Phase:
+    def _begin(self, previous: Phase | None, dirty: set[int]) -> Phase:
+        """The flow from now: ``previous`` carried on when the steps did not touch its
+        integration, else a new one; or the end of the run (time-lock, error, deadlock)."""
         net, eng = self.net, self.eng
         for c in self.urgent:
             if self.modes[c.index] in c.urgent:
@@ -183,7 +194,10 @@ class Run:
         if not np.all(np.isfinite(rates)):
             i = int(eng.kin.index()[3][np.flatnonzero(~np.isfinite(rates))[0]])
             raise Stop("error", f"{_at(self.t)}: the flow of {net.names[i]} is {eng.kin.dref[i]} in {self._where(i)}")
-        phase = Phase(eng, self.t, self.v, self.modes, self.opts, self._sample)
+        if previous is not None and previous.carry_on(self.t, self.v, self.modes, dirty, self.changed):
+            phase = previous
+        else:
+            phase = Phase(eng, self.t, self.v, self.modes, self.opts, self._sample)
         if not phase.blocks and not np.isfinite(eng.next_t).any():
             modes = ", ".join(f"{c.name}.{c.modes[self.modes[c.index]]}" for c in net.components[:8])
             more = ", ..." if len(net.components) > 8 else ""
@@ -266,15 +280,10 @@ class Run:
 
     def _check_finite(self) -> None:
         v = self.v
-        bad = np.isnan(v) | (np.isinf(v) & self._flowing())
+        bad = np.isnan(v) | (np.isinf(v) & self.flowing)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             raise Stop("error", f"{_at(self.t)}: {self.net.names[i]} is {v[i]} in {self._where(i)}")
-
-    def _flowing(self) -> np.ndarray:
-        if not hasattr(self, "_flow_mask"):
-            self._flow_mask = np.array([k in ("continuous", "clock") for k in self.net.kinds], dtype=bool)
-        return self._flow_mask
 
     def _check_exits(self, exits) -> None:
         for c, atom in exits:
@@ -298,7 +307,7 @@ class Run:
             elif ca.atom.path in ("const", "equality"):
                 leaf[i] = np.array([[X.compare(ca.atom.op, lhs, rhs)]], dtype=np.int8)
             else:
-                h = ca.atom.side * (lhs - rhs) + X.slack(np.array(lhs), np.array(rhs))
+                h = ca.atom.side * (lhs - rhs) + X.slack1(lhs, rhs)
                 leaf[i] = np.array([[h > 0]], dtype=np.int8)
         return not X.truth(cond.cond.tree, leaf, (1, 1))[0, 0]
 
@@ -432,7 +441,7 @@ def simulate(model, t_end: float, seed: int | None = 0, params: Mapping[str, obj
     return Trace(
         status=status, reason=reason, t=t, j=j, mode_index=modes, data=data, names=net.names,
         components=tuple(c.name for c in net.components), mode_names=tuple(c.modes for c in net.components),
-        events=run.events, t_final=run.t, horizon=t_end, transitions=run.j, seed=int(seed),
+        events=run.events, t_final=float(run.t), horizon=t_end, transitions=run.j, seed=int(seed),
         params={p.name: net.values[p.name] for p in m.params}, wall_time=wall, model=m.filename,
         stats=dict(run.eng.stats) if run.eng is not None else {},
     )

@@ -1,0 +1,423 @@
+"""What outlives one flow: closed-form references and the crossing table.
+
+Per component the :class:`Engine` keeps the earliest **closed-form** crossing of a guard
+(the instant it may start to hold) and exit of its invariant, computed when the component
+is refreshed: after a discrete step that touched it, or when one of its crossings was
+just handled.  It also says which components may have an enabled move
+(:meth:`Engine.possible`), so that ``compose`` is asked about those only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hyauto.errors import HyautoError
+from hyauto.network import Env, Network
+from hyauto.sim import analysis as A
+from hyauto.sim import events as X
+from hyauto.sim.family import CAtom, CCondition, CGuard, CMode, Family, evaluate
+from hyauto.sim.kinematics import CONST, LINEAR, ODE, QUAD, RATE, Kinematics
+
+INF = np.inf
+POLY_STEP = 1.0  # the time offset of the differences giving a degree-2 atom's coefficients
+
+
+@dataclass
+class Hit:
+    """What the closed-form table knows about one component's next crossing."""
+
+    t: float = INF
+    kind: str = ""  # guard | invariant
+    guard: CGuard | None = None
+    binding: int = 0
+    atom: int = 0
+
+
+class Engine:
+    """Everything about continuous time that outlives one flow: references and crossing tables."""
+
+    def __init__(self, net: Network, fams: list[Family], fam_of: np.ndarray, local_of: np.ndarray, exact: bool,
+                 v0: np.ndarray):
+        self.net = net
+        self.fams = fams
+        self.fam_of = fam_of
+        self.local_of = local_of
+        self.exact = exact
+        n = net.size
+        self.kin = Kinematics(n)
+        self.guard_hit = [Hit() for _ in net.components]
+        self.exit_hit = [Hit() for _ in net.components]
+        self.next_t = np.full(len(net.components), INF)
+        self.violated = np.zeros(len(net.components), dtype=bool)
+        # whether some mode has numeric atoms or integrated flows (else a flow needs no groups)
+        self.numeric_modes = any(
+            any(cf.row is None or cf.plan.kind == A.ODE or not exact for cf in cm.flows)
+            or any(a.atom.path == A.NUMERIC for cg in cm.guards if cg.cond is not None for a in cg.cond.atoms)
+            or (cm.invariant is not None and any(a.atom.path == A.NUMERIC for a in cm.invariant.atoms))
+            for fam in fams for cm in fam.modes)
+        self.last_step: float | None = None  # the integrator's last step size
+        self.stats = {"closed events": 0, "numeric events": 0, "flows": 0, "integrated flows": 0, "solver steps": 0}
+        for slot in net.shared.values():
+            pos = np.arange(slot.start, slot.stop)
+            if slot.var.kind == "clock":
+                self.kin.set(pos, RATE if exact else ODE, 0.0, v0[pos], 1.0)
+        for name in A.moving_shared(net.model):
+            slot = net.shared[name]
+            if slot.var.kind != "clock":
+                self.kin.set(np.arange(slot.start, slot.stop), ODE)
+
+    def integrates(self, c: int, modes) -> bool:
+        """Whether component ``c`` has a flow integrated numerically in its current mode."""
+        cm = self.fams[int(self.fam_of[c])].modes[modes[c]]
+        return any(cf.row is None or cf.plan.kind == A.ODE or not self.exact for cf in cm.flows)
+
+    # -- groups
+
+    def groups(self, comps, modes) -> dict[tuple[int, int], np.ndarray]:
+        """``comps`` split by (family, mode): local member indices."""
+        comps = np.asarray(comps, dtype=int)
+        if len(comps) == 0:
+            return {}
+        if len(comps) == 1:
+            c = int(comps[0])
+            return {(int(self.fam_of[c]), modes[c]): self.local_of[comps]}
+        mode_of = np.asarray(modes, dtype=int)[comps]
+        keys = self.fam_of[comps] * (int(mode_of.max(initial=0)) + 1) + mode_of
+        order = np.argsort(keys, kind="stable")
+        _, starts = np.unique(keys[order], return_index=True)
+        out = {}
+        for chunk in np.split(order, starts[1:]):
+            first = int(comps[chunk[0]])
+            out[(int(self.fam_of[first]), modes[first])] = self.local_of[comps[chunk]]
+        return out
+
+    # -- refreshing
+
+    def refresh(self, comps, t: float, v: np.ndarray, modes, entry: bool = True) -> None:
+        """Re-reference ``comps`` at (t, v) and recompute their closed-form crossing times.
+
+        ``entry``: the components (may) have moved or entered their modes: re-reference
+        their flows and check their invariants; otherwise only time passed.
+        """
+        groups = self.groups(comps, modes)
+        if entry:  # after a crossing only, the flows and their references stand
+            for (f, m), members in groups.items():
+                self._flows(self.fams[f], self.fams[f].modes[m], members, t, v, modes)
+        w = self.kin.rates(t, v)
+        self._shift = (t, v, None)
+        for (f, m), members in groups.items():
+            self._crossings(self.fams[f], self.fams[f].modes[m], members, t, v, w, entry)
+
+    def _flows(self, fam: Family, cm: CMode, members, t, v, modes) -> None:
+        kin = self.kin
+        cols = fam.cols[:, members]
+        if cols.size:
+            kin.set(cols.ravel(), CONST)
+        for name in fam.arrays:
+            r, size = fam.arrays[name]
+            starts = fam.starts[r, members]
+            kin.set((starts[:, None] + np.arange(size)).ravel(), CONST)
+        for name in fam.clocks:
+            if name in fam.rows:
+                pos = cols[fam.rows[name]]
+            else:
+                r, size = fam.arrays[name]
+                pos = (fam.starts[r, members][:, None] + np.arange(size)).ravel()
+            kin.set(pos, RATE if self.exact else ODE, t, v[pos], 1.0)
+        quadratic = []
+        for cf in cm.flows:
+            if cf.row is not None and cf.plan.kind == A.QUADRATIC and self.exact:
+                quadratic.append(cf)
+                continue
+            if cf.row is None:
+                for mem in members:
+                    c = int(fam.comps[mem])
+                    target = fam.net.components[c].flows[cm.plan.index][cf.index][0]
+                    kin.set(np.array([int(target(Env(v, modes, (), None, c)))]), ODE)
+                continue
+            pos = cols[cf.row]
+            if cf.plan.kind == A.ODE or not self.exact:
+                kin.set(pos, ODE)
+                continue
+            d = evaluate(fam, cf.rhs, members, v)[0]
+            if cf.plan.kind == A.RATE:
+                kin.set(pos, RATE, t, v[pos], d)
+                continue
+            u = v.copy()
+            u[pos] = 1.0
+            alpha = evaluate(fam, cf.deriv, members, u)[0]
+            lin = alpha != 0
+            kin.set(pos[~lin], RATE, t, v[pos[~lin]], d[~lin])
+            kin.set(pos[lin], LINEAR, t, v[pos[lin]], d[lin], alpha[lin])
+        if quadratic:  # x' reads rate variables, set above: x'' is d(x')/dt over their rates
+            w = kin.rates(t, v)
+            for cf in quadratic:
+                pos = cols[cf.row]
+                d = evaluate(fam, cf.rhs, members, v)[0]
+                accel = evaluate(fam, cf.deriv, members, w)[0]
+                kin.set(pos, QUAD, t, v[pos], d, 0.0, accel)
+
+    def _crossings(self, fam: Family, cm: CMode, members, t, v, w, entry: bool) -> None:
+        comps = fam.comps[members]
+        best_g = [Hit() for _ in members]
+        best_i = [Hit() for _ in members]
+        violated = np.zeros(len(members), dtype=bool)
+        one = len(members) == 1
+        for cg in cm.guards:
+            if cg.cond is None or not cg.watch or not cg.closed:
+                continue
+            if one and len(cg.bindings) == 1:
+                hit = self._guard1(fam, cg, int(members[0]), t, v, w)
+                if hit.t < best_g[0].t:
+                    best_g[0] = hit
+            else:
+                self._guard(fam, cg, members, t, v, w, best_g)
+        if cm.invariant is not None and (entry or cm.invariant.closed):
+            if one:
+                best_i[0], violated[0] = self._invariant1(fam, cm.invariant, int(members[0]), t, v, w)
+            else:
+                violated = self._invariant(fam, cm.invariant, members, t, v, w, best_i)
+        for g, c in enumerate(comps):
+            self.guard_hit[c], self.exit_hit[c] = best_g[g], best_i[g]
+            self.next_t[c] = min(best_g[g].t, best_i[g].t)
+            if entry:
+                self.violated[c] = violated[g]
+
+    def _guard(self, fam: Family, cg: CGuard, members, t, v, w, best: list[Hit]) -> None:
+        shape = (len(cg.bindings), len(members))
+        leaf, times = {}, {}
+        for i, ca in enumerate(cg.cond.atoms):
+            path = ca.atom.path
+            if path in (A.CONST, A.EQUALITY):
+                lhs = evaluate(fam, ca.lhs, members, v, cg, strict=False)
+                rhs = evaluate(fam, ca.rhs, members, v, cg, strict=False)
+                leaf[i] = X.compare(ca.atom.op, lhs, rhs).astype(np.int8)
+                continue
+            leaf[i] = np.full(shape, 2, dtype=np.int8)
+            if path == A.CLOSED and ca.atom.poly:
+                times[i] = X.rise_time2(*self._poly(fam, ca, members, v, cg))
+            elif path == A.CLOSED:
+                g0, rate, alpha = self._closed(fam, ca, members, v, w, cg)
+                if ca.atom.quadratic:
+                    accel = ca.atom.side * evaluate(fam, ca.deriv, members, self.kin.accels(v), cg, strict=False)
+                    times[i] = X.rise_time2(g0, rate, accel)
+                else:
+                    times[i] = X.rise_time(g0, rate, alpha)
+        for i, alive in X.open_atoms(cg.cond.cond.tree, leaf, shape).items():
+            if i in times:
+                self._keep(best, "guard", cg, i, np.where(alive, times[i], INF), t)
+
+    def _invariant(self, fam: Family, cond: CCondition, members, t, v, w, best: list[Hit]) -> np.ndarray:
+        """Exit times into ``best``; return where the invariant does not hold now."""
+        shape = (1, len(members))
+        leaf, times, now = {}, {}, {}
+        for i, ca in enumerate(cond.atoms):
+            lhs = evaluate(fam, ca.lhs, members, v, strict=False)
+            rhs = evaluate(fam, ca.rhs, members, v, strict=False)
+            if ca.atom.path in (A.CONST, A.EQUALITY):
+                leaf[i] = now[i] = X.compare(ca.atom.op, lhs, rhs).astype(np.int8)
+                continue
+            h0 = ca.atom.side * (lhs - rhs) + X.slack(lhs, rhs)
+            now[i] = (h0 > 0).astype(np.int8)
+            leaf[i] = np.where(h0 > 0, 2, 0).astype(np.int8)
+            if ca.atom.path == A.CLOSED and ca.atom.poly:
+                _, rate, accel = self._poly(fam, ca, members, v, None)
+                times[i] = X.fall_time2(h0, rate, accel)
+            elif ca.atom.path == A.CLOSED:
+                _, rate, alpha = self._closed(fam, ca, members, v, w, None, lhs - rhs)
+                if ca.atom.quadratic:
+                    accel = ca.atom.side * evaluate(fam, ca.deriv, members, self.kin.accels(v), strict=False)
+                    times[i] = X.fall_time2(h0, rate, accel)
+                else:
+                    times[i] = X.fall_time(h0, rate, alpha)
+        for i, alive in X.open_atoms(cond.cond.tree, leaf, shape).items():
+            if i in times:
+                self._keep(best, "invariant", None, i, np.where(alive, times[i], INF), t)
+        return ~X.truth(cond.cond.tree, now, shape)[0]
+
+    # one component, one binding: the same in Python floats
+
+    def _closed1(self, fam: Family, ca: CAtom, env, v, w, phi: float) -> tuple[float, float, float]:
+        env.v = w
+        rate = ca.atom.side * value(ca.deriv, env)
+        env.v = v
+        alpha = 0.0 if ca.atom.linear is None else float(self.kin.alpha[env.cols[fam.rows[ca.atom.linear]]])
+        return ca.atom.side * phi, rate, alpha
+
+    def _accel1(self, ca: CAtom, env, v) -> float:
+        env.v = self.kin.accels(v)
+        accel = ca.atom.side * value(ca.deriv, env)
+        env.v = v
+        return accel
+
+    def _guard1(self, fam: Family, cg: CGuard, member: int, t, v, w) -> Hit:
+        binding = tuple(int(x) for x in cg.bindings[0])
+        env = fam.env1(member, v, binding)
+        leaf, times = {}, {}
+        for i, ca in enumerate(cg.cond.atoms):
+            path = ca.atom.path
+            if path in (A.CONST, A.EQUALITY):
+                leaf[i] = int(bool(X.compare(ca.atom.op, value(ca.lhs, env), value(ca.rhs, env))))
+                continue
+            leaf[i] = 2
+            if path == A.CLOSED and ca.atom.poly:
+                times[i] = X.rise_time2_1(*self._poly1(ca, env, v))
+            elif path == A.CLOSED:
+                phi = value(ca.lhs, env) - value(ca.rhs, env)
+                g0, rate, alpha = self._closed1(fam, ca, env, v, w, phi)
+                if ca.atom.quadratic:
+                    times[i] = X.rise_time2_1(g0, rate, self._accel1(ca, env, v))
+                else:
+                    times[i] = X.rise_time1(g0, rate, alpha)
+        best = Hit()
+        for i in X.open_atoms1(cg.cond.cond.tree, leaf):
+            if i in times and t + times[i] < best.t:
+                best = Hit(t + times[i], "guard", cg, 0, i)
+        return best
+
+    def _invariant1(self, fam: Family, cond: CCondition, member: int, t, v, w) -> tuple[Hit, bool]:
+        env = fam.env1(member, v)
+        leaf, times, now = {}, {}, {}
+        for i, ca in enumerate(cond.atoms):
+            lhs, rhs = value(ca.lhs, env), value(ca.rhs, env)
+            if ca.atom.path in (A.CONST, A.EQUALITY):
+                leaf[i] = now[i] = int(bool(X.compare(ca.atom.op, lhs, rhs)))
+                continue
+            h0 = ca.atom.side * (lhs - rhs) + X.slack1(lhs, rhs)
+            now[i] = int(h0 > 0)
+            leaf[i] = 2 if h0 > 0 else 0
+            if ca.atom.path == A.CLOSED and ca.atom.poly:
+                _, rate, accel = self._poly1(ca, env, v)
+                times[i] = X.fall_time2_1(h0, rate, accel)
+            elif ca.atom.path == A.CLOSED:
+                _, rate, alpha = self._closed1(fam, ca, env, v, w, lhs - rhs)
+                if ca.atom.quadratic:
+                    times[i] = X.fall_time2_1(h0, rate, self._accel1(ca, env, v))
+                else:
+                    times[i] = X.fall_time1(h0, rate, alpha)
+        best = Hit()
+        for i in X.open_atoms1(cond.cond.tree, leaf):
+            if i in times and t + times[i] < best.t:
+                best = Hit(t + times[i], "invariant", None, 0, i)
+        return best, X.status1(cond.cond.tree, now) != 1
+
+    def _shifted(self) -> tuple[np.ndarray, np.ndarray]:
+        """The valuations ``POLY_STEP`` after and before the refresh time, along the flows."""
+        t, v, shifted = self._shift
+        if shifted is None:
+            ahead, back = v.copy(), v.copy()
+            self.kin.fill(t + POLY_STEP, ahead)
+            self.kin.fill(t - POLY_STEP, back)
+            shifted = (ahead, back)
+            self._shift = (t, v, shifted)
+        return shifted
+
+    def _poly(self, fam: Family, ca: CAtom, members, v, cg):
+        """g, g' and g'' of a degree-2 atom, from its values at t and t ± POLY_STEP (g is a
+        quadratic in time along straight legs, so the differences are exact but for rounding)."""
+        ahead, back = self._shifted()
+        f0 = evaluate(fam, ca.phi, members, v, cg, strict=False)
+        fa = evaluate(fam, ca.phi, members, ahead, cg, strict=False)
+        fb = evaluate(fam, ca.phi, members, back, cg, strict=False)
+        side, h = ca.atom.side, POLY_STEP
+        return side * f0, side * (fa - fb) / (2 * h), side * (fa - 2 * f0 + fb) / (h * h)
+
+    def _poly1(self, ca: CAtom, env, v) -> tuple[float, float, float]:
+        ahead, back = self._shifted()
+        f0 = value(ca.phi, env)
+        env.v = ahead
+        fa = value(ca.phi, env)
+        env.v = back
+        fb = value(ca.phi, env)
+        env.v = v
+        side, h = ca.atom.side, POLY_STEP
+        return side * f0, side * (fa - fb) / (2 * h), side * (fa - 2 * f0 + fb) / (h * h)
+
+    def _closed(self, fam: Family, ca: CAtom, members, v, w, cg, phi=None):
+        side = ca.atom.side
+        if phi is None:
+            phi = (evaluate(fam, ca.lhs, members, v, cg, strict=False)
+                   - evaluate(fam, ca.rhs, members, v, cg, strict=False))
+        rate = side * evaluate(fam, ca.deriv, members, w, cg, strict=False)
+        if ca.atom.linear is None:
+            alpha = np.zeros_like(rate)
+        else:
+            alpha = np.broadcast_to(self.kin.alpha[fam.cols[fam.rows[ca.atom.linear], members]], rate.shape)
+        return side * phi, rate, alpha
+
+    @staticmethod
+    def _keep(best: list[Hit], kind: str, cg: CGuard | None, atom: int, tau: np.ndarray, t: float) -> None:
+        if not np.isfinite(tau).any():
+            return
+        b = np.argmin(tau, axis=0)
+        mins = tau[b, np.arange(tau.shape[1])]
+        for g in np.flatnonzero(mins < INF):
+            when = t + mins[g]
+            if when < best[g].t:
+                best[g] = Hit(when, kind, cg, int(b[g]), atom)
+
+    # -- which components may have a move
+
+    def possible(self, comps, v: np.ndarray, modes) -> list[int]:
+        """The components of ``comps`` that may have an enabled move now, in ascending order.
+
+        A component is left out only when every edge that could start a move (local or
+        sender) has a guard that is definitely false: a false comparison further than its
+        slack from the boundary, under the and/or structure.  Comparisons within the slack,
+        booleans that are not comparisons, and atoms that cannot be evaluated count as
+        unknown, so ``compose`` is still asked about everything that may hold.  A group of
+        one component, or of a few evaluations, is passed on as it is (``compose`` would
+        evaluate as much).
+        """
+        out: list[int] = []
+        for (f, m), members in self.groups(comps, modes).items():
+            fam, cm = self.fams[f], self.fams[f].modes[m]
+            work = sum(len(cg.bindings) for cg in cm.guards if not cg.receiver) * len(members)
+            if work <= 8 or len(members) == 1:
+                out.extend(int(c) for c in fam.comps[members])
+                continue
+            maybe = np.zeros(len(members), dtype=bool)
+            for cg in cm.guards:
+                if cg.receiver:
+                    continue
+                if cg.cond is None:
+                    maybe[:] = True
+                    break
+                shape = (len(cg.bindings), len(members))
+                leaf = {i: self._definite(fam, ca, members, v, cg, shape) for i, ca in enumerate(cg.cond.atoms)}
+                maybe |= (X.status(cg.cond.cond.tree, leaf, shape) != 0).any(axis=0)
+            out.extend(int(c) for c in fam.comps[members[maybe]])
+        return sorted(out)
+
+    @staticmethod
+    def _definite(fam: Family, ca: CAtom, members, v, cg: CGuard, shape) -> np.ndarray:
+        """0 where the atom is false beyond its slack, 1 where true beyond it, else 2."""
+        if ca.atom.opaque:
+            return np.full(shape, 2, dtype=np.int8)
+        lhs = evaluate(fam, ca.lhs, members, v, cg, strict=False)
+        rhs = evaluate(fam, ca.rhs, members, v, cg, strict=False)
+        diff, eps = lhs - rhs, X.slack(lhs, rhs)
+        if ca.atom.side == 0:
+            far = np.abs(diff) > eps
+            if ca.atom.op == "==":
+                return np.where(far, 0, 2).astype(np.int8)
+            return np.where(far, 1, 2).astype(np.int8)
+        g = ca.atom.side * diff
+        return np.where(g > eps, 1, np.where(g < -eps, 0, 2)).astype(np.int8)
+
+    # -- shared clocks written by a reset
+
+    def rebase(self, pos: np.ndarray, t: float, v: np.ndarray) -> None:
+        rate = pos[self.kin.cls[pos] == RATE]
+        if len(rate):
+            self.kin.set(rate, RATE, t, v[rate], self.kin.dref[rate])
+
+
+def value(getter, env) -> float:
+    """An atom's side for one component: NaN where it cannot be evaluated (see ``evaluate``)."""
+    try:
+        return float(getter(env))
+    except HyautoError:
+        return np.nan

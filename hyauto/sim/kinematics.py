@@ -1,0 +1,88 @@
+"""Where the closed-form variables are at any time.
+
+:class:`Kinematics` keeps, per valuation entry, its class (const, rate, quadratic,
+linear, ode) and a reference point (value, time, rate): rate, quadratic and linear
+entries are known in closed form at any time.  A component keeps its reference until it
+is refreshed (it moved or entered a mode), so the crossing times of untouched components
+stay valid from one flow to the next.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+CONST, RATE, LINEAR, ODE, QUAD = 0, 1, 2, 3, 4
+
+
+class Kinematics:
+    """Closed forms of the rate, quadratic and linear entries, from a reference (x, t, x')
+    per entry: x(t) = x_ref + d_ref·τ (+ a_ref·τ²/2), or x_ref + d_ref·expm1(α·τ)/α,
+    with τ = t - t_ref."""
+
+    def __init__(self, n: int):
+        self.cls = np.zeros(n, dtype=np.int8)
+        self.xref = np.zeros(n)
+        self.tref = np.zeros(n)
+        self.dref = np.zeros(n)
+        self.aref = np.zeros(n)  # x'' of quadratic entries
+        self.alpha = np.zeros(n)
+        self._index = None
+
+    def set(self, pos: np.ndarray, cls, t: float = 0.0, x=0.0, d=0.0, alpha=0.0, accel=0.0) -> None:
+        self.cls[pos] = cls
+        self.xref[pos] = x
+        self.tref[pos] = t
+        self.dref[pos] = d
+        self.alpha[pos] = alpha
+        self.aref[pos] = accel
+        self._index = None
+
+    def index(self):
+        """Entries by class: (rate and quadratic, linear, ode, every closed-form one)."""
+        if self._index is None:
+            r = np.flatnonzero((self.cls == RATE) | (self.cls == QUAD))
+            lin = np.flatnonzero(self.cls == LINEAR)
+            self._index = (r, lin, np.flatnonzero(self.cls == ODE), np.sort(np.concatenate([r, lin])))
+            self._gathered = (self.xref[r], self.dref[r], self.tref[r], self.aref[r] / 2,
+                              self.xref[lin], self.dref[lin], self.tref[lin], self.alpha[lin])
+        return self._index
+
+    def fill(self, t: float, v: np.ndarray) -> None:
+        """Write the closed-form entries at time ``t`` into ``v``."""
+        r, lin, _, _ = self.index()
+        xr, dr, tr, half, xl, dl, tl, al = self._gathered
+        if len(r):
+            tau = t - tr
+            v[r] = xr + (dr + half * tau) * tau
+        if len(lin):
+            v[lin] = xl + dl * np.expm1(al * (t - tl)) / al
+
+    def fill_grid(self, ts: np.ndarray, base: np.ndarray) -> np.ndarray:
+        """The valuation at each time of ``ts``: a (len(ts), n) array."""
+        out = np.tile(base, (len(ts), 1))
+        r, lin, _, _ = self.index()
+        xr, dr, tr, half, xl, dl, tl, al = self._gathered
+        if len(r):
+            tau = ts[:, None] - tr
+            out[:, r] = xr + (dr + half * tau) * tau
+        if len(lin):
+            out[:, lin] = xl + dl * np.expm1(al * (ts[:, None] - tl)) / al
+        return out
+
+    def rates(self, t: float, v: np.ndarray) -> np.ndarray:
+        """``v`` with every closed-form entry replaced by its rate at ``t``."""
+        w = v.copy()
+        r, lin, _, _ = self.index()
+        w[r] = self.dref[r] + self.aref[r] * (t - self.tref[r])
+        if len(lin):
+            w[lin] = self.dref[lin] * np.exp(self.alpha[lin] * (t - self.tref[lin]))
+        return w
+
+    def accels(self, v: np.ndarray) -> np.ndarray:
+        """``v`` with every closed-form entry replaced by its second derivative (quadratic
+        entries; 0 for the others, which no quadratic atom reads)."""
+        w = v.copy()
+        w[self.index()[3]] = 0.0
+        q = self.cls == QUAD
+        w[q] = self.aref[q]
+        return w

@@ -1,0 +1,466 @@
+"""One flow: continuous evolution in fixed modes until the next event.
+
+A :class:`Phase` integrates the ``ode`` entries with a scipy ``OdeSolver`` (the solvers
+of ``solve_ivp``), evaluates the **numeric** atoms of every family as numpy arrays after
+each step, locates their sign changes with ``brentq`` on the dense output, compares them
+with the engine's earliest closed-form crossing, and reports the earliest event
+(:class:`Crossing`), nudged forward until its comparison truly holds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.integrate
+
+from hyauto.errors import HyautoError
+from hyauto.network import Env
+from hyauto.sim import analysis as A
+from hyauto.sim import events as X
+from hyauto.sim.engine import INF, Engine, value
+from hyauto.sim.family import CAtom, CGuard, Family, evaluate
+
+METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
+
+
+def solver_class(method: str):
+    """The ``scipy.integrate`` solver class of a ``solve_ivp`` method name."""
+    if method not in METHODS:
+        raise HyautoError(f"unknown integration method '{method}' (methods: {', '.join(METHODS)})")
+    return getattr(scipy.integrate, method)
+
+
+@dataclass
+class Crossing:
+    """An event of a flow: the time, the state, and whom it concerns."""
+
+    t: float
+    v: np.ndarray
+    candidates: list[int] | None  # components whose moves to look for (None: all)
+    exits: list[tuple[int, int]] = field(default_factory=list)  # (component, invariant atom) about to be left
+    timeout: bool = False
+    path: str = ""  # closed | numeric
+    g: list = field(default_factory=list)  # the numeric blocks' values at t
+
+
+@dataclass
+class NumBlock:
+    """The numeric atoms of one (family, mode) group, evaluated together."""
+
+    fam: Family
+    members: np.ndarray
+    comps: np.ndarray
+    guard: CGuard | None  # None for the invariant
+    atom_index: int
+    atom: CAtom
+    mask: np.ndarray  # (B, G): where the atom matters
+    eps: np.ndarray | None  # (B, G) invariant slack
+
+
+@dataclass
+class FlowBlock:
+    """One integrated flow of one (family, mode) group."""
+
+    fam: Family
+    members: np.ndarray
+    getter: object
+    slots: np.ndarray  # indices into the integrated vector
+    env: object
+
+
+class Phase:
+    """One flow: from (t0, v0) in fixed modes until the next event or ``t_end``."""
+
+    def __init__(self, eng: Engine, t0: float, v0: np.ndarray, modes, opts, sample):
+        self.eng, self.net, self.opts = eng, eng.net, opts
+        self.modes = modes
+        self.base = v0.copy()
+        self.sample = sample  # sample(phase, t): the trace rows of the --dt grid up to t
+        self.t_lo = t0
+        self.t_last = t0  # the last event: events never go back
+        self.dense = None
+        self.t_hi = t0
+        self.found = False  # the earliest numeric crossing of (t_lo, t_hi], once searched
+        self._memo = (None, None, None)  # the last state_at: (t, dense, v)
+        eng.stats["flows"] += 1
+        self.ode = eng.kin.index()[2]
+        self.blocks: list[NumBlock] = []
+        self.flows: list[FlowBlock] = []
+        self.groups = eng.groups(np.arange(len(self.net.components)), modes) if eng.numeric_modes else {}
+        self._numeric_blocks(v0)
+        self.solver = None
+        if len(self.ode):
+            self._flow_blocks(v0)
+            eng.stats["integrated flows"] += 1
+            if t0 < opts.t_end:
+                self.work = v0.copy()
+                # the previous flow's last step size is a better first step than a guess
+                first = min(eng.last_step, opts.t_end - t0) if eng.last_step else None
+                self.solver = opts.solver(self._rhs, t0, v0[self.ode], opts.t_end, rtol=opts.rtol, atol=opts.atol,
+                                          max_step=opts.max_step, first_step=first)
+        self.g_lo = self._numeric(v0)
+
+    # -- set-up
+
+    def _numeric_blocks(self, v) -> None:
+        eng = self.eng
+        for (f, m), members in self.groups.items():
+            fam = eng.fams[f]
+            cm = fam.modes[m]
+            comps = fam.comps[members]
+            for cg in cm.guards:
+                if cg.cond is None or not cg.watch or not any(a.atom.path == A.NUMERIC for a in cg.cond.atoms):
+                    continue
+                shape = (len(cg.bindings), len(members))
+                if not any(a.atom.path in (A.CONST, A.EQUALITY) for a in cg.cond.atoms):
+                    everywhere = np.ones(shape, dtype=bool)
+                    self.blocks.extend(NumBlock(fam, members, comps, cg, i, ca, everywhere, None)
+                                       for i, ca in enumerate(cg.cond.atoms) if ca.atom.path == A.NUMERIC)
+                    continue
+                leaf = {}
+                for i, ca in enumerate(cg.cond.atoms):
+                    if ca.atom.path in (A.CONST, A.EQUALITY):
+                        lhs = evaluate(fam, ca.lhs, members, v, cg, strict=False)
+                        rhs = evaluate(fam, ca.rhs, members, v, cg, strict=False)
+                        leaf[i] = X.compare(ca.atom.op, lhs, rhs).astype(np.int8)
+                    else:
+                        leaf[i] = np.full(shape, 2, dtype=np.int8)
+                for i, alive in X.open_atoms(cg.cond.cond.tree, leaf, shape).items():
+                    ca = cg.cond.atoms[i]
+                    if ca.atom.path == A.NUMERIC and alive.any():
+                        self.blocks.append(NumBlock(fam, members, comps, cg, i, ca, alive, None))
+            cond = cm.invariant
+            if cond is None or not any(a.atom.path == A.NUMERIC for a in cond.atoms):
+                continue
+            shape = (1, len(members))
+            leaf, eps = {}, {}
+            for i, ca in enumerate(cond.atoms):
+                lhs = evaluate(fam, ca.lhs, members, v, strict=False)
+                rhs = evaluate(fam, ca.rhs, members, v, strict=False)
+                if ca.atom.path in (A.CONST, A.EQUALITY):
+                    leaf[i] = X.compare(ca.atom.op, lhs, rhs).astype(np.int8)
+                else:
+                    eps[i] = X.slack(lhs, rhs)
+                    h0 = ca.atom.side * (lhs - rhs) + eps[i]
+                    leaf[i] = np.where(h0 > 0, 2, 0).astype(np.int8)
+            for i, alive in X.open_atoms(cond.cond.tree, leaf, shape).items():
+                ca = cond.atoms[i]
+                if ca.atom.path == A.NUMERIC and alive.any():
+                    self.blocks.append(NumBlock(fam, members, comps, None, i, ca, alive, eps[i]))
+
+    def _flow_blocks(self, v) -> None:
+        eng = self.eng
+        index = {int(p): k for k, p in enumerate(self.ode)}
+        owner: dict[int, int] = {}
+        for (f, m), members in self.groups.items():
+            fam = eng.fams[f]
+            cm = fam.modes[m]
+            for cf in cm.flows:
+                if cf.row is not None:
+                    if cf.plan.kind != A.ODE and eng.exact:
+                        continue
+                    positions = fam.cols[cf.row, members]
+                else:
+                    positions = np.array([
+                        int(self.net.components[int(fam.comps[mem])].flows[m][cf.index][0](
+                            Env(v, self.modes, (), None, int(fam.comps[mem]))))
+                        for mem in members
+                    ])
+                for p, mem in zip(positions, members):
+                    c = int(fam.comps[mem])
+                    if int(p) in owner:
+                        a, b = self.net.components[owner[int(p)]].name, self.net.components[c].name
+                        raise HyautoError(f"'{self.net.names[p]}' has two flows at once: in {a} and in {b}", cf.plan.target.span)
+                    owner[int(p)] = c
+                slots = np.array([index[int(p)] for p in positions], dtype=int)
+                self.flows.append(FlowBlock(fam, members, cf.rhs, slots, fam.env(members, v)))
+        self.owners = set(owner.values())
+        # integrated entries no flow writes: clocks (without closed forms) grow at rate 1,
+        # shared variables that no component flows now stay constant
+        self.base_rate = np.array([1.0 if self.net.kinds[int(p)] == "clock" and int(p) not in owner else 0.0
+                                   for p in self.ode])
+
+    def carry_on(self, t: float, v: np.ndarray, modes, dirty: set[int], changed: set[int]) -> bool:
+        """Go on integrating after discrete steps at ``t`` that did not touch the integrated
+        flows: the integrated values are unchanged, every integrating component that the
+        steps touched (``dirty``) kept its mode and its flows read none of the ``changed``
+        valuation entries, and no other touched component integrates.  Then the solver
+        keeps its state and step size (its step is valid across ``t``) and only the
+        numeric atoms are set up again.  False when the flow must start afresh.
+        """
+        eng = self.eng
+        if self.solver is None or self.dense is None:
+            return False
+        for c in dirty:
+            if c in self.owners:
+                if modes[c] != self.modes[c] or self._reads(c) & changed:
+                    return False
+            elif eng.integrates(c, modes):
+                return False
+        if not np.array_equal(eng.kin.index()[2], self.ode) or not np.array_equal(v[self.ode], self.state_at(t)[self.ode]):
+            return False
+        eng.stats["flows"] += 1
+        self.modes = modes
+        self.base = v.copy()
+        self.work[:] = v
+        self._memo = (None, None, None)
+        self.t_lo = self.t_last = t
+        self.found = False
+        self.groups = eng.groups(np.arange(len(self.net.components)), modes)
+        self.blocks = []
+        self._numeric_blocks(v)
+        self.g_lo = self._numeric(v)
+        return True
+
+    def _reads(self, c: int) -> set[int]:
+        """The valuation entries that component ``c``'s integrated flows read."""
+        comp = self.net.components[c]
+        cm = self.eng.fams[int(self.eng.fam_of[c])].modes[self.modes[c]]
+        out: set[int] = set()
+        for cf in cm.flows:
+            for name in cf.plan.reads:
+                slot = comp.slots.get(name) or self.net.shared[name]
+                out.update(range(slot.start, slot.stop))
+        return out
+
+    # -- evaluation
+
+    def _rhs(self, t, y):
+        w = self.work
+        w[self.ode] = y
+        self.eng.kin.fill(t, w)
+        dy = self.base_rate.copy()
+        for fb in self.flows:
+            if fb.env.scalar:  # one component: a Python float, no array round trip
+                fb.env.v = w
+                dy[fb.slots[0]] = fb.getter(fb.env)
+            else:
+                dy[fb.slots] = evaluate(fb.fam, fb.getter, fb.members, w, env=fb.env)[0]
+        if not np.isfinite(dy).all():
+            k = int(np.flatnonzero(~np.isfinite(dy))[0])
+            raise SolverFailure(t, f"the flow of {self.net.names[self.ode[k]]} is {dy[k]}", int(self.ode[k]))
+        return dy
+
+    def state_at(self, t: float) -> np.ndarray:
+        """The valuation at ``t`` (within the current step); do not modify it."""
+        if t == self._memo[0] and self.dense is self._memo[1]:
+            return self._memo[2]
+        v = self.base.copy()
+        self.eng.kin.fill(t, v)
+        if self.dense is not None:
+            v[self.ode] = self.dense(t)
+        elif len(self.ode):
+            v[self.ode] = self.solver.y if self.solver is not None else self.base[self.ode]
+        self._memo = (t, self.dense, v)
+        return v
+
+    def _numeric(self, v) -> list[np.ndarray]:
+        out = []
+        for nb in self.blocks:
+            g = nb.atom.atom.side * evaluate(nb.fam, nb.atom.phi, nb.members, v, nb.guard, strict=False)
+            out.append(g if nb.eps is None else g + nb.eps)
+        return out
+
+    def _scalar_g(self, nb: NumBlock, b: int, g: int):
+        """g (or g + eps) of one entry of a numeric block as a function of time."""
+        binding = tuple(int(x) for x in nb.guard.bindings[b]) if nb.guard is not None else ()
+        env = nb.fam.env1(int(nb.members[g]), self.base, binding)
+        phi, side = nb.atom.phi, nb.atom.atom.side
+        eps = 0.0 if nb.eps is None else float(nb.eps[b, g])
+
+        def f(t):
+            env.v = self.state_at(t)
+            return side * value(phi, env) + eps
+
+        return f
+
+    def holds(self, fam: Family, member: int, ca: CAtom, binding: tuple):
+        """Whether the atom holds at time t (the network's own comparison of lhs and rhs)."""
+        env = fam.env1(member, self.base, binding)
+
+        def check(t):
+            env.v = self.state_at(t)
+            return bool(X.compare(ca.atom.op, value(ca.lhs, env), value(ca.rhs, env)))
+
+        return check
+
+    # -- stepping
+
+    def _advance(self) -> bool:
+        """Take one step; False at t_end."""
+        opts = self.opts
+        if self.t_hi >= opts.t_end:
+            return False
+        if self.solver is not None:
+            message = self.solver.step()
+            if self.solver.status == "failed":
+                raise SolverFailure(self.t_hi, message or "step failed")
+            self.eng.stats["solver steps"] += 1
+            if self.solver.step_size:
+                self.eng.last_step = self.solver.step_size
+            self.dense = self.solver.dense_output()
+            self.t_hi = self.solver.t
+            if not np.all(np.isfinite(self.solver.y)):
+                raise SolverFailure(self.t_hi, "the state is not finite")
+        else:
+            closed = float(self.eng.next_t.min())
+            horizon = min(closed if closed > self.t_lo else INF, opts.t_end)
+            self.t_hi = min(self.t_lo + (opts.max_step if self.blocks else INF), horizon)
+        self.g_hi = self._numeric(self.state_at(self.t_hi)) if self.blocks else []
+        return True
+
+    def _sample_to(self, t: float) -> None:
+        self.sample(self, t)
+
+    def states(self, ts: np.ndarray) -> np.ndarray:
+        """The valuations at the times ``ts`` (within the current step): a (len(ts), n) array."""
+        out = self.eng.kin.fill_grid(ts, self.base)
+        if len(self.ode) and self.dense is not None:
+            out[:, self.ode] = self.dense(ts).T
+        return out
+
+    def next_event(self) -> Crossing:
+        eng = self.eng
+        while True:
+            closed = float(eng.next_t.min()) if len(eng.next_t) else INF
+            if self.t_lo < self.t_hi:
+                if closed <= self.t_hi and self.found is False:
+                    # a closed-form event inside the step: look for numeric crossings before it only
+                    t_c = max(closed, self.t_lo)
+                    g_c = self._numeric(self.state_at(t_c)) if self.blocks else []
+                    found = self._numeric_crossing(t_c, g_c)
+                    if found is None:
+                        return self._closed_event(closed)
+                    return self._numeric_event(found)
+                if self.found is False:
+                    self.found = self._numeric_crossing(self.t_hi, self.g_hi)
+                found = self.found
+                if closed <= self.t_hi and (found is None or closed <= found[0]):
+                    return self._closed_event(closed)
+                if found is not None:
+                    return self._numeric_event(found)
+                self._sample_to(self.t_hi)
+                self.t_lo, self.g_lo, self.found = self.t_hi, self.g_hi, False
+            elif closed <= self.t_lo:
+                return self._closed_event(closed)
+            if not self._advance():
+                self._sample_to(self.opts.t_end)
+                return Crossing(self.opts.t_end, self.state_at(self.opts.t_end), None, timeout=True)
+
+    def _numeric_crossing(self, t_b: float, g_b: list[np.ndarray]):
+        """The earliest numeric crossing in (t_lo, t_b] (``g_b``: the values at t_b):
+        (t, block, binding, member), or None.
+
+        Sign changes are located guards first, each kind in the order of their linearly
+        interpolated times; once one is located, another is only located if it has already
+        crossed at that root (an invariant on a guard's boundary is left just after it).
+        """
+        hits = []
+        for k, nb in enumerate(self.blocks):
+            lo, hi = self.g_lo[k], g_b[k]
+            hit = nb.mask & ((lo < 0) & (hi >= 0) if nb.eps is None else (lo > 0) & (hi <= 0))
+            for b, g in zip(*np.nonzero(hit)):
+                a, z = lo[b, g], hi[b, g]
+                hits.append((nb.eps is not None, a / (a - z) if a != z else 0.0, k, int(b), int(g)))
+        if not hits:
+            return None
+        hits.sort()
+        best = None
+        for _, _, k, b, g in hits:
+            f = self._scalar_g(self.blocks[k], b, g)
+            if best is None:
+                best = (X.locate(f, self.t_lo, t_b), k, b, g)
+                continue
+            crossed = f(best[0])
+            if (crossed >= 0) if self.blocks[k].eps is None else (crossed <= 0):
+                t = X.locate(f, self.t_lo, best[0])
+                if t < best[0]:
+                    best = (t, k, b, g)
+        return best
+
+    def _closed_event(self, t_c: float) -> Crossing:
+        eng = self.eng
+        eng.stats["closed events"] += 1
+        c = int(np.argmin(eng.next_t))
+        hit = eng.guard_hit[c] if eng.guard_hit[c].t <= eng.exit_hit[c].t else eng.exit_hit[c]
+        t_n = t_c
+        if hit.kind == "guard":
+            fam = eng.fams[int(eng.fam_of[c])]
+            member = int(eng.local_of[c])
+            binding = tuple(int(x) for x in hit.guard.bindings[hit.binding])
+            t_n = X.nudge(t_c, self.holds(fam, member, hit.guard.cond.atoms[hit.atom], binding))
+            if t_n is None:
+                t_n = X.nudge_limit(t_c)
+        return self._event(max(t_n, self.t_last), "closed")
+
+    def _numeric_event(self, found) -> Crossing:
+        self.eng.stats["numeric events"] += 1
+        t_r, k, b, g = found
+        nb = self.blocks[k]
+        if nb.eps is None:
+            binding = tuple(int(x) for x in nb.guard.bindings[b])
+            crossed = self.holds(nb.fam, int(nb.members[g]), nb.atom, binding)
+        else:
+            f = self._scalar_g(nb, b, g)
+            crossed = lambda t: f(t) <= 0  # noqa: E731 - the exit is visible
+        t_n = X.nudge(t_r, crossed)
+        if t_n is None:
+            t_n = X.nudge_limit(t_r)
+        ev = self._event(max(t_n, self.t_last), "numeric")
+        c = int(nb.comps[g])
+        if ev.candidates is not None and c not in ev.candidates:
+            ev.candidates = sorted({*ev.candidates, c})
+        if nb.eps is not None and (c, nb.atom_index) not in ev.exits:
+            ev.exits.append((c, nb.atom_index))
+        if nb.guard is not None and nb.guard.binary_receiver:
+            ev.candidates = None
+        return ev
+
+    def _event(self, t_n: float, path: str) -> Crossing:
+        eng = self.eng
+        self.t_last = t_n
+        self._sample_to(t_n)
+        v = self.state_at(t_n)
+        cands = set(int(c) for c in np.flatnonzero(eng.next_t <= t_n))
+        exits = [(c, eng.exit_hit[c].atom) for c in cands if eng.exit_hit[c].t <= t_n]
+        everyone = False
+        g_n = self._numeric(v) if self.blocks else []
+        if self.blocks:
+            for k, nb in enumerate(self.blocks):
+                lo, hi = self.g_lo[k], g_n[k]
+                hit = nb.mask & ((lo < 0) & (hi >= 0) if nb.eps is None else (lo > 0) & (hi <= 0))
+                cols = np.flatnonzero(hit.any(axis=0))
+                for g in cols:
+                    c = int(nb.comps[g])
+                    cands.add(c)
+                    if nb.eps is not None:
+                        exits.append((c, nb.atom_index))
+                    elif nb.guard.binary_receiver:
+                        everyone = True
+        for c in list(cands):
+            hit = eng.guard_hit[c]
+            if hit.t <= t_n and hit.guard is not None and hit.guard.binary_receiver:
+                everyone = True
+        return Crossing(t_n, v, None if everyone else sorted(cands), exits, path=path, g=g_n)
+
+    def resume(self, ev: Crossing) -> None:
+        """Go on after an event where nothing fired: refresh the components concerned, and
+        search the rest of the step from the event (its values there refine the sampling)."""
+        comps = ev.candidates if ev.candidates is not None else range(len(self.net.components))
+        self.eng.refresh(comps, ev.t, ev.v, self.modes, entry=False)
+        self.t_lo = ev.t
+        if self.t_hi < ev.t:
+            self.t_hi = ev.t
+        self.g_lo = ev.g
+        self.found = False
+
+
+class SolverFailure(Exception):
+    """The integrator cannot go on at time ``t`` (``position``: the valuation entry at fault)."""
+
+    def __init__(self, t: float, message: str, position: int | None = None):
+        super().__init__(message)
+        self.t = t
+        self.message = message
+        self.position = position

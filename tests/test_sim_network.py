@@ -1,0 +1,147 @@
+"""Networks in simulation: synchronisation, families of instances with select bindings,
+and the flattened product giving the same run as the network."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import hyauto
+from hyauto.network import build_network
+from hyauto.product import product, to_model
+from hyauto.sim import simulate
+
+SYNC = """
+channel go
+automaton Sender {
+    clock c = 0
+    initial mode Wait { invariant c <= 2 }
+    edge send: Wait -> Wait when c >= 2 on go! do c := 0
+}
+automaton Receiver {
+    continuous x = 0
+    discrete int n = 0
+    initial mode Low { flow x' = 1 }
+    mode High { flow x' = -0.5 }
+    edge up: Low -> High on go? do n := n + 1
+    edge down: High -> Low when x <= 0.25
+}
+system { s: Sender() r: Receiver() }
+"""
+
+
+def steps(trace):
+    """(t, j) of each discrete step."""
+    return sorted({(e.t, e.j) for e in trace.events})
+
+
+def test_binary_sync_and_its_time_lock():
+    # t = 2: go (x = 2); High: x = 2 - (t - 2) / 2 would reach 0.25 at t = 5.5, but at
+    # t = 4 the sender must send (c <= 2) and the receiver has no go? in High.
+    tr = simulate(hyauto.loads(SYNC, "sync.ha"), t_end=20)
+    assert [(e.component, e.edge, e.sync) for e in tr.events] == [("s", "send", "go!"), ("r", "up", "go?")]
+    assert tr.events[0].t == tr.events[1].t == pytest.approx(2.0) and tr.events[0].j == tr.events[1].j == 1
+    assert tr.status == "time-lock" and tr.t_final == pytest.approx(4.0, rel=1e-6)
+    assert "s is about to leave the invariant of mode Wait" in tr.reason
+
+
+def test_flattened_product_runs_like_the_network():
+    model = hyauto.loads(SYNC.replace("x <= 0.25", "x <= 1.5"), "sync.ha")
+    flat = to_model(product(build_network(model)))
+    a, b = simulate(model, t_end=30), simulate(flat, t_end=30)
+    assert a.status == b.status
+    assert a.t_final == pytest.approx(b.t_final, rel=1e-12)
+    assert len(steps(a)) == len(steps(b)) > 5
+    np.testing.assert_allclose([t for t, _ in steps(a)], [t for t, _ in steps(b)], rtol=1e-12)
+    np.testing.assert_allclose(a.values("r.x"), b.values("product.r_x"), rtol=1e-12, atol=1e-12)
+
+
+HITS = """
+param M = 3
+shared real pos[M] = {5, 7.5, 12}
+shared bool hit[M] = false
+automaton Runner(id in 0..3) {
+    continuous x = id
+    initial mode Run { flow x' = 1 + id }
+    edge touch: Run -> Run
+        select j in 0..M - 1
+        when x >= pos[j] and not hit[j]
+        do hit[j] := true
+}
+system { runners: Runner[4] }
+"""
+
+
+def test_select_bindings_over_a_family():
+    # runner i is at i + (1 + i) t: it reaches p at t = (p - i) / (1 + i); the first runner
+    # to reach a position takes it
+    tr = simulate(hyauto.loads(HITS, "hits.ha"), t_end=10)
+    expected = []
+    for p, j in ((5, 0), (7.5, 1), (12, 2)):
+        arrival = [(p - i) / (1 + i) for i in range(4)]
+        i = int(np.argmin(arrival))
+        expected.append((arrival[i], f"runners[{i}]", f"j={j}"))
+    got = [(e.t, e.component, e.binding) for e in tr.events]
+    assert [g[1:] for g in got] == [x[1:] for x in sorted(expected)]
+    np.testing.assert_allclose([g[0] for g in got], sorted(x[0] for x in expected), rtol=1e-12)
+    assert tr.status == "deadlock"
+
+
+def test_family_with_local_arrays_is_evaluated_one_at_a_time():
+    text = """
+automaton Ticker(id in 0..1) {
+    clock c = 0
+    discrete int n[2] = 0
+    initial mode Run {}
+    edge tick: Run -> Run when c >= 1 + id do c := 0, n[0] := n[0] + 1
+}
+system { t: Ticker[2] }
+"""
+    from hyauto.sim.explain import explain
+
+    model = hyauto.loads(text, "tick.ha")
+    assert "evaluated one at a time (local arrays)" in explain(build_network(model))
+    tr = simulate(model, t_end=6.5)
+    np.testing.assert_allclose(tr.event_times("t[0]"), [1, 2, 3, 4, 5, 6], rtol=1e-12)
+    np.testing.assert_allclose(tr.event_times("t[1]"), [2, 4, 6], rtol=1e-12)
+    assert tr.values("t[0].n[0]")[-1] == 6 and tr.values("t[1].n[0]")[-1] == 3
+
+
+def test_broadcast_receivers_recorded_in_priority_order():
+    text = """
+broadcast channel offer
+shared int taken = 0
+automaton Leader {
+    clock c = 0
+    initial mode Offer {}
+    mode Done {}
+    edge offer: Offer -> Done when c >= 1 on offer!
+}
+automaton Bidder(id in 0..3) {
+    initial mode Idle {}
+    mode Joined {}
+    edge join: Idle -> Joined on offer? when taken < 2 do taken := taken + 1 priority id
+}
+system { leader: Leader() bidders: Bidder[4] }
+"""
+    tr = simulate(hyauto.loads(text, "bid.ha"), t_end=5)
+    assert [e.component for e in tr.events] == ["leader", "bidders[3]", "bidders[2]"]
+    assert {e.j for e in tr.events} == {1}
+
+
+def test_an_index_protected_by_a_short_circuit_is_no_error():
+    # target = -1 makes k[target] out of bounds, but the network never evaluates it there
+    text = """
+shared int k[2] = {3, 0}
+automaton A(id in 0..1) {
+    clock c = 0
+    discrete int target in -1..1 = id - 1
+    initial mode Wait {}
+    mode Go {}
+    edge go: Wait -> Go when target >= 0 and k[target] > 0 and c >= 2
+}
+system { a: A[2] }
+"""
+    tr = simulate(hyauto.loads(text, "guard.ha"), t_end=5)
+    assert [(e.component, e.t) for e in tr.events] == [("a[1]", pytest.approx(2.0))]
+    assert tr.status == "deadlock"

@@ -1,6 +1,6 @@
 # hyauto — developer entry points.
 #
-#   make demo        set everything up, then check/render/format the bundled models
+#   make demo        set everything up, then check, render, simulate, verify and sweep the bundled models
 #   make test        set everything up, then run the test suite (CI runs this)
 #   make test-slow   the long-running tests (pytest -m slow)
 #   make bench       the performance measurements in tests/benchmarks/
@@ -86,13 +86,23 @@ graphviz:
 demo: setup
 	@mkdir -p $(DEMO_OUT)
 	$(HYAUTO) check $(MODELS)
-	$(HYAUTO) render models/cooperative_transport.ha --automaton Robot -o $(DEMO_OUT)/robot.$(RENDER_EXT)
 	$(HYAUTO) fmt --check $(MODELS)
+	$(HYAUTO) render models/cooperative_transport.ha --automaton Robot -o $(DEMO_OUT)/robot.$(RENDER_EXT)
+	$(HYAUTO) simulate models/bouncing_ball.ha --t-end 20 --out $(DEMO_OUT)/ball --plot
+	$(HYAUTO) simulate models/cooperative_transport.ha --param tau=1 --seed 7 --t-end 20000 --out $(DEMO_OUT)/transport --plot
+	@# A deadlock is the expected answer for the philosophers (exit 1); the ordered ones are free (exit 0).
+	$(HYAUTO) deadlock models/dining_philosophers.ha --param N=3 -o $(DEMO_OUT)/philosophers_witness.$(RENDER_EXT) || test $$? -eq 1
+	$(HYAUTO) deadlock models/dining_philosophers_ordered.ha --param N=3
+	$(HYAUTO) sweep models/cooperative_transport.ha --param tau=0,4,8 --runs 4 --t-end 20000 --jobs 2 --out $(DEMO_OUT)/sweep --resume
+	$(HYAUTO) figures $(DEMO_OUT)/sweep -o $(DEMO_OUT)/figures
 	@echo
-	@echo "Demo finished. Outputs:"
-	@echo "  $(DEMO_OUT)/robot.$(RENDER_EXT)   role diagram of Robot in models/cooperative_transport.ha"
+	@echo "Demo finished. Outputs in $(DEMO_OUT)/:"
+	@echo "  robot.$(RENDER_EXT)                  role diagram of Robot (the paper's Figure 2)"
+	@echo "  ball/, transport/                simulations: summary.json, events.csv, trace.csv, plots"
+	@echo "  philosophers_witness.$(RENDER_EXT)   the shortest path to the philosophers' deadlock"
+	@echo "  sweep/, figures/                 a small threshold sweep and its figures (Figures 4-6)"
 	@if [ "$(RENDER_EXT)" = dot ]; then \
-	  echo "  (Graphviz 'dot' is missing, so the diagram is .dot text; install graphviz for SVG)"; fi
+	  echo "  (Graphviz 'dot' is missing, so diagrams are .dot text; install graphviz for SVG)"; fi
 
 ## ---- tests ---------------------------------------------------------------
 # pyproject.toml's addopts deselect slow and benchmark tests; a later -m wins.

@@ -138,16 +138,17 @@ def receivers(net: Network, state: State, channel: str, index: int | None, exclu
             e = c.edges[k]
             if e.sync_channel != channel or e.sync_dir != "?":
                 continue
-            if e.by_channel_index is not None:
-                bindings = [e.bindings[n] for n in e.by_channel_index.get(index, ())]
-            else:
-                bindings = e.bindings
-            for b in bindings:
+            if e.by_channel_index is not None:  # the binding is the index: no need to evaluate it
+                for n in e.by_channel_index.get(index, ()):
+                    b = e.bindings[n]
+                    if e.guard is None or e.guard(Env(state.v, state.modes, b, None, ci)):
+                        yield Transition(ci, k, b)
+                continue
+            for b in e.bindings:
                 t = Transition(ci, k, b)
-                env = Env(state.v, state.modes, b, None, ci)
                 if e.sync_index is not None and channel_index(net, state, t) != index:
                     continue
-                if e.guard is None or e.guard(env):
+                if e.guard is None or e.guard(Env(state.v, state.modes, b, None, ci)):
                     yield t
 
 
@@ -198,11 +199,13 @@ def fire(net: Network, state: State, move: Move, rng: np.random.Generator | None
         current = State(tuple(modes), v2)
         taken.append(move.partner)
     elif move.kind == "broadcast":
-        candidates = list(receivers(net, current, move.channel, move.channel_index, move.first.component))
+        # every priority is read in the state after the sender's updates, once per candidate
+        prio = {t: priority(net, current, t)
+                for t in receivers(net, current, move.channel, move.channel_index, move.first.component)}
         best: dict[int, Transition] = {}
-        for t in sorted(candidates, key=lambda t: (-priority(net, current, t), t.component, t.edge, t.binding)):
+        for t in sorted(prio, key=lambda t: (-prio[t], t.component, t.edge, t.binding)):
             best.setdefault(t.component, t)
-        order = sorted(best.values(), key=lambda t: (-priority(net, current, t), t.component))
+        order = sorted(best.values(), key=lambda t: (-prio[t], t.component))
         for t in order:
             if not guard_holds(net, current, t):
                 continue

@@ -231,6 +231,12 @@ class _ComponentScope(Scope):
     def function(self, name):
         return self.b.functions.get(name)
 
+    def array(self, node: E.Name) -> tuple[int, int] | None:
+        if node.id in self.selects or node.id in self.params:
+            return None
+        slot = self.slots.get(node.id) or self.b.shared.get(node.id)
+        return (slot.start, slot.size) if slot is not None and slot.size is not None else None
+
 
 class _SystemScope(_ComponentScope):
     """The goal and properties: consts, params, shared variables and instance members."""

@@ -278,3 +278,107 @@ def test_timeout_records_the_state_at_t_end():
     tr = run(TANK.replace("FLOW", "0.25"), t_end=4)
     assert tr.status == "timeout"
     assert tr.t[-1] == 4 and tr.values("tank.x")[-1] == pytest.approx(1.0, rel=1e-12)
+
+
+# -- deadlock behind a binary sync with no partner
+
+TWO_PHILOSOPHERS = """
+channel take[2]
+automaton Phil(id in 0..1, wait) {
+    clock t = 0
+    initial mode Think {}
+    mode HasLeft {}
+    mode Eat {}
+    edge Think -> HasLeft when t >= wait on take[id]! do t := 0
+    edge HasLeft -> Eat when t >= 1 on take[(id + 1) % 2]!
+}
+automaton Fork(id in 0..1) {
+    initial mode Free {}
+    mode Taken {}
+    edge Free -> Taken on take[id]?
+}
+system {
+    p0: Phil(0, 1.0)
+    p1: Phil(1, 1.25)
+    fork: Fork[2]
+}
+"""
+
+
+def test_two_philosophers_deadlock_when_the_second_takes_its_left_fork():
+    # p0 takes fork 0 at t = 1, p1 fork 1 at t = 1.25; p0 would reach for fork 1 at 2 and
+    # p1 for fork 0 at 2.25, but both are Taken and a Fork has no take? edge there: the
+    # table is stuck at 1.25, not at the later (useless) guard crossings.
+    tr = run(TWO_PHILOSOPHERS)
+    assert tr.status == "deadlock"
+    assert tr.t_final == 1.25
+    assert tr.transitions == 2
+    assert list(tr.event_times("p0")) == [1.0] and list(tr.event_times("p1")) == [1.25]
+    assert "p0.HasLeft" in tr.reason and "fork[1].Taken" in tr.reason
+
+
+def test_shipped_philosophers_deadlock_like_their_product():
+    from hyauto.network import build_network
+    from hyauto.product import product, to_model
+
+    tr = simulate("models/dining_philosophers.ha", t_end=200, seed=2)
+    assert tr.status == "deadlock"
+    # every philosopher took its left fork at its initial waiting time; the last take is the deadlock
+    waits = [tr.data[0, tr.names.index(f"phil[{i}].wait")] for i in range(5)]
+    assert [list(tr.event_times(f"phil[{i}]")) for i in range(5)] == [[w] for w in waits]
+    assert tr.t_final == max(waits)
+    assert tr.transitions == 5
+    flat = simulate(to_model(product(build_network(hyauto.load("models/dining_philosophers.ha")))), t_end=200, seed=2)
+    assert flat.status == "deadlock" and flat.t_final == tr.t_final
+
+
+LATE_PARTNER = """
+channel go
+automaton A {
+    clock t = 0
+    initial mode S {}
+    mode D {}
+    edge S -> D when t >= 1 on go!
+}
+automaton B {
+    clock u = 0
+    initial mode R {}
+    mode R2 {}
+    mode Done {}
+    edge R -> R2 when u >= 2
+    edge R2 -> Done on go?
+}
+system { a: A() b: B() }
+"""
+
+
+def test_a_sender_waits_for_a_partner_that_a_crossing_will_bring():
+    # a's guard holds from t = 1 but b can receive only in R2, which it enters at u = 2:
+    # not a deadlock at 1; the sync fires at 2, after which nothing is left.
+    tr = run(LATE_PARTNER)
+    assert list(tr.event_times("a")) == [2.0]
+    assert list(tr.event_times("b")) == [2.0, 2.0]
+    assert tr.status == "deadlock" and tr.t_final == 2.0
+
+
+def test_the_progress_bar_waits_a_second_and_only_draws_on_a_terminal(capsys):
+    import io
+    import time
+
+    from hyauto.progress import Bar
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    screen = Terminal()
+    bar = Bar(100, "simulating", screen, every=0.0, delay=0.05, counts=False)
+    bar.update(1, "t = 1 / 100  0 steps")
+    assert screen.getvalue() == ""  # within the delay
+    time.sleep(0.06)
+    bar.update(50, "t = 50 / 100  3 steps")
+    assert screen.getvalue().startswith("\rsimulating [" + "#" * 12 + "." * 12 + "] t = 50 / 100  3 steps")
+    bar.close()
+    assert screen.getvalue().endswith("\r")
+    run(TANK.replace("FLOW", "2"), progress=True)  # stderr is not a terminal here: nothing drawn
+    assert capsys.readouterr().err == ""

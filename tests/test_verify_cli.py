@@ -10,7 +10,7 @@ import shutil
 import pytest
 
 from hyauto.cli import main
-from hyauto.verify.progress import Progress
+from hyauto.progress import Bar
 from hyauto.grid import points, values
 
 PHILS = """\
@@ -190,14 +190,14 @@ def test_usage_errors(phils, capsys):
 
 def test_progress_line():
     stream = io.StringIO()
-    p = Progress(stream, enabled=True, every=0.0)
-    p.update(5, 9, 10)
+    p = Bar(None, "exploring", stream, enabled=True, every=0.0, counts=False)
+    p.update(5, "5 states, 9 transitions", total=10)
     p.close()
     text = stream.getvalue()
-    assert "exploring [############............] 5 states, 9 transitions" in text and "states/s" in text
+    assert "exploring [############............] 5 states, 9 transitions" in text
     assert text.endswith("\r")
     quiet = io.StringIO()
-    Progress(quiet).update(5, 9, 10)  # not a terminal: nothing
+    Bar(None, "exploring", quiet).update(5, "5 states", total=10)  # not a terminal: nothing
     assert quiet.getvalue() == ""
 
 

@@ -65,7 +65,7 @@ def run(args) -> int:
 
 def run_search(args, search) -> int:
     """Run ``search(model, net, params, progress)`` once per point of the --param sweep."""
-    from hyauto.verify.progress import Progress
+    from hyauto.progress import Bar
     from hyauto.verify.report import format_sweep, format_text
     from hyauto.verify.search import load_network
     from hyauto.grid import points
@@ -78,7 +78,7 @@ def run_search(args, search) -> int:
     outcomes = []
     for params in grid:
         model, net = load_network(args.file, params)
-        progress = None if args.no_progress else Progress()
+        progress = None if args.no_progress else Bar(None, "exploring", counts=False)
         outcomes.append(search(model, net, params, progress))
     reports = [o.report for o in outcomes]
     if args.json:

@@ -43,6 +43,16 @@ def register(sub) -> None:
     p.add_argument("--explain", action="store_true",
                    help="print the path (closed form or numeric) of every flow, guard and invariant")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on standard error")
+    p.add_argument("--snapshot-at", metavar="T1,T2,...",
+                   help="write snapshot_<t>.png into DIR at these times: the components with x and y as dots "
+                        "coloured by mode")
+    p.add_argument("--snapshot-radius", metavar="EXPR",
+                   help="draw a circle of this radius (an expression over consts and params) around each dot")
+    p.add_argument("--snapshot-points", metavar="X,Y[:L1,L2]",
+                   help="draw element j of the shared arrays X, Y at (X[j], Y[j]), labelled {L1[j],L2[j]}")
+    p.add_argument("--snapshot-box", metavar="X0,Y0,X1,Y1", help="draw this square (e.g. a goal), marked with a x")
+    p.add_argument("--replay", metavar="WITNESS", help="follow the moves of a witness written by hyauto deadlock "
+                   "--witness-out (its params apply unless --param overrides them); say whether it is confirmed")
     p.set_defaults(func=run)
 
 
@@ -52,13 +62,26 @@ def run(args) -> int:
     from hyauto.network import build_network
     from hyauto.sim import simulate
     from hyauto.sim.explain import explain
+    from hyauto.sim.follow import read_witness, witness_params
 
     if args.plot and not args.out:
         raise HyautoError("--plot writes its pictures into the --out directory: give --out DIR")
-    model = load(args.file, params=param_pairs(args.param))
+    if args.snapshot_at is None and (args.snapshot_radius or args.snapshot_points or args.snapshot_box):
+        raise HyautoError("--snapshot-radius, --snapshot-points and --snapshot-box need --snapshot-at")
+    if args.snapshot_at is not None and not args.out:
+        raise HyautoError("--snapshot-at writes its pictures into the --out directory: give --out DIR")
+    times = None
+    if args.snapshot_at is not None:
+        from hyauto.sim.snapshot import parse_times
+
+        times = parse_times(args.snapshot_at)
+    witness = None if args.replay is None else read_witness(args.replay)
+    params = {**(witness_params(witness) if witness is not None else {}), **param_pairs(args.param)}
+    model = load(args.file, params=params)
     trace = simulate(model, t_end=args.t_end, seed=args.seed, rtol=args.rtol, atol=args.atol,
                      max_step=args.max_step, method=args.method, dt=args.dt,
-                     max_zero_steps=args.max_zero_steps, closed_forms=not args.no_closed_forms, progress=not args.no_progress)
+                     max_zero_steps=args.max_zero_steps, closed_forms=not args.no_closed_forms, progress=not args.no_progress,
+                     params=params if witness is not None else None, replay=witness)
     written = []
     if args.out:
         written = trace.save(args.out)
@@ -66,6 +89,11 @@ def run(args) -> int:
             from hyauto.sim.plot import plot
 
             written += plot(trace, args.out)
+        if times is not None:
+            from hyauto.sim.snapshot import snapshots
+
+            written += snapshots(trace, build_network(model), times, args.out, radius=args.snapshot_radius,
+                                 points=args.snapshot_points, box=args.snapshot_box)
     if args.explain:
         print(explain(build_network(model), exact=not args.no_closed_forms, stats=trace.stats))
     if args.json:
@@ -76,6 +104,11 @@ def run(args) -> int:
         print(f"{trace.status}: {trace.reason}")
         print(f"{trace.transitions} discrete steps, t = {trace.t_final:.10g}, seed {trace.seed}, "
               f"{trace.wall_time:.3g} s")
+        if trace.replay is not None:
+            r = trace.replay
+            verdict = "confirmed" if r["confirmed"] else (
+                f"refuted at step {r['diverged_at']}" if r["diverged_at"] is not None else "refuted")
+            print(f"replay: {verdict}: {r['reason']}")
         for p in written:
             print(f"wrote {p}")
     if trace.status == "error":

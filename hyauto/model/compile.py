@@ -39,6 +39,11 @@ class Scope:
     def function(self, name: str) -> Function | None:
         return None
 
+    def array(self, node: E.Name) -> tuple[int, int] | None:
+        """``(start, size)`` in ``env.v`` when ``node`` reads a whole array variable at a
+        fixed place (its elements are then read directly), else None."""
+        return None
+
 
 class MappingScope(Scope):
     """Names looked up in a fixed mapping of values (constants, parameters)."""
@@ -87,6 +92,9 @@ class _Bound(Scope):
 
     def function(self, name):
         return self.parent.function(name)
+
+    def array(self, node):
+        return None if node.id in self.cells else self.parent.array(node)
 
 
 def _is_array(x) -> bool:
@@ -162,12 +170,6 @@ def _arith(op: str, span) -> Callable[[Any, Any], Any]:
     def fail(what):
         raise HyautoError(what, span)
 
-    if op == "+":
-        return lambda a, b: a + b
-    if op == "-":
-        return lambda a, b: a - b
-    if op == "*":
-        return lambda a, b: a * b
     if op == "/":
         def div(a, b):
             if _is_array(a) or _is_array(b):
@@ -204,27 +206,38 @@ def _arith(op: str, span) -> Callable[[Any, Any], Any]:
     raise ValueError(op)
 
 
+# Comparisons and the operators that need no checks: one closure over both operands
+# (a hot path of every guard), rather than a closure calling an operator function.
 _COMPARE = {
-    "<": lambda a, b: a < b,
-    "<=": lambda a, b: a <= b,
-    ">": lambda a, b: a > b,
-    ">=": lambda a, b: a >= b,
-    "==": lambda a, b: a == b,
-    "!=": lambda a, b: a != b,
+    "<": lambda lf, rf: lambda env: lf(env) < rf(env),
+    "<=": lambda lf, rf: lambda env: lf(env) <= rf(env),
+    ">": lambda lf, rf: lambda env: lf(env) > rf(env),
+    ">=": lambda lf, rf: lambda env: lf(env) >= rf(env),
+    "==": lambda lf, rf: lambda env: lf(env) == rf(env),
+    "!=": lambda lf, rf: lambda env: lf(env) != rf(env),
+}
+
+_PLAIN = {
+    "+": lambda lf, rf: lambda env: lf(env) + rf(env),
+    "-": lambda lf, rf: lambda env: lf(env) - rf(env),
+    "*": lambda lf, rf: lambda env: lf(env) * rf(env),
 }
 
 
 def index_value(array, i, span=None):
     """``array[i]`` with hyauto's bounds check; ``i`` may be an integer array."""
-    if _is_array(i):
+    if type(i) is int:  # a select value or a literal: the common case, no conversion needed
+        k = i
+    elif _is_array(i):
         idx = np.asarray(i).astype(int)
         n = len(array)
         if idx.size and (idx.min() < 0 or idx.max() >= n):
             raise HyautoError(f"index out of bounds (size {n})", span)
         return np.asarray(array)[idx]
-    if not math.isfinite(i) or int(i) != i:
+    elif not math.isfinite(i) or int(i) != i:
         raise HyautoError(f"index {i} is not an integer", span)
-    k = int(i)
+    else:
+        k = int(i)
     try:
         n = len(array)
     except TypeError:
@@ -232,6 +245,22 @@ def index_value(array, i, span=None):
     if not 0 <= k < n:
         raise HyautoError(f"index {k} out of bounds (size {n})", span)
     return array[k]
+
+
+def _element(where: tuple[int, int], i: Getter, span) -> Getter:
+    """``a[i]`` for an array variable at ``env.v[start:start + size]``: an integral index in
+    bounds reads the element directly; anything else goes through ``index_value``."""
+    start, n = where
+
+    def element(env):
+        k = i(env)
+        if type(k) is not int and (type(k) is float or type(k) is np.float64) and k.is_integer():
+            k = int(k)
+        if type(k) is int and 0 <= k < n:
+            return env.v[start + k]
+        return index_value(env.v[start:start + n], k, span)
+
+    return element
 
 
 def compile_expr(node: E.Expr, scope: Scope) -> Getter:
@@ -248,6 +277,8 @@ def compile_expr(node: E.Expr, scope: Scope) -> Getter:
             return scope.name(node)
         case E.Member():
             return scope.member(node)
+        case E.Index(E.Name(id) as base, idx) if id not in _CONSTANTS and scope.array(base) is not None:
+            return _element(scope.array(base), compile_expr(idx, scope), node.span)
         case E.Index(base, idx):
             b = compile_expr(base, scope)
             i = compile_expr(idx, scope)
@@ -294,8 +325,9 @@ def compile_expr(node: E.Expr, scope: Scope) -> Getter:
 
             return disj
         case E.Binary(op, left, right) if op in _COMPARE:
-            lf, rf, cmp = compile_expr(left, scope), compile_expr(right, scope), _COMPARE[op]
-            return lambda env: cmp(lf(env), rf(env))
+            return _COMPARE[op](compile_expr(left, scope), compile_expr(right, scope))
+        case E.Binary(op, left, right) if op in _PLAIN:
+            return _PLAIN[op](compile_expr(left, scope), compile_expr(right, scope))
         case E.Binary(op, left, right):
             lf, rf, fn = compile_expr(left, scope), compile_expr(right, scope), _arith(op, node.span)
             return lambda env: fn(lf(env), rf(env))
@@ -416,6 +448,9 @@ class _FunctionScope(Scope):
 
     def function(self, name):
         return self.parent.function(name)
+
+    def array(self, node):
+        return self.parent.array(node)
 
 
 def const_eval(node: E.Expr, values: Mapping[str, Any], functions: Mapping[str, Function] | None = None):

@@ -6,7 +6,8 @@ arrays), ``events`` (closed-form crossing times, root location, condition trees)
 ``kinematics`` (the closed-form variables at any time), ``engine`` (crossing times per
 component, which components may move), ``phase`` (one flow: the integrator and the
 numeric atoms), ``run`` (the main loop and the run status), ``trace`` (the result),
-``plot``, ``explain`` and ``progress``.
+``plot``, ``snapshot`` (arena pictures at chosen times), ``explain`` and ``follow``
+(replaying a verifier's witness).
 """
 
 from hyauto.sim.run import simulate

@@ -57,6 +57,7 @@ class Engine:
             or any(a.atom.path == A.NUMERIC for cg in cm.guards if cg.cond is not None for a in cg.cond.atoms)
             or (cm.invariant is not None and any(a.atom.path == A.NUMERIC for a in cm.invariant.atoms))
             for fam in fams for cm in fam.modes)
+        self.memo: dict[tuple, tuple] = {}  # see _eval
         self.last_step: float | None = None  # the integrator's last step size
         self.stats = {"closed events": 0, "numeric events": 0, "flows": 0, "integrated flows": 0, "solver steps": 0}
         for slot in net.shared.values():
@@ -102,6 +103,7 @@ class Engine:
         their flows and check their invariants; otherwise only time passed.
         """
         groups = self.groups(comps, modes)
+        self.memo = {}
         if entry:  # after a crossing only, the flows and their references stand
             for (f, m), members in groups.items():
                 self._flows(self.fams[f], self.fams[f].modes[m], members, t, v, modes)
@@ -109,6 +111,24 @@ class Engine:
         self._shift = (t, v, None)
         for (f, m), members in groups.items():
             self._crossings(self.fams[f], self.fams[f].modes[m], members, t, v, w, entry)
+        self.memo = {}
+
+    def _eval(self, fam: Family, getter, members, v, cg: CGuard | None = None) -> np.ndarray:
+        """``evaluate(..., strict=False)``, remembered during one refresh or ``possible``:
+        an atom that several guards share (one getter and one set of select columns per
+        family, see ``Family._shared``) is evaluated once per valuation."""
+        return self._once((getter, id(v), None if cg is None else id(cg.sel), members.tobytes()),
+                          lambda: evaluate(fam, getter, members, v, cg, strict=False), v)
+
+    def _once(self, key: tuple, compute, keep=None):
+        """``compute()``, remembered under ``key`` until the end of the current refresh or
+        ``possible`` (the valuations do not change meanwhile).  Keys name arrays by id: the
+        select columns live as long as their family, and ``keep`` (a valuation) is held by
+        the entry, so no id is reused while it lives."""
+        hit = self.memo.get(key)
+        if hit is None:
+            hit = self.memo[key] = (compute(), keep)
+        return hit[0]
 
     def _flows(self, fam: Family, cm: CMode, members, t, v, modes) -> None:
         kin = self.kin
@@ -191,13 +211,14 @@ class Engine:
         for i, ca in enumerate(cg.cond.atoms):
             path = ca.atom.path
             if path in (A.CONST, A.EQUALITY):
-                lhs = evaluate(fam, ca.lhs, members, v, cg, strict=False)
-                rhs = evaluate(fam, ca.rhs, members, v, cg, strict=False)
+                lhs = self._eval(fam, ca.lhs, members, v, cg)
+                rhs = self._eval(fam, ca.rhs, members, v, cg)
                 leaf[i] = X.compare(ca.atom.op, lhs, rhs).astype(np.int8)
                 continue
             leaf[i] = np.full(shape, 2, dtype=np.int8)
             if path == A.CLOSED and ca.atom.poly:
-                times[i] = X.rise_time2(*self._poly(fam, ca, members, v, cg))
+                times[i] = self._once(("rise", ca.phi, ca.atom.side, id(cg.sel), members.tobytes()),
+                                      lambda: X.rise_time2(*self._poly(fam, ca, members, v, cg)))
             elif path == A.CLOSED:
                 g0, rate, alpha = self._closed(fam, ca, members, v, w, cg)
                 if ca.atom.quadratic:
@@ -214,8 +235,8 @@ class Engine:
         shape = (1, len(members))
         leaf, times, now = {}, {}, {}
         for i, ca in enumerate(cond.atoms):
-            lhs = evaluate(fam, ca.lhs, members, v, strict=False)
-            rhs = evaluate(fam, ca.rhs, members, v, strict=False)
+            lhs = self._eval(fam, ca.lhs, members, v)
+            rhs = self._eval(fam, ca.rhs, members, v)
             if ca.atom.path in (A.CONST, A.EQUALITY):
                 leaf[i] = now[i] = X.compare(ca.atom.op, lhs, rhs).astype(np.int8)
                 continue
@@ -318,9 +339,9 @@ class Engine:
         """g, g' and g'' of a degree-2 atom, from its values at t and t ± POLY_STEP (g is a
         quadratic in time along straight legs, so the differences are exact but for rounding)."""
         ahead, back = self._shifted()
-        f0 = evaluate(fam, ca.phi, members, v, cg, strict=False)
-        fa = evaluate(fam, ca.phi, members, ahead, cg, strict=False)
-        fb = evaluate(fam, ca.phi, members, back, cg, strict=False)
+        f0 = self._eval(fam, ca.phi, members, v, cg)
+        fa = self._eval(fam, ca.phi, members, ahead, cg)
+        fb = self._eval(fam, ca.phi, members, back, cg)
         side, h = ca.atom.side, POLY_STEP
         return side * f0, side * (fa - fb) / (2 * h), side * (fa - 2 * f0 + fb) / (h * h)
 
@@ -338,9 +359,9 @@ class Engine:
     def _closed(self, fam: Family, ca: CAtom, members, v, w, cg, phi=None):
         side = ca.atom.side
         if phi is None:
-            phi = (evaluate(fam, ca.lhs, members, v, cg, strict=False)
-                   - evaluate(fam, ca.rhs, members, v, cg, strict=False))
-        rate = side * evaluate(fam, ca.deriv, members, w, cg, strict=False)
+            phi = (self._eval(fam, ca.lhs, members, v, cg)
+                   - self._eval(fam, ca.rhs, members, v, cg))
+        rate = side * self._eval(fam, ca.deriv, members, w, cg)
         if ca.atom.linear is None:
             alpha = np.zeros_like(rate)
         else:
@@ -372,6 +393,7 @@ class Engine:
         evaluate as much).
         """
         out: list[int] = []
+        self.memo = {}
         for (f, m), members in self.groups(comps, modes).items():
             fam, cm = self.fams[f], self.fams[f].modes[m]
             work = sum(len(cg.bindings) for cg in cm.guards if not cg.receiver) * len(members)
@@ -386,18 +408,20 @@ class Engine:
                     maybe[:] = True
                     break
                 shape = (len(cg.bindings), len(members))
-                leaf = {i: self._definite(fam, ca, members, v, cg, shape) for i, ca in enumerate(cg.cond.atoms)}
+                leaf = {i: self._once(("definite", ca.lhs, ca.rhs, ca.atom.side, ca.atom.op, ca.atom.opaque,
+                                       id(cg.sel), members.tobytes()), lambda: self._definite(fam, ca, members, v, cg, shape))
+                        for i, ca in enumerate(cg.cond.atoms)}
                 maybe |= (X.status(cg.cond.cond.tree, leaf, shape) != 0).any(axis=0)
             out.extend(int(c) for c in fam.comps[members[maybe]])
+        self.memo = {}
         return sorted(out)
 
-    @staticmethod
-    def _definite(fam: Family, ca: CAtom, members, v, cg: CGuard, shape) -> np.ndarray:
+    def _definite(self, fam: Family, ca: CAtom, members, v, cg: CGuard, shape) -> np.ndarray:
         """0 where the atom is false beyond its slack, 1 where true beyond it, else 2."""
         if ca.atom.opaque:
             return np.full(shape, 2, dtype=np.int8)
-        lhs = evaluate(fam, ca.lhs, members, v, cg, strict=False)
-        rhs = evaluate(fam, ca.rhs, members, v, cg, strict=False)
+        lhs = self._eval(fam, ca.lhs, members, v, cg)
+        rhs = self._eval(fam, ca.rhs, members, v, cg)
         diff, eps = lhs - rhs, X.slack(lhs, rhs)
         if ca.atom.side == 0:
             far = np.abs(diff) > eps

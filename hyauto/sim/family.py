@@ -72,6 +72,17 @@ class FamilyScope(Scope):
     def function(self, name: str) -> ir.Function | None:
         return self.functions.get(name)
 
+    def array(self, node: E.Name) -> tuple[int, int] | None:
+        """A shared array (local ones are per member: ``env.starts``), resolved as the network does."""
+        ident, fam = node.id, self.fam
+        if ident in self.selects or ident in fam.varying or ident in fam.rows or ident in fam.arrays:
+            return None
+        first = self.net.components[int(fam.comps[0])]
+        if ident in first.params or ident in first.slots:
+            return None
+        slot = self.net.shared.get(ident)
+        return (slot.start, slot.size) if slot is not None and slot.size is not None else None
+
 
 @dataclass
 class CAtom:
@@ -159,6 +170,10 @@ class Family:
                 self.pvalues.append(np.array(values))
         self.vectorised = not self.arrays
         self._env1: dict[tuple, FamEnv] = {}
+        # one getter per guard atom (expression, selects) and one set of select columns per
+        # bindings: an atom shared by several guards is then recognisably the same (Engine._eval)
+        self._compiled: dict[tuple, Getter] = {}
+        self._selections: dict[tuple, tuple[np.ndarray, tuple]] = {}
         functions = {f.name: f for f in net.model.functions}
         self.modes = [self._mode(A.plan_mode(net.model, template, m, shared_moving, exact), functions)
                       for m in range(len(template.modes))]
@@ -168,13 +183,22 @@ class Family:
     def compile(self, e: E.Expr, selects: tuple[str, ...] = ()) -> Getter:
         return compile_expr(e, FamilyScope(self.net, self, selects))
 
-    def _condition(self, cond: A.Condition | None, selects: tuple[str, ...]) -> CCondition | None:
+    def _shared(self, e: E.Expr, selects: tuple[str, ...]) -> Getter:
+        """``compile`` once per equal expression (spans aside): for guard atoms, which the
+        simulator evaluates without raising (an error is NaN there), so the span a shared
+        getter would report is never shown."""
+        key = (e, selects)
+        if key not in self._compiled:
+            self._compiled[key] = self.compile(e, selects)
+        return self._compiled[key]
+
+    def _condition(self, cond: A.Condition | None, selects: tuple[str, ...], guard: bool = False) -> CCondition | None:
         if cond is None:
             return None
+        make = self._shared if guard else self.compile
         atoms = [
-            CAtom(a, self.compile(a.lhs, selects), self.compile(a.rhs, selects),
-                  self.compile(E.Binary("-", a.lhs, a.rhs), selects),
-                  self.compile(a.deriv, selects) if a.deriv is not None else None)
+            CAtom(a, make(a.lhs, selects), make(a.rhs, selects), make(E.Binary("-", a.lhs, a.rhs), selects),
+                  make(a.deriv, selects) if a.deriv is not None else None)
             for a in cond.atoms
         ]
         return CCondition(cond, atoms)
@@ -191,11 +215,18 @@ class Family:
             ce = first.edges[k]
             broadcast = ce.sync_channel is not None and self.net.channels[ce.sync_channel].broadcast
             receiver = ce.sync_dir == "?"
-            bindings = np.array(ce.bindings, dtype=int).reshape(len(ce.bindings), len(ce.select_names))
-            sel = tuple(bindings[:, i].reshape(-1, 1) for i in range(bindings.shape[1]))
+            bindings, sel = self._selection(ce.select_names, ce.bindings)
             guards.append(CGuard(k, not (receiver and broadcast), receiver and not broadcast, receiver, bindings, sel,
-                                 self._condition(cond, ce.select_names)))
+                                 self._condition(cond, ce.select_names, guard=True)))
         return CMode(plan, flows, self._condition(plan.invariant, ()), guards)
+
+    def _selection(self, names: tuple[str, ...], rows: tuple[tuple[int, ...], ...]) -> tuple[np.ndarray, tuple]:
+        """An edge's bindings as an array (B, number of selects) and as (B, 1) columns."""
+        key = (names, rows)
+        if key not in self._selections:
+            bindings = np.array(rows, dtype=int).reshape(len(rows), len(names))
+            self._selections[key] = (bindings, tuple(bindings[:, i].reshape(-1, 1) for i in range(len(names))))
+        return self._selections[key]
 
     # -- evaluating
 

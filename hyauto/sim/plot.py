@@ -21,7 +21,7 @@ MAX_ROWS = 40  # modes.png: components shown
 MAX_MARKS = 200  # mode switches drawn as vertical lines
 
 
-def _figure(width: float, height: float):
+def canvas_figure(width: float, height: float):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -42,7 +42,7 @@ def _panels(trace: Trace) -> list[tuple[str, list[int]]]:
 
 def plot_variables(trace: Trace, path: Path) -> Path:
     panels = _panels(trace)
-    fig = _figure(9, 1.8 * max(len(panels), 1) + 0.6)
+    fig = canvas_figure(9, 1.8 * max(len(panels), 1) + 0.6)
     axes = fig.subplots(max(len(panels), 1), 1, sharex=True, squeeze=False)[:, 0]
     switches = sorted({e.t for e in trace.events})
     if len(switches) > MAX_MARKS:  # too many to draw: mark the changes of mode only
@@ -63,7 +63,7 @@ def plot_variables(trace: Trace, path: Path) -> Path:
 
 def plot_modes(trace: Trace, path: Path) -> Path:
     rows = list(range(min(len(trace.components), MAX_ROWS)))
-    fig = _figure(9, 0.35 * len(rows) + 1.4)
+    fig = canvas_figure(9, 0.35 * len(rows) + 1.4)
     ax = fig.subplots()
     from matplotlib import colormaps
 
@@ -100,7 +100,7 @@ def planar(trace: Trace) -> list[tuple[str, int, int]]:
 
 
 def plot_arena(trace: Trace, path: Path) -> Path:
-    fig = _figure(6.5, 6.5)
+    fig = canvas_figure(6.5, 6.5)
     ax = fig.subplots()
     for comp, xi, yi in planar(trace):
         line, = ax.plot(trace.data[:, xi], trace.data[:, yi], lw=0.8, alpha=0.8)

@@ -23,12 +23,14 @@ import numpy as np
 from hyauto import compose
 from hyauto.errors import HyautoError
 from hyauto.model import ir
+from hyauto.model.liveness import live_variables
 from hyauto.network import Env, Network, State, build_network
+from hyauto.progress import Bar
 from hyauto.sim import events as X
-from hyauto.sim.family import families, scalar
 from hyauto.sim.engine import Engine
+from hyauto.sim.family import families, scalar
+from hyauto.sim.follow import Follower, read_witness, witness_params
 from hyauto.sim.phase import Phase, SolverFailure, solver_class
-from hyauto.sim.progress import Progress, progress_for
 from hyauto.sim.trace import Event, Recorder, Trace
 
 # Two discrete steps this close in time (relative to t) count as simultaneous.
@@ -62,8 +64,11 @@ def _at(t: float) -> str:
 
 
 class Run:
-    def __init__(self, net: Network, opts: Options, seed: int, progress: Progress | None):
+    def __init__(self, net: Network, opts: Options, seed: int, progress: Bar | None,
+                 follow: Follower | None = None):
         self.net, self.opts, self.seed = net, opts, seed
+        self.follow = follow
+        self.released: list | None = None  # the moves enabled when the follower gave up
         self.rng = np.random.default_rng(seed)
         self.progress = progress
         self.t, self.j = 0.0, 0
@@ -76,6 +81,7 @@ class Run:
         self.has_goal = net.goal is not None
         self.final_goal = not self.has_goal and any(c.final for c in net.components)
         self.seen: dict[bytes, tuple[int, float]] = {}
+        self.dead: list[list[np.ndarray]] | None = None
         self.stretch: list[str] = []
         self.stretch_start = 0
         self.eng: Engine | None = None
@@ -116,6 +122,7 @@ class Run:
         fams, fam_of, local_of = families(net, self.opts.exact)
         self.fams, self.fam_of = fams, fam_of
         self.readers = self._shared_readers()
+        self.sync_edges = self._sync_edges()
         self.eng = Engine(net, fams, fam_of, local_of, self.opts.exact, self.v)
         candidates, moves, phase = None, None, None
         while True:
@@ -124,23 +131,32 @@ class Run:
                 self.eng.refresh(sorted(dirty), self.t, self.v, self.modes)
             phase = self._begin(phase, dirty)
             self.changed.clear()
+            if self.released is not None:
+                candidates, moves, self.released = None, self.released, None
+                continue
             while True:
                 ev = phase.next_event()
-                if self.progress is not None:
-                    self.progress.update(ev.t, self.j)
+                if self.progress is not None and self.progress.due():
+                    self.progress.update(ev.t, f"t = {ev.t:.6g} / {self.opts.t_end:g}  {self.j} steps")
                 self.t, self.v = float(ev.t), ev.v
                 self._check_finite()
                 if ev.timeout:
                     self.recorder.row(self.t, self.j, self.modes, self.v)
                     raise Stop("timeout", f"t_end = {self.opts.t_end:g} reached after {self.j} discrete steps")
-                ask = self.eng.possible(range(len(net.components)) if ev.candidates is None else ev.candidates,
-                                        self.v, self.modes)
-                moves = compose.enabled_moves(net, State(self.modes, self.v), ask)
+                moves = compose.enabled_moves(net, State(self.modes, self.v), self._ask(ev.candidates))
+                if self._following():
+                    moves = [m for m in moves if m == self.follow.next_move()]
                 if moves:
                     candidates = set(ev.candidates) if ev.candidates is not None else None
                     break
                 self._check_exits(ev.exits)
                 phase.resume(ev)
+                if not self._may_become_enabled(phase):
+                    if self._give_up():
+                        candidates, moves, self.released = None, self.released, None
+                        break
+                    self.recorder.row(self.t, self.j, self.modes, self.v)
+                    self._deadlock()
 
     def _settle(self, candidates: set[int] | None, moves) -> set[int]:
         """Fire moves at the current time until none is enabled; the components to refresh."""
@@ -149,13 +165,15 @@ class Run:
         dirty = set(candidates) if candidates is not None else set(everyone)
         while True:
             if moves is None:
-                ask = self.eng.possible(range(len(net.components)) if candidates is None else sorted(candidates),
-                                        self.v, self.modes)
+                ask = self._ask(None if candidates is None else sorted(candidates))
                 moves = compose.enabled_moves(net, State(self.modes, self.v), ask)
             if not moves:
                 return dirty
+            following = self._following()
+            move, tie = (self.follow.pick(moves), False) if following else self._choose(moves)
+            if move is None:
+                return dirty
             self.recorder.row(self.t, self.j, self.modes, self.v)
-            move, tie = self._choose(moves)
             fired = compose.fire(net, State(self.modes, self.v), move, self.rng)
             old = self.v
             self.v, self.modes = fired.state.v, fired.state.modes
@@ -163,6 +181,8 @@ class Run:
             label = self._record(fired)
             self.recorder.row(self.t, self.j, self.modes, self.v)
             self._check_finite()
+            if following:
+                self.follow.followed(fired.state, self.t, self.j)
             self._zero_time(label)
             self._check_goal()
             self._livelock(fired, tie, label)
@@ -172,7 +192,7 @@ class Run:
             self.eng.rebase(changed, self.t, self.v)
             dirty |= step
             candidates = {m.first.component for m in moves} | step
-            if any(self._binary_receiver(c) for c in step):
+            if self.follow is not None or any(self._binary_receiver(c) for c in step):
                 candidates = None
             moves = None
 
@@ -198,12 +218,87 @@ class Run:
             phase = previous
         else:
             phase = Phase(eng, self.t, self.v, self.modes, self.opts, self._sample)
-        if not phase.blocks and not np.isfinite(eng.next_t).any():
-            modes = ", ".join(f"{c.name}.{c.modes[self.modes[c.index]]}" for c in net.components[:8])
-            more = ", ..." if len(net.components) > 8 else ""
-            raise Stop("deadlock", f"{_at(self.t)}: no edge is enabled and none can become enabled along the "
-                                   f"current flows (modes {modes}{more})")
+        if not self._may_become_enabled(phase) and not self._give_up():
+            self._deadlock()
         return phase
+
+    def _deadlock(self) -> None:
+        raise Stop("deadlock", f"{_at(self.t)}: no edge is enabled and none can become enabled along the "
+                               f"current flows ({self._where()})")
+
+    # -- following a witness
+
+    def _following(self) -> bool:
+        return self.follow is not None and self.follow.active
+
+    def _ask(self, candidates) -> list[int] | range:
+        """The components whose moves to look for: every one in a run that follows a
+        witness (a move may have waited enabled while the witness had another one next),
+        else those that may move."""
+        everyone = range(len(self.net.components))
+        if self.follow is not None:
+            return everyone
+        return self.eng.possible(everyone if candidates is None else candidates, self.v, self.modes)
+
+    def _give_up(self) -> bool:
+        """The witness's next move can never become enabled: stop following; True when
+        other moves are enabled now (they fire next, in ``released``)."""
+        if not self._following():
+            return False
+        self.follow.give_up(self.t, "nothing can become enabled along the current flows without another move")
+        self.released = compose.enabled_moves(self.net, State(self.modes, self.v)) or None
+        return self.released is not None
+
+    # -- can a move become enabled along the current flows?
+
+    def _may_become_enabled(self, phase: Phase) -> bool:
+        """False when no move is enabled and none can become enabled without a discrete
+        step: no numeric comparison is watched, no invariant can be left, and every
+        component with a closed-form guard crossing ahead has only binary-sync edges whose
+        partners can never be ready (no matching edge in their current modes, or one whose
+        guard is false now and whose component has no crossing ahead)."""
+        eng = self.eng
+        if phase.blocks:
+            return True
+        ahead = np.flatnonzero(np.isfinite(eng.next_t)).tolist()  # a guard crossing or an invariant exit
+        waiting = set(ahead)
+        return any(math.isfinite(eng.exit_hit[c].t) or self._may_move(c, waiting) for c in ahead)
+
+    def _may_move(self, c: int, waiting: set[int]) -> bool:
+        comp = self.net.components[c]
+        for k in comp.edges_from[self.modes[c]]:
+            e = comp.edges[k]
+            if e.sync_channel is None or (e.sync_dir == "!" and self.net.channels[e.sync_channel].broadcast):
+                return True
+            if self.net.channels[e.sync_channel].broadcast:
+                continue
+            for b in e.bindings:
+                if self._partner_ready(compose.Transition(c, k, b), e, waiting):
+                    return True
+        return False
+
+    def _partner_ready(self, t: compose.Transition, e, waiting: set[int]) -> bool:
+        """Whether some other component has a matching binary-sync edge in its current mode
+        whose guard holds now or whose component has a guard crossing ahead."""
+        state = State(self.modes, self.v)
+        try:
+            index = compose.channel_index(self.net, state, t)
+        except HyautoError:
+            return True
+        other = "?" if e.sync_dir == "!" else "!"
+        for p, k in self.sync_edges.get((e.sync_channel, other), ()):
+            if p == t.component or k not in self.net.components[p].edges_from[self.modes[p]]:
+                continue
+            pe = self.net.components[p].edges[k]
+            for b in pe.bindings:
+                u = compose.Transition(p, k, b)
+                try:
+                    if compose.channel_index(self.net, state, u) == index and (
+                            p in waiting or compose.guard_holds(self.net, state, u)):
+                        return True
+                except HyautoError:
+                    return True
+        return False
 
     # -- choosing and recording
 
@@ -217,7 +312,7 @@ class Run:
         ties = [m for m, p in zip(moves, prios) if p == best]
         if len(ties) == 1:
             return ties[0], False
-        return ties[int(self.rng.integers(len(ties)))], True
+        return ties[int(self.rng.integers(len(ties)))], not _confluent(self.net, state, ties)
 
     def _record(self, fired) -> str:
         parts = []
@@ -253,9 +348,22 @@ class Run:
             raise Stop("completed", f"{_at(self.t)}: every component is in a final mode")
 
     def _digest(self) -> bytes:
+        """The state for livelock detection: the modes, and the values that still matter.
+
+        Variables that are dead in their component's mode (``hyauto.model.liveness``: no
+        path reads them before writing them, like the clock of a robot that waits) are
+        left out, and the others are compared to 10 significant digits: clocks that the
+        same period resets again and again drift in the last bits of a float, so an exact
+        comparison would never see the repetition.
+        """
+        if self.dead is None:
+            self.dead = _dead_positions(self.net)
+        w = self.v.copy()
+        for c, m in enumerate(self.modes):
+            w[self.dead[c][m]] = 0.0
         h = hashlib.blake2b(digest_size=16)
         h.update(np.asarray(self.modes, dtype=np.int64).tobytes())
-        h.update(self.v.tobytes())
+        h.update(np.array([float(f"{x:.10g}") for x in w]).tobytes())
         return h.digest()
 
     def _livelock(self, fired, tie: bool, label: str) -> None:
@@ -326,6 +434,15 @@ class Run:
                         out.setdefault(i, []).append((f, m))
         return out
 
+    def _sync_edges(self) -> dict[tuple[str, str], list[tuple[int, int]]]:
+        """Per (channel, direction): the (component, edge) pairs that synchronise on it."""
+        out: dict[tuple[str, str], list[tuple[int, int]]] = {}
+        for c in self.net.components:
+            for k, e in enumerate(c.edges):
+                if e.sync_channel is not None:
+                    out.setdefault((e.sync_channel, e.sync_dir), []).append((c.index, k))
+        return out
+
     def _readers_of(self, changed: np.ndarray) -> set[int]:
         pairs = {p for i in changed.tolist() for p in self.readers.get(i, ())}
         if not pairs:
@@ -363,6 +480,52 @@ class Run:
         from hyauto.lang.printer import format_expr
 
         return format_expr(e) if e is not None else "true"
+
+
+def _confluent(net: Network, state: State, ties: list, limit: int = 4) -> bool:
+    """Whether the tied moves commute: each pair, fired in either order, reaches one state.
+
+    Then the generator's choice among them cannot change where the run goes (leaders
+    that offer at the same instant, say), and the livelock check may look past it.
+    Moves that draw random numbers, or more than ``limit`` of them, count as a real choice.
+    """
+    if len(ties) > limit:
+        return False
+
+    def still(s: State, m) -> bool:
+        return compose.guard_holds(net, s, m.first) and (m.partner is None or compose.guard_holds(net, s, m.partner))
+
+    try:
+        for i, a in enumerate(ties):
+            for b in ties[i + 1:]:
+                after_a = compose.fire(net, state, a).state
+                after_b = compose.fire(net, state, b).state
+                if not (still(after_a, b) and still(after_b, a)):
+                    return False
+                ab = compose.fire(net, after_a, b).state
+                ba = compose.fire(net, after_b, a).state
+                if ab.modes != ba.modes or not np.array_equal(ab.v, ba.v):
+                    return False
+    except HyautoError:
+        return False
+    return True
+
+
+def _dead_positions(net: Network) -> list[list[np.ndarray]]:
+    """Per component and mode, the valuation positions of its local variables that are dead there."""
+    live_by_template: dict[str, dict[str, frozenset[str]]] = {}
+    out = []
+    for comp in net.components:
+        a = comp.template
+        if a.name not in live_by_template:
+            live_by_template[a.name] = live_variables(net.model, a)
+        live = live_by_template[a.name]
+        out.append([
+            np.array([i for name, slot in comp.slots.items() if name not in live[mode]
+                      for i in range(slot.start, slot.stop)], dtype=np.int64)
+            for mode in comp.modes
+        ])
+    return out
 
 
 def _cycle(labels: list[str], exact: bool = False) -> str:
@@ -407,7 +570,7 @@ def _positive(name: str, value, allow_inf: bool = False, allow_zero: bool = Fals
 def simulate(model, t_end: float, seed: int | None = 0, params: Mapping[str, object] | None = None,
              rtol: float = 1e-8, atol: float = 1e-10, max_step: float = math.inf, method: str = "RK45",
              dt: float | None = None, max_zero_steps: int = 1000, closed_forms: bool = True,
-             progress: bool = False) -> Trace:
+             progress: bool = False, replay=None) -> Trace:
     """Simulate ``model`` (a Model or a path) from time 0 to ``t_end``; return the :class:`Trace`.
 
     ``seed`` seeds the run's one ``numpy.random.Generator`` (``None``: a fresh seed, recorded
@@ -418,6 +581,9 @@ def simulate(model, t_end: float, seed: int | None = 0, params: Mapping[str, obj
     ``max_zero_steps`` discrete steps in a row without time passing end the run ``zeno``.
     ``closed_forms=False`` integrates and locates everything numerically (for
     cross-checking).  ``progress`` draws a bar on stderr when it is a terminal.
+    ``replay`` (a witness dict or the path of a ``--witness-out`` file) makes the run
+    follow the witness's moves (see :mod:`hyauto.sim.follow`); its params apply unless
+    ``params`` overrides them, and ``Trace.replay`` says whether it was confirmed.
     """
     t_end = _positive("t_end", t_end)
     rtol = _positive("rtol", rtol)
@@ -430,11 +596,16 @@ def simulate(model, t_end: float, seed: int | None = 0, params: Mapping[str, obj
         seed = int(np.random.SeedSequence().entropy % (2 ** 63))
     elif isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise HyautoError(f"seed must be a non-negative integer, not {seed!r}")
+    witness = None if replay is None else read_witness(replay)
+    if witness is not None:
+        params = {**witness_params(witness), **(params or {})}
     m = _model(model, params)
     opts = Options(t_end, rtol, atol, max_step, method, solver_class(method), dt, int(max_zero_steps), closed_forms)
     net = build_network(m)
+    follow = None if witness is None else Follower(net, witness)
     start = time.perf_counter()
-    run = Run(net, opts, int(seed), progress_for(t_end) if progress else None)
+    bar = Bar(t_end, "simulating", every=0.1, delay=1.0, counts=False) if progress else None
+    run = Run(net, opts, int(seed), bar if bar is not None and bar.enabled else None, follow)
     status, reason = run.execute()
     wall = time.perf_counter() - start
     t, j, modes, data = run.recorder.arrays()
@@ -444,4 +615,5 @@ def simulate(model, t_end: float, seed: int | None = 0, params: Mapping[str, obj
         events=run.events, t_final=float(run.t), horizon=t_end, transitions=run.j, seed=int(seed),
         params={p.name: net.values[p.name] for p in m.params}, wall_time=wall, model=m.filename,
         stats=dict(run.eng.stats) if run.eng is not None else {},
+        replay=None if follow is None else follow.result(status, run.j),
     )

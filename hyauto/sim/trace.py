@@ -99,6 +99,7 @@ class Trace:
     wall_time: float
     model: str = ""
     stats: dict = field(default_factory=dict)
+    replay: dict | None = None  # with simulate(replay=...): confirmed, steps, diverged_at, reason
 
     def values(self, name: str) -> np.ndarray:
         """The samples of variable ``name`` (e.g. ``"ball.h"``)."""
@@ -137,6 +138,7 @@ class Trace:
             "wall_time": round(self.wall_time, 6),
             "model": self.model,
             "stats": self.stats,
+            **({} if self.replay is None else {"replay": self.replay}),
         }
 
     def to_json(self, directory: str | Path) -> Path:

@@ -17,7 +17,7 @@ import networkx as nx
 from hyauto.network import State
 from hyauto.verify import DEFAULT_MAX_STATES
 from hyauto.verify.abstraction import Abstraction, Step
-from hyauto.verify.progress import Progress
+from hyauto.progress import Bar
 
 FRONTIER, EXPANDED = 0, 1
 
@@ -114,7 +114,7 @@ class Graph:
         return g
 
 
-def explore(abstraction: Abstraction, max_states: int = DEFAULT_MAX_STATES, progress: Progress | None = None) -> Graph:
+def explore(abstraction: Abstraction, max_states: int = DEFAULT_MAX_STATES, progress: Bar | None = None) -> Graph:
     """Every state reachable under ``abstraction``, breadth first, up to ``max_states`` states.
 
     When a state's successors would pass the cap the search stops there (``capped``); the
@@ -148,8 +148,10 @@ def explore(abstraction: Abstraction, max_states: int = DEFAULT_MAX_STATES, prog
                     j = g.add_state(s.state, k, d, len(g.steps))
                 g.add_edge(i, j, s.step, s.sure, s.instant)
             i += 1
-            if progress is not None:
-                progress.update(len(g.states), len(g.steps), max_states)
+            if progress is not None and progress.due():
+                n = len(g.states)
+                progress.update(n, f"{n:,} states, {len(g.steps):,} transitions, "
+                                   f"{n / max(progress.elapsed(), 1e-9):,.0f} states/s", total=max_states)
     finally:
         if progress is not None:
             progress.close()

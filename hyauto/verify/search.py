@@ -12,7 +12,7 @@ from hyauto.verify.checks import (
     CHECKS, DEADLOCK, NON_PROGRESS, REACHABLE, STUCK_KINDS, TIMELOCK, ZENO, Finding, non_progress, reachable, stuck, zeno,
 )
 from hyauto.verify.explore import DEFAULT_MAX_STATES, Graph, explore
-from hyauto.verify.progress import Progress
+from hyauto.progress import Bar
 from hyauto.verify.replay import Replay, replay
 from hyauto.verify.report import FOUND, FREE, INCONCLUSIVE, SKIPPED, Report
 from hyauto.verify.witness import explain, state_record, step_records, time_note
@@ -65,7 +65,7 @@ def _with_witness(report: Report, g: Graph, f: Finding, r: Replay) -> Report:
 
 
 def deadlock_search(net: Network, checks=CHECKS, max_states: int = DEFAULT_MAX_STATES,
-                    progress: Progress | None = None, model: str = "", params: dict | None = None) -> Outcome:
+                    progress: Bar | None = None, model: str = "", params: dict | None = None) -> Outcome:
     """Explore ``net`` and run ``checks`` (deadlock, time-lock, zeno, non-progress)."""
     unknown = [c for c in checks if c not in CHECKS]
     if unknown:
@@ -105,7 +105,7 @@ def deadlock_search(net: Network, checks=CHECKS, max_states: int = DEFAULT_MAX_S
 
 
 def reach_search(net: Network, predicate, text: str, max_states: int = DEFAULT_MAX_STATES,
-                 progress: Progress | None = None, model: str = "", params: dict | None = None) -> Outcome:
+                 progress: Bar | None = None, model: str = "", params: dict | None = None) -> Outcome:
     """Explore ``net`` and look for a reachable state where ``predicate`` holds."""
     g = explore(abstraction_for(net), max_states, progress)
     candidates = reachable(g, predicate)

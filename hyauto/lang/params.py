@@ -9,6 +9,7 @@ from typing import Mapping
 
 from hyauto.errors import HyautoError, HyautoWarning, ModelErrors
 from hyauto.lang.check import check_model
+from hyauto.model.rewrite import constant_expr
 from hyauto.model import expr as E
 from hyauto.model.ir import Model
 
@@ -32,24 +33,15 @@ def parse_value(text: str, name: str = "value") -> int | float | bool:
 
 
 def literal(value: object, name: str) -> E.Expr:
-    if isinstance(value, bool):
-        return E.BoolLit(value)
+    """The literal a param is set to: a bool, an int, a real (inf included), or their text."""
     if isinstance(value, str):
-        return literal(parse_value(value, name), name)
-    if isinstance(value, int):
-        return E.Num(value) if value >= 0 else E.Unary("-", E.Num(-value))
-    if isinstance(value, float):
-        if math.isnan(value):
+        value = parse_value(value, name)
+    e = constant_expr(value)
+    if e is None:
+        if isinstance(value, float):
             raise HyautoError(f"parameter '{name}': NaN is not a valid value")
-        if math.isinf(value):
-            inf = E.Name("inf")
-            return inf if value > 0 else E.Unary("-", inf)
-        return E.Num(value) if value >= 0 else E.Unary("-", E.Num(-value))
-    try:
-        as_float = float(value)  # numpy scalars
-    except (TypeError, ValueError):
-        raise HyautoError(f"parameter '{name}': {value!r} is not a number or bool") from None
-    return literal(int(as_float) if as_float.is_integer() and "int" in type(value).__name__ else as_float, name)
+        raise HyautoError(f"parameter '{name}': {value!r} is not a number or bool")
+    return e
 
 
 def override_params(model: Model, params: Mapping[str, object]) -> Model:

@@ -31,6 +31,7 @@ from dataclasses import dataclass, replace
 from hyauto.model import expr as E
 from hyauto.model import ir
 from hyauto.lang.printer import format_expr
+from hyauto.model.rewrite import substitute
 
 RATE, QUADRATIC, LINEAR, ODE = "rate", "quadratic", "linear", "ode"
 CONST, CLOSED, NUMERIC, EQUALITY = "const", "closed", "numeric", "equality"
@@ -116,33 +117,6 @@ def reads(e: E.Expr, names: frozenset[str] | set[str], functions: Functions) -> 
     for c in E.children(e):
         out |= reads(c, names, functions)
     return out
-
-
-def substitute(e: E.Expr, mapping: dict[str, E.Expr]) -> E.Expr:
-    """``e`` with the names of ``mapping`` replaced (a function body with its arguments)."""
-    if not mapping:
-        return e
-    match e:
-        case E.Name(ident):
-            return mapping.get(ident, e)
-        case E.Quant(kind, var, lo, hi, body):
-            inner = {k: v for k, v in mapping.items() if k != var}
-            return replace(e, lo=substitute(lo, mapping), hi=substitute(hi, mapping), body=substitute(body, inner))
-        case E.Index(base, index):
-            return replace(e, base=substitute(base, mapping), index=substitute(index, mapping))
-        case E.Member(base, _):
-            return replace(e, base=substitute(base, mapping))
-        case E.Call(_, args):
-            return replace(e, args=tuple(substitute(a, mapping) for a in args))
-        case E.ArrayLit(items):
-            return replace(e, items=tuple(substitute(a, mapping) for a in items))
-        case E.Unary(_, operand):
-            return replace(e, operand=substitute(operand, mapping))
-        case E.Binary(_, left, right):
-            return replace(e, left=substitute(left, mapping), right=substitute(right, mapping))
-        case E.Cond(test, then, other):
-            return replace(e, test=substitute(test, mapping), then=substitute(then, mapping), other=substitute(other, mapping))
-    return e
 
 
 def _inline(e: E.Call, functions: Functions) -> E.Expr:

@@ -408,9 +408,7 @@ class Engine:
                     maybe[:] = True
                     break
                 shape = (len(cg.bindings), len(members))
-                leaf = {i: self._once(("definite", ca.lhs, ca.rhs, ca.atom.side, ca.atom.op, ca.atom.opaque,
-                                       id(cg.sel), members.tobytes()), lambda: self._definite(fam, ca, members, v, cg, shape))
-                        for i, ca in enumerate(cg.cond.atoms)}
+                leaf = {i: self._definite(fam, ca, members, v, cg, shape) for i, ca in enumerate(cg.cond.atoms)}
                 maybe |= (X.status(cg.cond.cond.tree, leaf, shape) != 0).any(axis=0)
             out.extend(int(c) for c in fam.comps[members[maybe]])
         self.memo = {}

@@ -363,7 +363,7 @@ class Run:
             w[self.dead[c][m]] = 0.0
         h = hashlib.blake2b(digest_size=16)
         h.update(np.asarray(self.modes, dtype=np.int64).tobytes())
-        h.update(np.array([float(f"{x:.10g}") for x in w]).tobytes())
+        h.update(_significant(w, 10).tobytes())
         return h.digest()
 
     def _livelock(self, fired, tie: bool, label: str) -> None:
@@ -480,6 +480,15 @@ class Run:
         from hyauto.lang.printer import format_expr
 
         return format_expr(e) if e is not None else "true"
+
+
+def _significant(w: np.ndarray, digits: int) -> np.ndarray:
+    """``w`` rounded to ``digits`` significant digits, element-wise (zeros and non-finite values kept)."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        exponent = np.floor(np.log10(np.abs(w)))
+        exponent = np.where(np.isfinite(exponent), exponent, 0.0)
+        scale = 10.0 ** (digits - 1 - exponent)
+        return np.where(np.isfinite(w), np.round(w * scale) / scale, w)
 
 
 def _confluent(net: Network, state: State, ties: list, limit: int = 4) -> bool:

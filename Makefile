@@ -88,7 +88,8 @@ demo: setup
 	$(HYAUTO) check $(MODELS)
 	$(HYAUTO) fmt --check $(MODELS)
 	$(HYAUTO) render models/cooperative_transport.ha --automaton Robot -o $(DEMO_OUT)/robot.$(RENDER_EXT)
-	$(HYAUTO) simulate models/bouncing_ball.ha --t-end 20 --out $(DEMO_OUT)/ball --plot
+	@# The ball's impacts accumulate: the run ends zeno (exit 1), which is the expected answer.
+	$(HYAUTO) simulate models/bouncing_ball.ha --t-end 20 --out $(DEMO_OUT)/ball --plot || test $$? -eq 1
 	$(HYAUTO) simulate models/cooperative_transport.ha --param tau=1 --seed 7 --t-end 20000 --out $(DEMO_OUT)/transport --plot --snapshot-at 0,500,1500 --snapshot-radius sense --snapshot-points ox,oy:k,v --snapshot-box 0,0,goal_size,goal_size
 	@# A deadlock is the expected answer for the philosophers (exit 1); the ordered ones are free (exit 0).
 	$(HYAUTO) deadlock models/dining_philosophers.ha --param N=3 -o $(DEMO_OUT)/philosophers_witness.$(RENDER_EXT) || test $$? -eq 1

@@ -4,8 +4,9 @@
   standard deviation as error bars and the count of completed runs annotated;
 * ``stuck``: runs that ended ``deadlock`` or ``livelock`` (the paper's "deadlocks") out of
   all runs, vs the swept param, with ``timeout`` and ``error`` runs drawn separately;
-* ``metric``: a declared metric (e.g. % of the total value delivered) vs time, averaged
-  over the runs of each value of the swept param (step curves held at their last value).
+* ``metric``: a declared metric (by default the first one the model declares, e.g. % of
+  the total value delivered) vs time, averaged over the runs of each value of the swept
+  param (step curves held at their last value).
 """
 
 from __future__ import annotations
@@ -142,7 +143,7 @@ def figures(rows: list[dict], out: str | Path, metric: str | None = None, values
     written += _save(fig, out, "deadlocks")
     plt.close(fig)
 
-    names = sorted({name for r in rows for name in (r.get("metrics") or {})})
+    names = list(dict.fromkeys(name for r in rows for name in (r.get("metrics") or {})))  # declaration order
     if names:
         name = metric or names[0]
         if name not in names:

@@ -221,5 +221,7 @@ system {
     goal: forall j in 0..M - 1: delivered[j]
     // The paper's Figure 6: the percentage of the total value delivered.
     metric value_delivered: 100 * (sum j in 0..M - 1: if delivered[j] then v[j] else 0) / (sum j in 0..M - 1: v[j])
+    // With value_delivered: high-value objects go first when it runs ahead of this one.
+    metric objects_delivered: 100 * (count j in 0..M - 1: delivered[j]) / M
     metric robots_exploring: count i in 0..N - 1: robots[i].Explore
 }

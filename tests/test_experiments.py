@@ -107,6 +107,8 @@ def test_failing_runs_are_recorded_and_the_sweep_goes_on(model, tmp_path):
 def test_bad_grid_is_an_error_before_anything_runs(model, tmp_path):
     with pytest.raises(HyautoError, match="unknown parameter 'taux'"):
         sweep(model, [{"taux": 1}], runs=1, t_end=10, out=tmp_path / "b")
+    with pytest.raises(HyautoError, match="jobs must be at least 1"):
+        sweep(model, GRID, runs=1, t_end=10, out=tmp_path / "b", jobs=0)
     assert not (tmp_path / "b" / "runs.jsonl").exists()
 
 

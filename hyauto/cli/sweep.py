@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import sys
-
-from hyauto.cli.common import EXIT_ERROR, EXIT_OK, param_pairs
+from hyauto.cli.common import EXIT_OK, param_pairs
 
 
 def register(sub) -> None:
@@ -40,9 +38,6 @@ def run(args) -> int:
     from hyauto.experiments.sweep import sweep
     from hyauto.grid import points
 
-    if args.jobs < 1:
-        print("error: --jobs must be at least 1", file=sys.stderr)
-        return EXIT_ERROR
     options = {"max_step": args.max_step} if args.max_step is not None else {}
     rows = sweep(args.file, points(param_pairs(args.param)), runs=args.runs, t_end=args.t_end, out=args.out,
                  root_seed=args.seed, jobs=args.jobs, executor=args.executor, scheduler=args.scheduler,

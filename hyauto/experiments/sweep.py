@@ -60,10 +60,8 @@ def run_seed(root_seed: int, run: int) -> int:
     return int(np.random.SeedSequence(root_seed, spawn_key=(run,)).generate_state(1, dtype=np.uint64)[0] >> 1)
 
 
-def _order(row: dict, grid: list[dict]) -> tuple:
-    keys = [run_key(p, 0).rsplit("#", 1)[0] for p in grid]
-    point = run_key(row["params"], 0).rsplit("#", 1)[0]
-    return (keys.index(point) if point in keys else len(keys), row["run"])
+def _point_key(params: dict) -> str:
+    return run_key(params, 0).rsplit("#", 1)[0]
 
 
 def load_results(out: str | Path) -> list[dict]:
@@ -84,8 +82,8 @@ def load_results(out: str | Path) -> list[dict]:
                 # A line cut short by an interruption: the run is done again on resume.
                 continue
             rows[row["key"]] = row
-    grid = _spec(out).get("grid", [])
-    return sorted(rows.values(), key=lambda r: _order(r, grid))
+    position = {_point_key(p): n for n, p in enumerate(_spec(out).get("grid", []))}
+    return sorted(rows.values(), key=lambda r: (position.get(_point_key(r["params"]), len(position)), r["run"]))
 
 
 def _spec(out: Path) -> dict:
@@ -149,6 +147,8 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
     """
     if runs < 1:
         raise HyautoError(f"runs must be at least 1, not {runs}")
+    if jobs < 1:
+        raise HyautoError(f"jobs must be at least 1, not {jobs}")
     if executor not in EXECUTORS:
         raise HyautoError(f"unknown executor '{executor}': use {' or '.join(EXECUTORS)}")
     if executor == "dask" and scheduler is None:

@@ -92,3 +92,45 @@ def test_waiting_robot_and_tied_leaders_end_in_livelock():
     # clock is dead: the state equals the initial one.
     assert trace.t_final == 2.0
     assert "repeats the state after step 0" in trace.reason
+
+
+def test_many_tied_leaders_still_end_in_livelock():
+    # Twelve leaders offering in step: a tie of twelve moves that commute, decided when
+    # the state after step 12 (every clock 0 again) repeats the initial one.
+    text = STUCK.replace("offer[2]", "offer[12]").replace("j in 0..1", "j in 0..11") \
+        .replace("select j in 0..1", "select j in 0..11").replace("Leader[2]", "Leader[12]")
+    trace = hyauto.simulate(hyauto.loads(text), t_end=1000, seed=3)
+    assert trace.status == "livelock"
+    assert trace.t_final == 2.0 and trace.transitions == 12
+    assert "repeats the state after step 0" in trace.reason
+
+
+# Two writers set a shared variable to their own index at the same instants: the order
+# the generator picks decides the value after each tie, so the ties are real choices and
+# the repetitions of the state (every 2 time units) are no livelock.
+RACE = """\
+shared int last in 0..1 = 0
+
+automaton Writer(j in 0..1) {
+    clock c = 0
+
+    initial mode W {
+        invariant c <= 2
+    }
+
+    edge W -> W
+        when c >= 2
+        do c := 0, last := j
+}
+
+system {
+    writers: Writer[2]
+    goal: last > 1
+}
+"""
+
+
+def test_ties_that_do_not_commute_are_choices():
+    trace = hyauto.simulate(hyauto.loads(RACE), t_end=50, seed=1)
+    assert trace.status == "timeout"
+    assert trace.transitions == 50

@@ -35,6 +35,9 @@ from hyauto.sim.trace import Event, Recorder, Trace
 
 # Two discrete steps this close in time (relative to t) count as simultaneous.
 ZERO_TIME = 1e-12
+# More tied moves than this count as a real choice, without checking whether they commute
+# (the check fires k^2 moves, and only runs when a state repeats: see Run._livelock).
+CONFLUENT_LIMIT = 32
 
 
 @dataclass(frozen=True)
@@ -81,6 +84,7 @@ class Run:
         self.has_goal = net.goal is not None
         self.final_goal = not self.has_goal and any(c.final for c in net.components)
         self.seen: dict[bytes, tuple[int, float]] = {}
+        self.ties: list[tuple[int, State, list]] = []  # ties since the last clearing, not yet known to commute
         self.dead: list[list[np.ndarray]] | None = None
         self.stretch: list[str] = []
         self.stretch_start = 0
@@ -170,7 +174,7 @@ class Run:
             if not moves:
                 return dirty
             following = self._following()
-            move, tie = (self.follow.pick(moves), False) if following else self._choose(moves)
+            move, tie = (self.follow.pick(moves), None) if following else self._choose(moves)
             if move is None:
                 return dirty
             self.recorder.row(self.t, self.j, self.modes, self.v)
@@ -191,9 +195,8 @@ class Run:
             step = {t.component for t in fired.transitions} | self._readers_of(changed)
             self.eng.rebase(changed, self.t, self.v)
             dirty |= step
-            candidates = {m.first.component for m in moves} | step
-            if self.follow is not None or any(self._binary_receiver(c) for c in step):
-                candidates = None
+            candidates = None if self.follow is not None else \
+                {m.first.component for m in moves} | step | self._senders_to(step)
             moves = None
 
     def _begin(self, previous: Phase | None, dirty: set[int]) -> Phase:
@@ -303,16 +306,17 @@ class Run:
     # -- choosing and recording
 
     def _choose(self, moves):
-        """The move to fire: highest priority; a tie is broken by the run's generator."""
+        """The move to fire: highest priority; a tie is broken by the run's generator.
+        Also the tie, as (state, tied moves), when there was one (see ``_livelock``)."""
         if len(moves) == 1:
-            return moves[0], False
+            return moves[0], None
         state = State(self.modes, self.v)
         prios = [compose.priority(self.net, state, m.first) for m in moves]
         best = max(prios)
         ties = [m for m, p in zip(moves, prios) if p == best]
         if len(ties) == 1:
-            return ties[0], False
-        return ties[int(self.rng.integers(len(ties)))], not _confluent(self.net, state, ties)
+            return ties[0], None
+        return ties[int(self.rng.integers(len(ties)))], (state, ties)
 
     def _record(self, fired) -> str:
         parts = []
@@ -366,15 +370,24 @@ class Run:
         h.update(_significant(w, 10).tobytes())
         return h.digest()
 
-    def _livelock(self, fired, tie: bool, label: str) -> None:
+    def _livelock(self, fired, tie, label: str) -> None:
+        """Detect a repeated state with no real choice in between.
+
+        Random draws are real choices: the states seen before them are forgotten.  So is a
+        tie broken by the generator, unless the tied moves commute (``_confluent``); that
+        costs several firings, so it is only decided when a repetition is found
+        (``_forget_before_ties``), with the same outcome as deciding it at every tie.
+        """
         if not self.has_goal:
             return
-        if fired.random_draws or tie:
-            self.seen.clear()
-            self.stretch.clear()
-            self.stretch_start = self.j
+        if fired.random_draws or (tie is not None and len(tie[1]) > CONFLUENT_LIMIT):
+            self._forget(self.j)
+        elif tie is not None:
+            self.ties.append((self.j, *tie))
         self.stretch.append(label)
         key = self._digest()
+        if key in self.seen and self.ties:
+            self._forget_before_ties()
         if key in self.seen:
             first, t_first = self.seen[key]
             cycle = self.stretch[max(first - self.stretch_start, 0):]
@@ -385,6 +398,23 @@ class Run:
                                    f"with no random draw in between: the run would repeat forever without reaching "
                                    f"the goal; cycle: {_cycle(cycle, exact=True)}")
         self.seen[key] = (self.j, self.t)
+
+    def _forget(self, j: int) -> None:
+        """Forget the states seen before step ``j`` (a real choice was made there)."""
+        if j >= self.j:
+            self.seen.clear()
+        else:
+            self.seen = {k: s for k, s in self.seen.items() if s[0] >= j}
+        del self.stretch[:j - self.stretch_start]
+        self.stretch_start = j
+        self.ties = [tie for tie in self.ties if tie[0] > j]
+
+    def _forget_before_ties(self) -> None:
+        """Decide the pending ties: forget the states before the last one whose moves do not commute."""
+        real = [j for j, state, ties in self.ties if not _confluent(self.net, state, ties)]
+        self.ties = []
+        if real:
+            self._forget(real[-1])
 
     def _check_finite(self) -> None:
         v = self.v
@@ -453,9 +483,22 @@ class Run:
             mask |= (self.fam_of == f) & (modes == m)
         return set(np.flatnonzero(mask).tolist())
 
-    def _binary_receiver(self, c: int) -> bool:
-        fam = self.fams[int(self.fam_of[c])]
-        return any(g.binary_receiver for g in fam.modes[self.modes[c]].guards)
+    def _senders_to(self, comps: set[int]) -> set[int]:
+        """The components that may now start a binary move with one of ``comps`` as its
+        receiver: those whose current mode has a sender edge on a channel that a binary
+        receiver edge of ``comps``'s current modes listens to (a receiver that changed may
+        make a waiting sender's move enabled)."""
+        net, out = self.net, set()
+        for c in comps:
+            fam = self.fams[int(self.fam_of[c])]
+            comp = net.components[c]
+            for g in fam.modes[self.modes[c]].guards:
+                if not g.binary_receiver:
+                    continue
+                for p, k in self.sync_edges.get((comp.edges[g.edge].sync_channel, "!"), ()):
+                    if p != c and k in net.components[p].edges_from[self.modes[p]]:
+                        out.add(p)
+        return out
 
     # -- text
 
@@ -491,12 +534,13 @@ def _significant(w: np.ndarray, digits: int) -> np.ndarray:
         return np.where(np.isfinite(w), np.round(w * scale) / scale, w)
 
 
-def _confluent(net: Network, state: State, ties: list, limit: int = 4) -> bool:
+def _confluent(net: Network, state: State, ties: list, limit: int = CONFLUENT_LIMIT) -> bool:
     """Whether the tied moves commute: each pair, fired in either order, reaches one state.
 
     Then the generator's choice among them cannot change where the run goes (leaders
     that offer at the same instant, say), and the livelock check may look past it.
     Moves that draw random numbers, or more than ``limit`` of them, count as a real choice.
+    Each move is fired once from ``state``, then each pair both ways: k + k(k - 1) firings.
     """
     if len(ties) > limit:
         return False
@@ -505,14 +549,14 @@ def _confluent(net: Network, state: State, ties: list, limit: int = 4) -> bool:
         return compose.guard_holds(net, s, m.first) and (m.partner is None or compose.guard_holds(net, s, m.partner))
 
     try:
+        after = [compose.fire(net, state, m).state for m in ties]
         for i, a in enumerate(ties):
-            for b in ties[i + 1:]:
-                after_a = compose.fire(net, state, a).state
-                after_b = compose.fire(net, state, b).state
-                if not (still(after_a, b) and still(after_b, a)):
+            for k in range(i + 1, len(ties)):
+                b = ties[k]
+                if not (still(after[i], b) and still(after[k], a)):
                     return False
-                ab = compose.fire(net, after_a, b).state
-                ba = compose.fire(net, after_b, a).state
+                ab = compose.fire(net, after[i], b).state
+                ba = compose.fire(net, after[k], a).state
                 if ab.modes != ba.modes or not np.array_equal(ab.v, ba.v):
                     return False
     except HyautoError:

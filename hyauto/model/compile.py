@@ -251,6 +251,7 @@ def _element(where: tuple[int, int], i: Getter, span) -> Getter:
     """``a[i]`` for an array variable at ``env.v[start:start + size]``: an integral index in
     bounds reads the element directly; anything else goes through ``index_value``."""
     start, n = where
+    last = [None, None]  # an index array seen last (select columns are long-lived) and its positions
 
     def element(env):
         k = i(env)
@@ -258,6 +259,12 @@ def _element(where: tuple[int, int], i: Getter, span) -> Getter:
             k = int(k)
         if type(k) is int and 0 <= k < n:
             return env.v[start + k]
+        if k is last[0]:
+            return env.v[last[1]]
+        if type(k) is np.ndarray and k.ndim > 0:
+            value = index_value(env.v[start:start + n], k, span)
+            last[0], last[1] = k, start + k.astype(int)
+            return value
         return index_value(env.v[start:start + n], k, span)
 
     return element
@@ -411,20 +418,50 @@ def _compile_call(node: E.Call, scope: Scope) -> Getter:
     fun = scope.function(node.func)
     if fun is None:
         raise HyautoError(f"unknown function '{node.func}'", node.span)
+    # Each call site compiles the body with cells of its own, and functions are never
+    # recursive (the checker refuses it; compiling one would not terminate), so no call
+    # can be entered again before it returns: the cells need no saving.  The arguments
+    # are compiled in the caller's scope, which cannot see the cells, so each cell can be
+    # set as soon as its argument is evaluated.
     cells = {p: _Cell() for p in fun.params}
     body = compile_expr(fun.body, _Bound(_FunctionScope(scope), cells))
-    ordered = [cells[p] for p in fun.params]
+    return _caller([cells[p] for p in fun.params], args, body)
+
+
+def _caller(cells: list[_Cell], args: list[Getter], body: Getter) -> Getter:
+    if len(cells) == 1:
+        (c0,), (a0,) = cells, args
+
+        def call1(env):
+            c0.value = a0(env)
+            return body(env)
+
+        return call1
+    if len(cells) == 2:
+        (c0, c1), (a0, a1) = cells, args
+
+        def call2(env):
+            c0.value = a0(env)
+            c1.value = a1(env)
+            return body(env)
+
+        return call2
+    if len(cells) == 3:
+        (c0, c1, c2), (a0, a1, a2) = cells, args
+
+        def call3(env):
+            c0.value = a0(env)
+            c1.value = a1(env)
+            c2.value = a2(env)
+            return body(env)
+
+        return call3
+    pairs = list(zip(cells, args))
 
     def call(env):
-        values = [a(env) for a in args]
-        saved = [c.value for c in ordered]
-        for c, v in zip(ordered, values):
-            c.value = v
-        try:
-            return body(env)
-        finally:
-            for c, v in zip(ordered, saved):
-                c.value = v
+        for c, a in pairs:
+            c.value = a(env)
+        return body(env)
 
     return call
 

@@ -22,6 +22,7 @@ from hyauto.sim.kinematics import CONST, LINEAR, ODE, QUAD, RATE, Kinematics
 
 INF = np.inf
 POLY_STEP = 1.0  # the time offset of the differences giving a degree-2 atom's coefficients
+GROUPS_CACHE = 4096  # tuples of modes whose groups are remembered
 
 
 @dataclass
@@ -58,6 +59,8 @@ class Engine:
             or (cm.invariant is not None and any(a.atom.path == A.NUMERIC for a in cm.invariant.atoms))
             for fam in fams for cm in fam.modes)
         self.memo: dict[tuple, tuple] = {}  # see _eval
+        self._all_groups: dict[tuple, dict] = {}  # see all_groups
+        self.numeric_mode: dict[tuple[int, int], bool] = {}  # see Phase._numeric_mode
         self.last_step: float | None = None  # the integrator's last step size
         self.stats = {"closed events": 0, "numeric events": 0, "flows": 0, "integrated flows": 0, "solver steps": 0}
         for slot in net.shared.values():
@@ -92,6 +95,17 @@ class Engine:
         for chunk in np.split(order, starts[1:]):
             first = int(comps[chunk[0]])
             out[(int(self.fam_of[first]), modes[first])] = self.local_of[comps[chunk]]
+        return out
+
+    def all_groups(self, modes) -> dict[tuple[int, int], np.ndarray]:
+        """Every component split by (family, mode), remembered per tuple of modes (a run
+        visits few distinct ones, and a flow starts after every step)."""
+        key = tuple(modes)
+        out = self._all_groups.get(key)
+        if out is None:
+            if len(self._all_groups) >= GROUPS_CACHE:
+                self._all_groups.clear()
+            out = self._all_groups[key] = self.groups(np.arange(len(self.net.components)), key)
         return out
 
     # -- refreshing

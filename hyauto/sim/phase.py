@@ -83,11 +83,12 @@ class Phase:
         self.t_hi = t0
         self.found = False  # the earliest numeric crossing of (t_lo, t_hi], once searched
         self._memo = (None, None, None)  # the last state_at: (t, dense, v)
+        self._numeric_memo: tuple = (None, None)  # see _numeric
         eng.stats["flows"] += 1
         self.ode = eng.kin.index()[2]
         self.blocks: list[NumBlock] = []
         self.flows: list[FlowBlock] = []
-        self.groups = eng.groups(np.arange(len(self.net.components)), modes) if eng.numeric_modes else {}
+        self.groups = eng.all_groups(modes) if eng.numeric_modes else {}
         self._numeric_blocks(v0)
         self.solver = None
         if len(self.ode):
@@ -99,7 +100,8 @@ class Phase:
                 first = min(eng.last_step, opts.t_end - t0) if eng.last_step else None
                 self.solver = opts.solver(self._rhs, t0, v0[self.ode], opts.t_end, rtol=opts.rtol, atol=opts.atol,
                                           max_step=opts.max_step, first_step=first)
-        self.g_lo = self._numeric(v0)
+        self._shared_reads: set[int] | None = None  # see _numeric_reads
+        self.g_lo = self.g_last = self._numeric(v0)
 
     # -- set-up
 
@@ -190,7 +192,9 @@ class Phase:
         numeric atoms are set up again.  False when the flow must start afresh.
         """
         eng = self.eng
-        if self.solver is None or self.dense is None:
+        if self.solver is None:
+            return self._carry_numeric(t, v, modes, dirty, changed)
+        if self.dense is None:
             return False
         for c in dirty:
             if c in self.owners:
@@ -207,11 +211,58 @@ class Phase:
         self._memo = (None, None, None)
         self.t_lo = self.t_last = t
         self.found = False
-        self.groups = eng.groups(np.arange(len(self.net.components)), modes)
+        self.groups = eng.all_groups(modes)
         self.blocks = []
+        self._shared_reads = None
         self._numeric_blocks(v)
-        self.g_lo = self._numeric(v)
+        self.g_lo = self.g_last = self._numeric(v)
         return True
+
+    def _carry_numeric(self, t: float, v: np.ndarray, modes, dirty: set[int], changed: set[int]) -> bool:
+        """Go on after discrete steps at ``t`` in a flow that integrates nothing, when they
+        touched none of its numeric atoms: no touched component (``dirty``) is in a mode
+        with numeric atoms, before or after, and none of the ``changed`` entries is a
+        shared variable that such a mode reads.  The atoms, where they matter, and their
+        values at ``t`` (the last event's) then stand; only the closed-form horizon moves.
+        """
+        eng = self.eng
+        if not self.blocks or self.t_last != t or len(eng.kin.index()[2]):
+            return False
+        for c in dirty:
+            f = int(eng.fam_of[c])
+            if self._numeric_mode(f, self.modes[c]) or self._numeric_mode(f, modes[c]):
+                return False
+        if changed & self._numeric_reads():
+            return False
+        eng.stats["flows"] += 1
+        self.modes = modes
+        self.base = v.copy()
+        self._memo = (None, None, None)
+        self.t_lo = self.t_hi = t
+        self.found = False
+        self.g_lo = self.g_last
+        return True
+
+    def _numeric_mode(self, f: int, m: int) -> bool:
+        """Whether mode ``m`` of family ``f`` has a watched numeric atom (guard or invariant)."""
+        key = (f, m)
+        if key not in self.eng.numeric_mode:
+            cm = self.eng.fams[f].modes[m]
+            conds = [cg.cond for cg in cm.guards if cg.watch and cg.cond is not None] + \
+                ([cm.invariant] if cm.invariant is not None else [])
+            self.eng.numeric_mode[key] = any(a.atom.path == A.NUMERIC for cond in conds for a in cond.atoms)
+        return self.eng.numeric_mode[key]
+
+    def _numeric_reads(self) -> set[int]:
+        """The valuation entries of shared variables that the current numeric blocks' modes read."""
+        if self._shared_reads is None:
+            out: set[int] = set()
+            for nb in self.blocks:
+                for name in nb.fam.modes[self.modes[int(nb.comps[0])]].plan.shared_reads:
+                    slot = self.net.shared[name]
+                    out.update(range(slot.start, slot.stop))
+            self._shared_reads = out
+        return self._shared_reads
 
     def _reads(self, c: int) -> set[int]:
         """The valuation entries that component ``c``'s integrated flows read."""
@@ -256,10 +307,15 @@ class Phase:
         return v
 
     def _numeric(self, v) -> list[np.ndarray]:
+        """The numeric blocks' values in ``v`` (remembered for the last valuation asked:
+        ``state_at`` returns the same array for the same time)."""
+        if self._numeric_memo[0] is v:
+            return self._numeric_memo[1]
         out = []
         for nb in self.blocks:
             g = nb.atom.atom.side * evaluate(nb.fam, nb.atom.phi, nb.members, v, nb.guard, strict=False)
             out.append(g if nb.eps is None else g + nb.eps)
+        self._numeric_memo = (v, out)
         return out
 
     def _scalar_g(self, nb: NumBlock, b: int, g: int):
@@ -425,7 +481,7 @@ class Phase:
         cands = set(int(c) for c in np.flatnonzero(eng.next_t <= t_n))
         exits = [(c, eng.exit_hit[c].atom) for c in cands if eng.exit_hit[c].t <= t_n]
         everyone = False
-        g_n = self._numeric(v) if self.blocks else []
+        g_n = self.g_last = self._numeric(v) if self.blocks else []
         if self.blocks:
             for k, nb in enumerate(self.blocks):
                 lo, hi = self.g_lo[k], g_n[k]

@@ -38,6 +38,7 @@ ZERO_TIME = 1e-12
 # More tied moves than this count as a real choice, without checking whether they commute
 # (the check fires k^2 moves, and only runs when a state repeats: see Run._livelock).
 CONFLUENT_LIMIT = 32
+DEAD_CACHE = 4096  # tuples of modes whose dead positions are remembered
 
 
 @dataclass(frozen=True)
@@ -86,6 +87,7 @@ class Run:
         self.seen: dict[bytes, tuple[int, float]] = {}
         self.ties: list[tuple[int, State, list]] = []  # ties since the last clearing, not yet known to commute
         self.dead: list[list[np.ndarray]] | None = None
+        self.dead_by_modes: dict[tuple[int, ...], np.ndarray] = {}  # the dead positions of a tuple of modes
         self.stretch: list[str] = []
         self.stretch_start = 0
         self.eng: Engine | None = None
@@ -362,9 +364,14 @@ class Run:
         """
         if self.dead is None:
             self.dead = _dead_positions(self.net)
+        dead = self.dead_by_modes.get(self.modes)
+        if dead is None:
+            if len(self.dead_by_modes) >= DEAD_CACHE:
+                self.dead_by_modes.clear()
+            dead = self.dead_by_modes[self.modes] = np.concatenate(
+                [self.dead[c][m] for c, m in enumerate(self.modes)] or [np.zeros(0, dtype=np.int64)])
         w = self.v.copy()
-        for c, m in enumerate(self.modes):
-            w[self.dead[c][m]] = 0.0
+        w[dead] = 0.0
         h = hashlib.blake2b(digest_size=16)
         h.update(np.asarray(self.modes, dtype=np.int64).tobytes())
         h.update(_significant(w, 10).tobytes())

@@ -52,6 +52,11 @@ class Engine:
         self.exit_hit = [Hit() for _ in net.components]
         self.next_t = np.full(len(net.components), INF)
         self.violated = np.zeros(len(net.components), dtype=bool)
+        # per component refreshed in the valuation ``fresh_v`` (by identity): whether a move
+        # may start now (see possible)
+        self.maybe = np.ones(len(net.components), dtype=bool)
+        self.fresh: set[int] = set()
+        self.fresh_v: np.ndarray | None = None
         # whether some mode has numeric atoms or integrated flows (else a flow needs no groups)
         self.numeric_modes = any(
             any(cf.row is None or cf.plan.kind == A.ODE or not exact for cf in cm.flows)
@@ -123,8 +128,11 @@ class Engine:
                 self._flows(self.fams[f], self.fams[f].modes[m], members, t, v, modes)
         w = self.kin.rates(t, v)
         self._shift = (t, v, None)
+        if v is not self.fresh_v:
+            self.fresh, self.fresh_v = set(), v
         for (f, m), members in groups.items():
             self._crossings(self.fams[f], self.fams[f].modes[m], members, t, v, w, entry)
+            self.fresh.update(self.fams[f].comps[members].tolist())
         self.memo = {}
 
     def _eval(self, fam: Family, getter, members, v, cg: CGuard | None = None) -> np.ndarray:
@@ -198,41 +206,56 @@ class Engine:
         best_g = [Hit() for _ in members]
         best_i = [Hit() for _ in members]
         violated = np.zeros(len(members), dtype=bool)
+        maybe = np.zeros(len(members), dtype=bool)
         one = len(members) == 1
         for cg in cm.guards:
-            if cg.cond is None or not cg.watch or not cg.closed:
+            if cg.receiver:  # never starts a move; a binary receiver's crossing still counts
+                if cg.closed and cg.watch:
+                    self._guard1(fam, cg, int(members[0]), t, v, w, best_g) if one and len(cg.bindings) == 1 \
+                        else self._guard(fam, cg, members, t, v, w, best_g)
                 continue
-            if one and len(cg.bindings) == 1:
-                hit = self._guard1(fam, cg, int(members[0]), t, v, w)
-                if hit.t < best_g[0].t:
-                    best_g[0] = hit
+            if cg.cond is None:
+                maybe[:] = True
+            elif not cg.closed:
+                shape = (len(cg.bindings), len(members))
+                leaf = {i: self._definite(fam, ca, members, v, cg, shape) for i, ca in enumerate(cg.cond.atoms)}
+                maybe |= (X.status(cg.cond.cond.tree, leaf, shape) != 0).any(axis=0)
+            elif one and len(cg.bindings) == 1:
+                maybe[0] |= self._guard1(fam, cg, int(members[0]), t, v, w, best_g)
             else:
-                self._guard(fam, cg, members, t, v, w, best_g)
+                maybe |= self._guard(fam, cg, members, t, v, w, best_g)
         if cm.invariant is not None and (entry or cm.invariant.closed):
             if one:
                 best_i[0], violated[0] = self._invariant1(fam, cm.invariant, int(members[0]), t, v, w)
             else:
                 violated = self._invariant(fam, cm.invariant, members, t, v, w, best_i)
+        self.maybe[comps] = maybe
         for g, c in enumerate(comps):
             self.guard_hit[c], self.exit_hit[c] = best_g[g], best_i[g]
             self.next_t[c] = min(best_g[g].t, best_i[g].t)
             if entry:
                 self.violated[c] = violated[g]
 
-    def _guard(self, fam: Family, cg: CGuard, members, t, v, w, best: list[Hit]) -> None:
+    def _guard(self, fam: Family, cg: CGuard, members, t, v, w, best: list[Hit]) -> np.ndarray:
+        """The guard's earliest crossings into ``best``; return, per member, whether it may
+        hold now for some binding (as ``possible`` decides it, from the same values)."""
         shape = (len(cg.bindings), len(members))
-        leaf, times = {}, {}
+        leaf, times, now = {}, {}, {}
         for i, ca in enumerate(cg.cond.atoms):
             path = ca.atom.path
             if path in (A.CONST, A.EQUALITY):
                 lhs = self._eval(fam, ca.lhs, members, v, cg)
                 rhs = self._eval(fam, ca.rhs, members, v, cg)
                 leaf[i] = X.compare(ca.atom.op, lhs, rhs).astype(np.int8)
+                now[i] = _definite(ca, lhs, rhs)
                 continue
             leaf[i] = np.full(shape, 2, dtype=np.int8)
             if path == A.CLOSED and ca.atom.poly:
                 times[i] = self._once(("rise", ca.phi, ca.atom.side, id(cg.sel), members.tobytes()),
                                       lambda: X.rise_time2(*self._poly(fam, ca, members, v, cg)))
+                phi = self._eval(fam, ca.phi, members, v, cg)
+                rhs = self._eval(fam, ca.rhs, members, v, cg)
+                now[i] = _definite(ca, phi + rhs, rhs, np.abs(phi) + np.abs(rhs))
             elif path == A.CLOSED:
                 g0, rate, alpha = self._closed(fam, ca, members, v, w, cg)
                 if ca.atom.quadratic:
@@ -240,9 +263,13 @@ class Engine:
                     times[i] = X.rise_time2(g0, rate, accel)
                 else:
                     times[i] = X.rise_time(g0, rate, alpha)
+                now[i] = _definite(ca, self._eval(fam, ca.lhs, members, v, cg), self._eval(fam, ca.rhs, members, v, cg))
+            else:
+                now[i] = np.full(shape, 2, dtype=np.int8)
         for i, alive in X.open_atoms(cg.cond.cond.tree, leaf, shape).items():
             if i in times:
                 self._keep(best, "guard", cg, i, np.where(alive, times[i], INF), t)
+        return (X.status(cg.cond.cond.tree, now, shape) != 0).any(axis=0)
 
     def _invariant(self, fam: Family, cond: CCondition, members, t, v, w, best: list[Hit]) -> np.ndarray:
         """Exit times into ``best``; return where the invariant does not hold now."""
@@ -287,30 +314,38 @@ class Engine:
         env.v = v
         return accel
 
-    def _guard1(self, fam: Family, cg: CGuard, member: int, t, v, w) -> Hit:
+    def _guard1(self, fam: Family, cg: CGuard, member: int, t, v, w, best: list[Hit]) -> bool:
+        """``_guard`` for one component and one binding, in Python floats."""
         binding = tuple(int(x) for x in cg.bindings[0])
         env = fam.env1(member, v, binding)
-        leaf, times = {}, {}
+        leaf, times, now = {}, {}, {}
         for i, ca in enumerate(cg.cond.atoms):
             path = ca.atom.path
             if path in (A.CONST, A.EQUALITY):
-                leaf[i] = int(bool(X.compare(ca.atom.op, value(ca.lhs, env), value(ca.rhs, env))))
+                lhs, rhs = value(ca.lhs, env), value(ca.rhs, env)
+                leaf[i] = int(bool(X.compare(ca.atom.op, lhs, rhs)))
+                now[i] = _definite1(ca, lhs, rhs)
                 continue
             leaf[i] = 2
+            now[i] = 2
             if path == A.CLOSED and ca.atom.poly:
-                times[i] = X.rise_time2_1(*self._poly1(ca, env, v))
+                g0, rate, accel = self._poly1(ca, env, v)
+                times[i] = X.rise_time2_1(g0, rate, accel)
+                rhs = value(ca.rhs, env)
+                phi = ca.atom.side * g0
+                now[i] = _definite1(ca, phi + rhs, rhs, abs(phi) + abs(rhs))
             elif path == A.CLOSED:
-                phi = value(ca.lhs, env) - value(ca.rhs, env)
-                g0, rate, alpha = self._closed1(fam, ca, env, v, w, phi)
+                lhs, rhs = value(ca.lhs, env), value(ca.rhs, env)
+                g0, rate, alpha = self._closed1(fam, ca, env, v, w, lhs - rhs)
                 if ca.atom.quadratic:
                     times[i] = X.rise_time2_1(g0, rate, self._accel1(ca, env, v))
                 else:
                     times[i] = X.rise_time1(g0, rate, alpha)
-        best = Hit()
+                now[i] = _definite1(ca, lhs, rhs)
         for i in X.open_atoms1(cg.cond.cond.tree, leaf):
-            if i in times and t + times[i] < best.t:
-                best = Hit(t + times[i], "guard", cg, 0, i)
-        return best
+            if i in times and t + times[i] < best[0].t:
+                best[0] = Hit(t + times[i], "guard", cg, 0, i)
+        return X.status1(cg.cond.cond.tree, now) != 0
 
     def _invariant1(self, fam: Family, cond: CCondition, member: int, t, v, w) -> tuple[Hit, bool]:
         env = fam.env1(member, v)
@@ -407,6 +442,12 @@ class Engine:
         evaluate as much).
         """
         out: list[int] = []
+        if v is self.fresh_v:
+            fresh = [c for c in comps if c in self.fresh]
+            out.extend(c for c in fresh if self.maybe[c])
+            if len(fresh) == len(comps):
+                return sorted(out)
+            comps = [c for c in comps if c not in self.fresh]
         self.memo = {}
         for (f, m), members in self.groups(comps, modes).items():
             fam, cm = self.fams[f], self.fams[f].modes[m]
@@ -432,16 +473,7 @@ class Engine:
         """0 where the atom is false beyond its slack, 1 where true beyond it, else 2."""
         if ca.atom.opaque:
             return np.full(shape, 2, dtype=np.int8)
-        lhs = self._eval(fam, ca.lhs, members, v, cg)
-        rhs = self._eval(fam, ca.rhs, members, v, cg)
-        diff, eps = lhs - rhs, X.slack(lhs, rhs)
-        if ca.atom.side == 0:
-            far = np.abs(diff) > eps
-            if ca.atom.op == "==":
-                return np.where(far, 0, 2).astype(np.int8)
-            return np.where(far, 1, 2).astype(np.int8)
-        g = ca.atom.side * diff
-        return np.where(g > eps, 1, np.where(g < -eps, 0, 2)).astype(np.int8)
+        return _definite(ca, self._eval(fam, ca.lhs, members, v, cg), self._eval(fam, ca.rhs, members, v, cg))
 
     # -- shared clocks written by a reset
 
@@ -449,6 +481,35 @@ class Engine:
         rate = pos[self.kin.cls[pos] == RATE]
         if len(rate):
             self.kin.set(rate, RATE, t, v[rate], self.kin.dref[rate])
+
+
+def _definite(ca: CAtom, lhs: np.ndarray, rhs: np.ndarray, size: np.ndarray | None = None) -> np.ndarray:
+    """0 where ``lhs op rhs`` is false beyond the slack, 1 where true beyond it, else 2 (and
+    2 for an opaque atom).  ``size`` bounds the operands' magnitudes when ``lhs`` is
+    reconstructed (as phi + rhs): the slack then grows with it, never shrinks."""
+    if ca.atom.opaque:
+        return np.full(np.broadcast(lhs, rhs).shape, 2, dtype=np.int8)
+    diff = lhs - rhs
+    eps = X.slack(lhs, rhs) if size is None else X.SLACK * np.maximum(1.0, size)
+    if ca.atom.side == 0:
+        far = np.abs(diff) > eps
+        return np.where(far, 0 if ca.atom.op == "==" else 1, 2).astype(np.int8)
+    g = ca.atom.side * diff
+    return np.where(g > eps, 1, np.where(g < -eps, 0, 2)).astype(np.int8)
+
+
+def _definite1(ca: CAtom, lhs: float, rhs: float, size: float | None = None) -> int:
+    """``_definite`` for one component and one binding."""
+    if ca.atom.opaque or lhs != lhs or rhs != rhs:
+        return 2
+    diff = lhs - rhs
+    eps = X.slack1(lhs, rhs) if size is None else X.SLACK * max(1.0, size)
+    if ca.atom.side == 0:
+        if abs(diff) > eps:
+            return 0 if ca.atom.op == "==" else 1
+        return 2
+    g = ca.atom.side * diff
+    return 1 if g > eps else (0 if g < -eps else 2)
 
 
 def value(getter, env) -> float:

@@ -27,6 +27,8 @@ from hyauto.model.compile import Getter, Scope, compile_expr
 from hyauto.network import Network, compile_in
 from hyauto.sim import analysis as A
 
+ENV_CACHE = 4096  # environments over groups of members remembered per family
+
 
 class FamEnv:
     """What family-compiled closures read."""
@@ -170,6 +172,9 @@ class Family:
                 self.pvalues.append(np.array(values))
         self.vectorised = not self.arrays
         self._env1: dict[tuple, FamEnv] = {}
+        # environments over several members or bindings, by (members, select columns): the
+        # columns live as long as the family, so their id names them
+        self._envs: dict[tuple, FamEnv] = {}
         # one getter per guard atom (expression, selects) and one set of select columns per
         # bindings: an atom shared by several guards is then recognisably the same (Engine._eval)
         self._compiled: dict[tuple, Getter] = {}
@@ -238,8 +243,16 @@ class Family:
         if len(members) == 1 and (guard is None or len(guard.bindings) == 1):
             binding = tuple(int(x) for x in guard.bindings[0]) if guard is not None else ()
             return self.env1(int(members[0]), v, binding)
-        return FamEnv(v, self.cols[:, members], self.starts[:, members], [p[members] for p in self.pvalues],
-                      guard.sel if guard is not None else (), False)
+        sel = guard.sel if guard is not None else ()
+        key = (members.tobytes(), id(sel))
+        env = self._envs.get(key)
+        if env is None:
+            if len(self._envs) >= ENV_CACHE:
+                self._envs.clear()
+            env = self._envs[key] = FamEnv(v, self.cols[:, members], self.starts[:, members],
+                                           [p[members] for p in self.pvalues], sel, False)
+        env.v = v
+        return env
 
     def env1(self, member: int, v: np.ndarray, binding: tuple = ()) -> FamEnv:
         """An environment over one member and one binding: closures return scalars.
@@ -280,9 +293,15 @@ def evaluate(fam: Family, getter: Getter, members: np.ndarray, v: np.ndarray, gu
         return np.array([[x]]) if shape == (1, 1) else np.full(shape, x)
     if fam.vectorised:
         try:
-            return np.broadcast_to(np.asarray(getter(env), dtype=float), shape)
+            x = np.asarray(getter(env), dtype=float)
         except HyautoError:
             pass
+        else:
+            if x.shape == shape:
+                return x
+            out = np.empty(shape)
+            out[...] = x
+            return out
     out = np.empty(shape)
     binds = [tuple(int(x) for x in row) for row in guard.bindings] if guard is not None else [()]
     for g, m in enumerate(members):

@@ -132,9 +132,9 @@ class Run:
         self.eng = Engine(net, fams, fam_of, local_of, self.opts.exact, self.v)
         candidates, moves, phase = None, None, None
         while True:
-            dirty = self._settle(candidates, moves)
-            if dirty:
-                self.eng.refresh(sorted(dirty), self.t, self.v, self.modes)
+            dirty, stale = self._settle(candidates, moves)
+            if stale:
+                self.eng.refresh(sorted(stale), self.t, self.v, self.modes)
             phase = self._begin(phase, dirty)
             self.changed.clear()
             if self.released is not None:
@@ -164,21 +164,27 @@ class Run:
                     self.recorder.row(self.t, self.j, self.modes, self.v)
                     self._deadlock()
 
-    def _settle(self, candidates: set[int] | None, moves) -> set[int]:
-        """Fire moves at the current time until none is enabled; the components to refresh."""
+    def _settle(self, candidates: set[int] | None, moves) -> tuple[set[int], set[int]]:
+        """Fire moves at the current time until none is enabled.
+
+        The components a step touched are refreshed right after it, so that the engine can
+        tell which of them may move next (``Engine.possible``).  Returns the components the
+        steps touched or whose crossing brought the run here, and those still to refresh.
+        """
         net = self.net
         everyone = set(range(len(net.components)))
         dirty = set(candidates) if candidates is not None else set(everyone)
+        stale = set(dirty)
         while True:
             if moves is None:
                 ask = self._ask(None if candidates is None else sorted(candidates))
                 moves = compose.enabled_moves(net, State(self.modes, self.v), ask)
             if not moves:
-                return dirty
+                return dirty, stale
             following = self._following()
             move, tie = (self.follow.pick(moves), None) if following else self._choose(moves)
             if move is None:
-                return dirty
+                return dirty, stale
             self.recorder.row(self.t, self.j, self.modes, self.v)
             fired = compose.fire(net, State(self.modes, self.v), move, self.rng)
             old = self.v
@@ -196,7 +202,9 @@ class Run:
             self.changed.update(changed.tolist())
             step = {t.component for t in fired.transitions} | self._readers_of(changed)
             self.eng.rebase(changed, self.t, self.v)
+            self.eng.refresh(sorted(step), self.t, self.v, self.modes)
             dirty |= step
+            stale -= step
             candidates = None if self.follow is not None else \
                 {m.first.component for m in moves} | step | self._senders_to(step)
             moves = None

@@ -92,7 +92,7 @@ class ModePlan:
     flows: tuple[FlowPlan, ...]
     invariant: Condition | None
     guards: tuple[tuple[int, Condition | None], ...]  # (edge index, guard) for the edges leaving the mode
-    shared_reads: frozenset[str]  # shared variables read by flows, guards and the invariant
+    shared_reads: frozenset[str]  # shared variables read by flows, guards (but broadcast receivers') and the invariant
 
 
 # ---------------------------------------------------------------------------
@@ -357,8 +357,12 @@ def plan_mode(model: ir.Model, a: ir.Automaton, index: int, shared_moving: froze
     guards = tuple(
         (k, condition(e.guard, moving, classes, functions)) for k, e in enumerate(a.edges) if e.source == m.name
     )
+    # what a component's crossing table and its moves depend on; a broadcast receiver's
+    # guard is left out: it never starts a move, and is evaluated when a sender fires
+    broadcast = {c.name for c in model.channels if c.broadcast}
     exprs = [fl.rhs for fl in m.flows] + ([m.invariant] if m.invariant is not None else [])
-    exprs += [e.guard for e in a.edges if e.source == m.name and e.guard is not None]
+    exprs += [e.guard for e in a.edges if e.source == m.name and e.guard is not None
+              and not (e.sync is not None and e.sync.direction == "?" and e.sync.channel in broadcast)]
     shared_reads = set()
     for x in exprs:
         shared_reads |= reads(x, frozenset(shared) - frozenset(local), functions)

@@ -66,6 +66,14 @@ class Engine:
         self.memo: dict[tuple, tuple] = {}  # see _eval
         self._all_groups: dict[tuple, dict] = {}  # see all_groups
         self.numeric_mode: dict[tuple[int, int], bool] = {}  # see Phase._numeric_mode
+        # see _shared_memo: the valuation positions of discrete shared variables
+        moving = A.moving_shared(net.model)
+        self.discrete_shared = np.array(sorted(i for name, slot in net.shared.items()
+                                               if name not in moving and slot.var.kind not in ("clock", "continuous")
+                                               for i in range(slot.start, slot.stop)), dtype=np.int64)
+        self._shared_atoms: dict[tuple, tuple] = {}
+        self._shared_key: bytes | None = None
+        self._shared_v: np.ndarray | None = None
         self.last_step: float | None = None  # the integrator's last step size
         self.stats = {"closed events": 0, "numeric events": 0, "flows": 0, "integrated flows": 0, "solver steps": 0}
         for slot in net.shared.values():
@@ -239,23 +247,20 @@ class Engine:
     def _guard(self, fam: Family, cg: CGuard, members, t, v, w, best: list[Hit]) -> np.ndarray:
         """The guard's earliest crossings into ``best``; return, per member, whether it may
         hold now for some binding (as ``possible`` decides it, from the same values)."""
+        if cg.cond.conjunction:
+            return self._guard_and(fam, cg, members, t, v, w, best)
         shape = (len(cg.bindings), len(members))
         leaf, times, now = {}, {}, {}
         for i, ca in enumerate(cg.cond.atoms):
             path = ca.atom.path
             if path in (A.CONST, A.EQUALITY):
-                lhs = self._eval(fam, ca.lhs, members, v, cg)
-                rhs = self._eval(fam, ca.rhs, members, v, cg)
-                leaf[i] = X.compare(ca.atom.op, lhs, rhs).astype(np.int8)
-                now[i] = _definite(ca, lhs, rhs)
+                leaf[i], now[i] = self._const_atom(fam, ca, members, v, cg)
                 continue
             leaf[i] = np.full(shape, 2, dtype=np.int8)
             if path == A.CLOSED and ca.atom.poly:
                 times[i] = self._once(("rise", ca.phi, ca.atom.side, id(cg.sel), members.tobytes()),
                                       lambda: X.rise_time2(*self._poly(fam, ca, members, v, cg)))
-                phi = self._eval(fam, ca.phi, members, v, cg)
-                rhs = self._eval(fam, ca.rhs, members, v, cg)
-                now[i] = _definite(ca, phi + rhs, rhs, np.abs(phi) + np.abs(rhs))
+                now[i] = self._poly_now(fam, ca, members, v, cg)
             elif path == A.CLOSED:
                 g0, rate, alpha = self._closed(fam, ca, members, v, w, cg)
                 if ca.atom.quadratic:
@@ -270,6 +275,84 @@ class Engine:
             if i in times:
                 self._keep(best, "guard", cg, i, np.where(alive, times[i], INF), t)
         return (X.status(cg.cond.cond.tree, now, shape) != 0).any(axis=0)
+
+    def _guard_and(self, fam: Family, cg: CGuard, members, t, v, w, best: list[Hit]) -> np.ndarray:
+        """``_guard`` for a conjunction of atoms: a crossing of a closed atom matters where
+        no constant atom is false, and the guard may hold now where no atom is false
+        beyond its slack (the general and/or evaluation gives the same, at more cost)."""
+        blocked = unable = None  # where a constant atom is false; where some atom is false beyond its slack
+        times = []
+        for i, ca in enumerate(cg.cond.atoms):
+            path = ca.atom.path
+            if path in (A.CONST, A.EQUALITY):
+                leaf, now = self._const_atom(fam, ca, members, v, cg)
+                false = leaf == 0
+                blocked = false if blocked is None else blocked | false
+            elif path == A.CLOSED and ca.atom.poly:
+                times.append((i, self._once(("rise", ca.phi, ca.atom.side, id(cg.sel), members.tobytes()),
+                                            lambda: X.rise_time2(*self._poly(fam, ca, members, v, cg)))))
+                now = self._poly_now(fam, ca, members, v, cg)
+            elif path == A.CLOSED:
+                g0, rate, alpha = self._closed(fam, ca, members, v, w, cg)
+                if ca.atom.quadratic:
+                    accel = ca.atom.side * evaluate(fam, ca.deriv, members, self.kin.accels(v), cg, strict=False)
+                    times.append((i, X.rise_time2(g0, rate, accel)))
+                else:
+                    times.append((i, X.rise_time(g0, rate, alpha)))
+                now = _definite(ca, self._eval(fam, ca.lhs, members, v, cg), self._eval(fam, ca.rhs, members, v, cg))
+            else:
+                continue
+            no = now == 0
+            unable = no if unable is None else unable | no
+        for i, tau in times:
+            self._keep(best, "guard", cg, i, tau if blocked is None else np.where(blocked, INF, tau), t)
+        if unable is None:
+            return np.ones(len(members), dtype=bool)
+        return ~unable.all(axis=0)
+
+    def _poly_now(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> np.ndarray:
+        """``_definite`` of a degree-2 atom from phi = lhs - rhs (already evaluated) and rhs."""
+        phi = self._eval(fam, ca.phi, members, v, cg)
+        if ca.rhs_shared:
+            memo = self._shared_memo(v)
+            key = ("rhs", id(ca), id(cg.sel), members.tobytes())
+            rhs = memo.get(key)
+            if rhs is None:
+                rhs = memo[key] = self._eval(fam, ca.rhs, members, v, cg)
+        else:
+            rhs = self._eval(fam, ca.rhs, members, v, cg)
+        return _definite(ca, phi + rhs, rhs, np.abs(phi) + np.abs(rhs))
+
+    def _const_atom(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> tuple[np.ndarray, np.ndarray]:
+        """A constant atom's value (0/1) and status now (``_definite``) over bindings and members.
+
+        An atom that reads only shared variables (``CAtom.shared_only``: ``leader[j] == -1``)
+        is remembered until a discrete shared variable changes: most refreshes follow a
+        step that changed none (an explorer turning), so its arrays are computed once."""
+        key = None
+        if ca.shared_only:
+            memo = self._shared_memo(v)
+            key = (id(ca), id(cg.sel), members.tobytes())
+            hit = memo.get(key)
+            if hit is not None:
+                return hit
+        lhs = self._eval(fam, ca.lhs, members, v, cg)
+        rhs = self._eval(fam, ca.rhs, members, v, cg)
+        out = X.compare(ca.atom.op, lhs, rhs).astype(np.int8), _definite(ca, lhs, rhs)
+        if key is not None:
+            memo[key] = out
+        return out
+
+    def _shared_memo(self, v: np.ndarray) -> dict:
+        """The memo of shared-only atoms, emptied when a discrete shared variable differs
+        from the valuation it was filled in (checked once per valuation)."""
+        if self._shared_v is not v:
+            key = v[self.discrete_shared].tobytes()
+            if key != self._shared_key:
+                self._shared_atoms = {}
+                self._shared_key = key
+            self._shared_v = v
+        return self._shared_atoms
 
     def _invariant(self, fam: Family, cond: CCondition, members, t, v, w, best: list[Hit]) -> np.ndarray:
         """Exit times into ``best``; return where the invariant does not hold now."""

@@ -167,29 +167,32 @@ def nudge_limit(t: float) -> float:
 # trees: leaf status 0 (false), 1 (true) or 2 (open: may change along the flow)
 
 
-def _node(tree: Tree, leaf: dict[int, np.ndarray], shape, memo: dict) -> np.ndarray:
+# Inside the trees a status is ranked false 0 < open 1 < true 2, so that "and" is the
+# element-wise minimum of its operands and "or" the maximum; _SWAP maps the leaf
+# encoding (0 false, 1 true, 2 open) to ranks and back.
+_SWAP = np.array([0, 2, 1], dtype=np.int8)
+_OPEN = 1
+
+
+def _rank(tree: Tree, leaf: dict[int, np.ndarray], shape, memo: dict) -> np.ndarray:
     kind = tree[0]
     if kind == "atom":
-        out = leaf[tree[1]]
+        out = _SWAP[leaf[tree[1]]]
     elif kind == "const":
-        out = np.full(shape, 1 if tree[1] else 0, dtype=np.int8)
+        out = np.full(shape, 2 if tree[1] else 0, dtype=np.int8)
     else:
-        kids = [_node(c, leaf, shape, memo) for c in tree[1]]
-        decided, other = (0, 1) if kind == "and" else (1, 0)
-        hit = kids[0] == decided
-        all_other = kids[0] == other
+        kids = [_rank(c, leaf, shape, memo) for c in tree[1]]
+        combine = np.minimum if kind == "and" else np.maximum
+        out = kids[0]
         for k in kids[1:]:
-            hit = hit | (k == decided)
-            all_other = all_other & (k == other)
-        out = np.full(shape, 2, dtype=np.int8)
-        out[all_other] = other
-        out[hit] = decided
+            out = combine(out, k)
     memo[id(tree)] = out
     return out
 
 
 def status(tree: Tree, leaf: dict[int, np.ndarray], shape) -> np.ndarray:
-    return _node(tree, leaf, shape, {})
+    ranks = _rank(tree, leaf, shape, {})
+    return _SWAP[ranks if ranks.shape == shape else np.broadcast_to(ranks, shape)]
 
 
 def open_atoms(tree: Tree, leaf: dict[int, np.ndarray], shape) -> dict[int, np.ndarray]:
@@ -201,11 +204,11 @@ def open_atoms(tree: Tree, leaf: dict[int, np.ndarray], shape) -> dict[int, np.n
     if tree[0] == "atom":
         return {tree[1]: leaf[tree[1]] == 2}
     memo: dict = {}
-    _node(tree, leaf, shape, memo)
+    _rank(tree, leaf, shape, memo)
     out: dict[int, np.ndarray] = {}
 
     def walk(node, alive):
-        here = alive & (memo[id(node)] == 2)
+        here = alive & (memo[id(node)] == _OPEN)
         if node[0] == "atom":
             out[node[1]] = here
         elif node[0] in ("and", "or"):

@@ -93,6 +93,10 @@ class CAtom:
     rhs: Getter
     phi: Getter  # lhs - rhs
     deriv: Getter | None
+    # reads no local variable and no parameter that differs between members: its value
+    # over the bindings is the same for every member and changes only with shared variables
+    shared_only: bool = False
+    rhs_shared: bool = False  # the same of its right-hand side alone
 
 
 @dataclass
@@ -104,6 +108,12 @@ class CCondition:
     def closed(self) -> bool:
         """Whether any atom has a closed-form crossing time."""
         return any(a.atom.path == A.CLOSED for a in self.atoms)
+
+    @property
+    def conjunction(self) -> bool:
+        """Whether the condition is one atom or an "and" of atoms (most guards are)."""
+        tree = self.cond.tree
+        return tree[0] == "atom" or (tree[0] == "and" and all(c[0] == "atom" for c in tree[1]))
 
 
 @dataclass
@@ -201,9 +211,13 @@ class Family:
         if cond is None:
             return None
         make = self._shared if guard else self.compile
+        own = frozenset(v.name for v in self.template.variables) | frozenset(self.varying)
+        functions = {f.name: f for f in self.net.model.functions}
         atoms = [
             CAtom(a, make(a.lhs, selects), make(a.rhs, selects), make(E.Binary("-", a.lhs, a.rhs), selects),
-                  make(a.deriv, selects) if a.deriv is not None else None)
+                  make(a.deriv, selects) if a.deriv is not None else None,
+                  not A.reads(a.lhs, own, functions) and not A.reads(a.rhs, own, functions),
+                  not A.reads(a.rhs, own, functions))
             for a in cond.atoms
         ]
         return CCondition(cond, atoms)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import threading
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -519,6 +520,27 @@ def build_network(model: ir.Model) -> Network:
     return _Builder(model).build()
 
 
+_NETWORKS: dict[tuple[int, int], tuple[ir.Model, Network]] = {}
+NETWORK_CACHE = 8
+
+
+def network_of(model: ir.Model) -> Network:
+    """``build_network(model)``, remembered for the last few models per thread: a sweep
+    simulates one model (per grid point) many times, and building the network of the
+    20-robot study costs about as much as a short run.  A network is only read by the
+    simulator, but its compiled closures keep the values of bound names (quantifiers,
+    function parameters) while they evaluate, so threads do not share one."""
+    key = (id(model), threading.get_ident())
+    hit = _NETWORKS.get(key)
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    if len(_NETWORKS) >= NETWORK_CACHE:
+        _NETWORKS.pop(next(iter(_NETWORKS)))
+    net = build_network(model)
+    _NETWORKS[key] = (model, net)
+    return net
+
+
 def compile_in(net: Network, e: E.Expr, component: int | None = None, selects: tuple[str, ...] = ()) -> Getter:
     """Compile ``e`` as the network does: in a component's scope (with the names of ``selects``
     bound to ``env.sel``), or with ``component=None`` in the system scope of the goal."""
@@ -538,4 +560,5 @@ def read(net: Network, state: State, qualified: str):
     return bool(x) if t == "bool" else (int(x) if t == "int" else float(x))
 
 
-__all__ = ["Env", "Network", "State", "Component", "CompiledEdge", "Slot", "build_network", "read", "index_value"]
+__all__ = ["Env", "Network", "State", "Component", "CompiledEdge", "Slot", "build_network", "network_of", "read",
+           "index_value"]

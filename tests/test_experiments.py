@@ -163,3 +163,56 @@ def test_cli_sweep_and_figures(model, tmp_path, capsys):
     assert main(["sweep", str(model), "--runs", "3", "--t-end", "100", "--out", str(out)]) == 2
     assert main(["figures", str(out), "-o", str(tmp_path / "figs")]) == 0
     assert (tmp_path / "figs" / "deadlocks.png").exists()
+
+
+# Three counters; the metrics read variables, modes and an index that is only valid
+# where a short-circuit protects it (row by row; the whole-trace evaluation cannot).
+METRICS = """\
+shared int n[3] in 0..10 = 0
+automaton C(i in 0..2) {
+    clock c = 0
+    initial mode Up {
+        invariant c <= i + 1
+    }
+    mode Done {}
+    edge Up -> Up when c >= i + 1 and n[i] < 3 do n[i] := n[i] + 1, c := 0
+    edge Up -> Done when n[i] >= 3
+}
+system {
+    cs: C[3]
+    goal: forall i in 0..2: cs[i].Done
+    metric total: sum i in 0..2: n[i]
+    metric done: count i in 0..2: cs[i].Done
+    metric guarded: if n[0] >= 1 then n[n[0] - 1] else -1
+}
+"""
+
+
+def test_metric_curves_by_hand():
+    import hyauto
+    from hyauto.experiments.runs import metric_curves
+
+    model = hyauto.loads(METRICS)
+    trace = hyauto.simulate(model, t_end=100, seed=0)
+    assert trace.status == "completed"
+    curves = metric_curves(model, trace)
+    # counter i steps at (i + 1), 2 (i + 1), 3 (i + 1): at 1; 2, 2; 3, 3; 4; 6, 6; 9 (ties
+    # at one instant are separate rows) and is done after its third step
+    assert curves["total"] == [[0, 0], [1, 1], [2, 2], [2, 3], [3, 4], [3, 5], [4, 6], [6, 7], [6, 8], [9, 9]]
+    assert curves["done"] == [[0, 0], [3, 1], [6, 2], [9, 3]]
+    # n[n[0] - 1] once n[0] >= 1 (evaluated row by row: the index is -1 before), finally n[2]
+    assert curves["guarded"][0] == [0, -1] and curves["guarded"][-1] == [9, 3]
+
+
+def test_metric_samples_at_once_equal_one_by_one():
+    import hyauto
+    from hyauto.experiments.runs import _samples
+    from hyauto.network import Env, compile_in, network_of
+
+    model = hyauto.loads(METRICS)
+    trace = hyauto.simulate(model, t_end=100, seed=0)
+    net = network_of(model)
+    for m in model.system.metrics:
+        f = compile_in(net, m.expr)
+        one_by_one = [float(f(Env(trace.data[r], tuple(trace.mode_index[r])))) for r in range(len(trace.t))]
+        np.testing.assert_array_equal(_samples(f, trace, Env), one_by_one)

@@ -63,19 +63,31 @@ def _step_curve(t: np.ndarray, values: np.ndarray) -> list[list[float]]:
 
 def metric_curves(model, trace) -> dict[str, list[list[float]]]:
     """The model's declared metrics evaluated at every sample of the trace."""
-    from hyauto.network import Env, build_network, compile_in
+    from hyauto.network import Env, compile_in, network_of
 
     metrics = model.system.metrics if model.system is not None else ()
     if not metrics:
         return {}
-    net = build_network(model)
+    net = network_of(model)
     out = {}
     for m in metrics:
         f = compile_in(net, m.expr)
-        values = np.array([float(f(Env(trace.data[r], tuple(trace.mode_index[r]))))
-                           for r in range(len(trace.t))])
-        out[m.name] = _step_curve(trace.t, values)
+        out[m.name] = _step_curve(trace.t, _samples(f, trace, Env))
     return out
+
+
+def _samples(f, trace, Env) -> np.ndarray:
+    """``f`` at every sample of the trace: at once, over the samples as numpy arrays (the
+    compiled closures accept arrays), or one sample at a time when that fails."""
+    n = len(trace.t)
+    try:
+        with np.errstate(all="ignore"):
+            x = np.asarray(f(Env(trace.data.T, trace.mode_index.T)), dtype=float)
+        if x.shape in ((n,), ()):
+            return np.broadcast_to(x, (n,))
+    except (HyautoError, TypeError, ValueError, IndexError, ArithmeticError):
+        pass
+    return np.array([float(f(Env(trace.data[r], tuple(trace.mode_index[r])))) for r in range(n)])
 
 
 def _reallocations(model, trace) -> int:
@@ -113,7 +125,23 @@ def execute(task: Task) -> dict:
     return row
 
 
+_POINTS: dict[tuple, Any] = {}
+POINT_CACHE = 16
+
+
 def _with(model, params: dict):
+    """``model`` with the point's params, the same object for every run of the point (so
+    that the simulator builds its network once per point: ``network.network_of``)."""
     from hyauto.lang.params import override_params
 
-    return override_params(model, params) if params else model
+    if not params:
+        return model
+    key = (id(model), tuple(sorted((k, repr(v)) for k, v in params.items())))
+    hit = _POINTS.get(key)
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    if len(_POINTS) >= POINT_CACHE:
+        _POINTS.pop(next(iter(_POINTS)))
+    out = override_params(model, params)
+    _POINTS[key] = (model, out)
+    return out

@@ -24,7 +24,7 @@ from hyauto import compose
 from hyauto.errors import HyautoError
 from hyauto.model import ir
 from hyauto.model.liveness import live_variables
-from hyauto.network import Env, Network, State, build_network
+from hyauto.network import Env, Network, State, network_of
 from hyauto.progress import Bar
 from hyauto.sim import events as X
 from hyauto.sim.engine import Engine
@@ -669,7 +669,7 @@ def simulate(model, t_end: float, seed: int | None = 0, params: Mapping[str, obj
         params = {**witness_params(witness), **(params or {})}
     m = _model(model, params)
     opts = Options(t_end, rtol, atol, max_step, method, solver_class(method), dt, int(max_zero_steps), closed_forms)
-    net = build_network(m)
+    net = network_of(m)
     follow = None if witness is None else Follower(net, witness)
     start = time.perf_counter()
     bar = Bar(t_end, "simulating", every=0.1, delay=1.0, counts=False) if progress else None

@@ -60,6 +60,11 @@ def rise_time2(g0: np.ndarray, rate: np.ndarray, accel: np.ndarray) -> np.ndarra
     a, b, c = accel / 2, rate, g0
     disc = b * b - 4 * a * c
     q = -(b + np.copysign(np.sqrt(np.maximum(disc, 0.0)), b)) / 2
+    if np.all(a > 0):  # convex everywhere (a robot moving towards discs): the same, in fewer steps
+        r1 = q / a
+        up = np.maximum(r1, np.where(q == 0, r1, c / np.where(q == 0, 1.0, q)))
+        ok = (disc >= 0) & np.isfinite(up) & ((up > 0) | ((up >= 0) & (c < 0)))
+        return np.where(ok, up, INF)
     safe_a = np.where(a == 0, 1.0, a)
     r1 = np.where(a == 0, -c / np.where(b == 0, 1.0, b), q / safe_a)
     r2 = np.where((a == 0) | (q == 0), r1, c / np.where(q == 0, 1.0, q))

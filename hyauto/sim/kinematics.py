@@ -26,16 +26,19 @@ class Kinematics:
         self.dref = np.zeros(n)
         self.aref = np.zeros(n)  # x'' of quadratic entries
         self.alpha = np.zeros(n)
-        self._index = None
+        self._index = None  # entries by class (see index)
+        self._gathered = None  # their references, gathered
 
     def set(self, pos: np.ndarray, cls, t: float = 0.0, x=0.0, d=0.0, alpha=0.0, accel=0.0) -> None:
+        if self._index is not None and np.any(self.cls[pos] != cls):
+            self._index = None  # the entries by class change; else only the references do
         self.cls[pos] = cls
         self.xref[pos] = x
         self.tref[pos] = t
         self.dref[pos] = d
         self.alpha[pos] = alpha
         self.aref[pos] = accel
-        self._index = None
+        self._gathered = None
 
     def index(self):
         """Entries by class: (rate and quadratic, linear, ode, every closed-form one)."""
@@ -43,6 +46,9 @@ class Kinematics:
             r = np.flatnonzero((self.cls == RATE) | (self.cls == QUAD))
             lin = np.flatnonzero(self.cls == LINEAR)
             self._index = (r, lin, np.flatnonzero(self.cls == ODE), np.sort(np.concatenate([r, lin])))
+            self._gathered = None
+        if self._gathered is None:
+            r, lin = self._index[0], self._index[1]
             self._gathered = (self.xref[r], self.dref[r], self.tref[r], self.aref[r] / 2,
                               self.xref[lin], self.dref[lin], self.tref[lin], self.alpha[lin])
         return self._index

@@ -115,13 +115,13 @@ def _candidates(e: CompiledEdge, state: State, component: int, among: tuple[int,
     return [p for p, keep in zip(positions, mask) if keep]
 
 
-def local_transitions(net: Network, state: State, component: int, skip_receivers: bool = False):
+def local_transitions(net: Network, state: State, component: int, skip_receivers: bool = False, edges=None):
     """Every (edge, binding) of ``component`` leaving its current mode whose guard holds
-    (without the ``?`` edges when ``skip_receivers``)."""
+    (without the ``?`` edges when ``skip_receivers``; among ``edges`` only, when given)."""
     c = net.components[component]
     for k in c.edges_from[state.modes[component]]:
         e = c.edges[k]
-        if skip_receivers and e.sync_dir == "?":
+        if (skip_receivers and e.sync_dir == "?") or (edges is not None and k not in edges):
             continue
         for n in _candidates(e, state, component):
             b = e.bindings[n]
@@ -152,16 +152,19 @@ def receivers(net: Network, state: State, channel: str, index: int | None, exclu
                     yield t
 
 
-def enabled_moves(net: Network, state: State, components=None) -> list[Move]:
+def enabled_moves(net: Network, state: State, components=None, edges: dict | None = None) -> list[Move]:
     """Every move enabled in ``state`` (guards evaluated now; time does not pass).
 
     ``components`` (ascending indices) limits the moves to those whose local edge or
-    sender belongs to one of them; receivers are still looked for everywhere.  The
-    simulator passes the components whose guards may have changed.
+    sender belongs to one of them; receivers are still looked for everywhere.  ``edges``
+    maps some components to the edge indices to look at (the others' guards are known
+    to be false).  The simulator passes the components, and edges, whose guards may
+    have changed.
     """
     moves: list[Move] = []
+    edges = edges or {}
     for ci in range(len(net.components)) if components is None else components:
-        for t in local_transitions(net, state, ci, skip_receivers=True):
+        for t in local_transitions(net, state, ci, skip_receivers=True, edges=edges.get(ci)):
             e = edge_of(net, t)
             if e.sync_channel is None:
                 moves.append(Move("local", t))

@@ -55,6 +55,8 @@ class Engine:
         # per component refreshed in the valuation ``fresh_v`` (by identity): whether a move
         # may start now (see possible)
         self.maybe = np.ones(len(net.components), dtype=bool)
+        self.open_edges: list[set[int]] = [set() for _ in net.components]  # see _crossings, edges_now
+        self.crossing: list[dict[int, float]] = [{} for _ in net.components]
         self.fresh: set[int] = set()
         self.fresh_v: np.ndarray | None = None
         # whether some mode has numeric atoms or integrated flows (else a flow needs no groups)
@@ -211,11 +213,16 @@ class Engine:
 
     def _crossings(self, fam: Family, cm: CMode, members, t, v, w, entry: bool) -> None:
         comps = fam.comps[members]
+        n = len(members)
         best_g = [Hit() for _ in members]
         best_i = [Hit() for _ in members]
-        violated = np.zeros(len(members), dtype=bool)
-        maybe = np.zeros(len(members), dtype=bool)
-        one = len(members) == 1
+        violated = np.zeros(n, dtype=bool)
+        maybe = np.zeros(n, dtype=bool)
+        one = n == 1
+        # per member, the edges whose guard may hold now or later without a crossing (numeric
+        # atoms), and the earliest crossing of each closed-form guard: see edges_now
+        open_edges: list[set[int]] = [set() for _ in members]
+        crossing: list[dict[int, float]] = [{} for _ in members]
         for cg in cm.guards:
             if cg.receiver:  # never starts a move; a binary receiver's crossing still counts
                 if cg.closed and cg.watch:
@@ -223,26 +230,53 @@ class Engine:
                         else self._guard(fam, cg, members, t, v, w, best_g)
                 continue
             if cg.cond is None:
-                maybe[:] = True
+                here = np.ones(n, dtype=bool)
             elif not cg.closed:
-                shape = (len(cg.bindings), len(members))
+                shape = (len(cg.bindings), n)
                 leaf = {i: self._definite(fam, ca, members, v, cg, shape) for i, ca in enumerate(cg.cond.atoms)}
-                maybe |= (X.status(cg.cond.cond.tree, leaf, shape) != 0).any(axis=0)
-            elif one and len(cg.bindings) == 1:
-                maybe[0] |= self._guard1(fam, cg, int(members[0]), t, v, w, best_g)
+                here = (X.status(cg.cond.cond.tree, leaf, shape) != 0).any(axis=0)
             else:
-                maybe |= self._guard(fam, cg, members, t, v, w, best_g)
+                own = [Hit() for _ in members]
+                if one and len(cg.bindings) == 1:
+                    here = np.array([self._guard1(fam, cg, int(members[0]), t, v, w, own)])
+                else:
+                    here = self._guard(fam, cg, members, t, v, w, own)
+                for g, hit in enumerate(own):
+                    if hit.t < INF:
+                        crossing[g][cg.edge] = hit.t
+                        if hit.t < best_g[g].t:
+                            best_g[g] = hit
+            if cg.cond is not None and cg.numeric:
+                here = np.ones(n, dtype=bool)
+            maybe |= here
+            for g in np.flatnonzero(here).tolist():
+                open_edges[g].add(cg.edge)
         if cm.invariant is not None and (entry or cm.invariant.closed):
             if one:
                 best_i[0], violated[0] = self._invariant1(fam, cm.invariant, int(members[0]), t, v, w)
             else:
                 violated = self._invariant(fam, cm.invariant, members, t, v, w, best_i)
         self.maybe[comps] = maybe
-        for g, c in enumerate(comps):
+        for g, c in enumerate(comps.tolist()):
             self.guard_hit[c], self.exit_hit[c] = best_g[g], best_i[g]
             self.next_t[c] = min(best_g[g].t, best_i[g].t)
+            self.open_edges[c], self.crossing[c] = open_edges[g], crossing[g]
             if entry:
                 self.violated[c] = violated[g]
+
+    def edges_now(self, comps, t: float) -> dict[int, set[int]]:
+        """Per component of ``comps``, the edges whose guard may hold at ``t`` (after the
+        flow from its last refresh, with no discrete step in between that touched it): those
+        that might hold then or have numeric atoms, and those whose closed-form crossing is
+        due by ``t`` (within the nudge of an event).  A guard false at the refresh can only
+        come to hold at a crossing: its constant atoms stay as they were."""
+        limit = X.nudge_limit(t)
+        out = {}
+        for c in comps:
+            edges = set(self.open_edges[c])
+            edges.update(e for e, when in self.crossing[c].items() if when <= limit)
+            out[c] = edges
+        return out
 
     def _guard(self, fam: Family, cg: CGuard, members, t, v, w, best: list[Hit]) -> np.ndarray:
         """The guard's earliest crossings into ``best``; return, per member, whether it may

@@ -139,6 +139,11 @@ class CGuard:
     def closed(self) -> bool:
         return self.cond is not None and self.cond.closed
 
+    @property
+    def numeric(self) -> bool:
+        """Whether an atom is located numerically (it may come to hold without a closed-form crossing)."""
+        return self.cond is not None and any(a.atom.path == A.NUMERIC for a in self.cond.atoms)
+
 
 @dataclass
 class CMode:

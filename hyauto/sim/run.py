@@ -149,7 +149,8 @@ class Run:
                 if ev.timeout:
                     self.recorder.row(self.t, self.j, self.modes, self.v)
                     raise Stop("timeout", f"t_end = {self.opts.t_end:g} reached after {self.j} discrete steps")
-                moves = compose.enabled_moves(net, State(self.modes, self.v), self._ask(ev.candidates))
+                ask = self._ask(ev.candidates)
+                moves = compose.enabled_moves(net, State(self.modes, self.v), ask, self._edges(ask, ev))
                 if self._following():
                     moves = [m for m in moves if m == self.follow.next_move()]
                 if moves:
@@ -252,6 +253,15 @@ class Run:
         if self.follow is not None:
             return everyone
         return self.eng.possible(everyone if candidates is None else candidates, self.v, self.modes)
+
+    def _edges(self, comps, ev) -> dict[int, set[int]] | None:
+        """At an event, the edges to look at per component: those whose guard may hold
+        (``Engine.edges_now``); every edge of a component about to leave its invariant
+        (its time-lock is only declared when none is enabled), and in a followed run."""
+        if self.follow is not None:
+            return None
+        leaving = {c for c, _ in ev.exits}
+        return self.eng.edges_now([c for c in comps if c not in leaving], ev.t)
 
     def _give_up(self) -> bool:
         """The witness's next move can never become enabled: stop following; True when

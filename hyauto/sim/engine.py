@@ -238,7 +238,7 @@ class Engine:
             else:
                 own = [Hit() for _ in members]
                 if one and len(cg.bindings) == 1:
-                    here = np.array([self._guard1(fam, cg, int(members[0]), t, v, w, own)])
+                    here = self._guard1(fam, cg, int(members[0]), t, v, w, own)
                 else:
                     here = self._guard(fam, cg, members, t, v, w, own)
                 for g, hit in enumerate(own):
@@ -247,7 +247,14 @@ class Engine:
                         if hit.t < best_g[g].t:
                             best_g[g] = hit
             if cg.cond is not None and cg.numeric:
-                here = np.ones(n, dtype=bool)
+                here = True
+            if one:  # Python truth values: numpy on one element costs more than it does
+                if here if isinstance(here, (bool, np.bool_)) else here[0]:
+                    maybe[0] = True
+                    open_edges[0].add(cg.edge)
+                continue
+            if isinstance(here, (bool, np.bool_)):
+                here = np.full(n, bool(here))
             maybe |= here
             for g in np.flatnonzero(here).tolist():
                 open_edges[g].add(cg.edge)
@@ -323,9 +330,11 @@ class Engine:
                 false = leaf == 0
                 blocked = false if blocked is None else blocked | false
             elif path == A.CLOSED and ca.atom.poly:
-                times.append((i, self._once(("rise", ca.phi, ca.atom.side, id(cg.sel), members.tobytes()),
-                                            lambda: X.rise_time2(*self._poly(fam, ca, members, v, cg)))))
-                now = self._poly_now(fam, ca, members, v, cg)
+                # shared by the guards with this atom (lead and join: one phi getter, see Family._shared)
+                tau, now = self._once(("rise", ca.phi, ca.atom.side, id(cg.sel), members.tobytes()),
+                                      lambda: (X.rise_time2(*self._poly(fam, ca, members, v, cg)),
+                                               self._poly_now(fam, ca, members, v, cg)))
+                times.append((i, tau))
             elif path == A.CLOSED:
                 g0, rate, alpha = self._closed(fam, ca, members, v, w, cg)
                 if ca.atom.quadratic:
@@ -536,6 +545,12 @@ class Engine:
 
     @staticmethod
     def _keep(best: list[Hit], kind: str, cg: CGuard | None, atom: int, tau: np.ndarray, t: float) -> None:
+        if tau.shape[1] == 1:
+            b = int(np.argmin(tau[:, 0]))
+            when = t + float(tau[b, 0])
+            if when < best[0].t:
+                best[0] = Hit(when, kind, cg, b, atom)
+            return
         if not np.isfinite(tau).any():
             return
         b = np.argmin(tau, axis=0)

@@ -231,6 +231,10 @@ class Engine:
                 continue
             if cg.cond is None:
                 here = np.ones(n, dtype=bool)
+            elif not cg.closed and one and len(cg.bindings) == 1:
+                env = fam.env1(int(members[0]), v, tuple(int(x) for x in cg.bindings[0]))
+                leaf1 = {i: _definite1(ca, value(ca.lhs, env), value(ca.rhs, env)) for i, ca in enumerate(cg.cond.atoms)}
+                here = X.status1(cg.cond.cond.tree, leaf1) != 0
             elif not cg.closed:
                 shape = (len(cg.bindings), n)
                 leaf = {i: self._definite(fam, ca, members, v, cg, shape) for i, ca in enumerate(cg.cond.atoms)}

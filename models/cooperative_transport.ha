@@ -26,6 +26,8 @@ param goal_size = 10.0
 // walks straight for turn_period time units (or to a wall), then turns at random.
 param offer_period = 5.0
 param turn_period = 25.0
+// Choice: the distance unit of the utility's f(d) = 1 + d / dist_unit (see fun mu).
+param dist_unit = 1.0
 
 // Objects, {k, v} drawn as in the paper: k in {2..5}, v in {1..5}.
 shared int k[M] in 2..5 = randint(2, 5)
@@ -47,10 +49,10 @@ channel resign[M]
 
 fun dist(ax, ay, bx, by) = hypot(ax - bx, ay - by)
 // The utility of a role on object j for a robot at (px, py), in the paper's form
-// v^2 / (k_w + 1) + 1 / f(d).  Choice: f(d) = 1 + d, and k_w = k[j] - attached[j], the
-// robots the transport still waits for.  Explore has utility 0 and Transport inf
+// v^2 / (k_w + 1) + 1 / f(d).  Choice: f(d) = 1 + d / dist_unit, and k_w = k[j] - attached[j],
+// the robots the transport still waits for.  Explore has utility 0 and Transport inf
 // (never reallocated): those roles take no offers below.
-fun mu(j, px, py) = v[j] ^ 2 / (k[j] - attached[j] + 1) + 1 / (1 + dist(px, py, ox[j], oy[j]))
+fun mu(j, px, py) = v[j] ^ 2 / (k[j] - attached[j] + 1) + 1 / (1 + dist(px, py, ox[j], oy[j]) / dist_unit)
 // Choice: the sensor is a disc of radius sense around the robot.
 fun senses(j, px, py) = (px - ox[j]) ^ 2 + (py - oy[j]) ^ 2 <= sense ^ 2
 // Choice: approachers drive straight to the object and stop at the contact distance.

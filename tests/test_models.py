@@ -215,12 +215,14 @@ def test_transport_sizes_and_objects_follow_the_paper(transport) -> None:
 
 
 def test_utility_is_the_papers_formula(transport) -> None:
-    # mu = v^2 / (k_w + 1) + 1 / f(d), k_w = k - attached, f(d) = 1 + d.
+    # mu = v^2 / (k_w + 1) + 1 / f(d), k_w = k - attached, f(d) = 1 + d / dist_unit.
     # Object 0 at (0, 0) with k = 4, v = 3, one robot attached; robot at (3, 4): d = 5.
-    arrays = {"v": [3, 1], "k": [4, 2], "attached": [1, 0], "ox": [0.0, 6.0], "oy": [0.0, 8.0]}
+    arrays = {"v": [3, 1], "k": [4, 2], "attached": [1, 0], "ox": [0.0, 6.0], "oy": [0.0, 8.0], "dist_unit": 1.0}
     assert value("mu(0, 3, 4)", arrays, transport) == pytest.approx(9 / 4 + 1 / 6)
     # Object 1 at (6, 8), k = 2, v = 1, nobody attached; robot at the origin: d = 10.
     assert value("mu(1, 0, 0)", arrays, transport) == pytest.approx(1 / 3 + 1 / 11)
+    # In units of 10: f(10) = 2.
+    assert value("mu(1, 0, 0)", {**arrays, "dist_unit": 10.0}, transport) == pytest.approx(1 / 3 + 1 / 2)
 
 
 def test_transport_params_can_be_overridden(transport) -> None:

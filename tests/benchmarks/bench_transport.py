@@ -4,11 +4,14 @@ the workhorse of the study (``make bench``, or
 
 For each tau the median over ``SEEDS`` of one run (``t_end=20000``, ``dt=0``, run to
 ``completed``) is printed next to the baseline: the same runs of the code before the
-per-step optimisations.  With ``HYAUTO_BASELINE`` set to a directory holding that code's
-``hyauto`` package (``git archive <commit> hyauto | tar -x -C DIR``), the baseline is
-measured in the same session, each run in a fresh interpreter and alternating with this
-tree's, and both must produce the same events; else the figures recorded below are shown.
-Every run must end ``completed`` after the baseline's discrete steps, with its events.
+per-step optimisations (commit 169059d).  With ``HYAUTO_BASELINE`` set to a directory
+holding that code's ``hyauto`` package (``git archive 169059d hyauto | tar -x -C DIR``),
+the baseline is measured in the same session, each run in a fresh interpreter and
+alternating with this tree's; else the figures recorded below are shown.  Every run must
+end ``completed`` after the recorded number of discrete steps, with the recorded sequence
+of transitions (component, edge, binding) and final time: optimisations that re-take a
+closed-form reference at another instant move event times in the last bits (1e-13
+relative), so times are compared within 1e-9 rather than exactly.
 """
 
 from __future__ import annotations
@@ -28,16 +31,19 @@ ROOT = Path(__file__).resolve().parents[2]
 SEEDS = (1, 3, 4)
 TAUS = (0, 2, 6)
 
-# The baseline per (seed, tau): discrete steps, the start of the events' blake2b digest
-# and the wall time (s) of one run, measured with this script's RUN on the code before
-# the per-step optimisations (2 shared cores, load average 3-4 from other jobs).
+# The baseline per (seed, tau): discrete steps, the start of the blake2b digest of the
+# transitions, the final time and the wall time (s) of one run, measured with this
+# script's RUN on the code before the per-step optimisations (2 cores, no other load).
 RECORDED = {
-    (1, 0): (1820, "f49f077b929d50ff", 3.52), (3, 0): (1847, "d70ffd716d70a087", 3.38),
-    (4, 0): (2277, "9b015cf60c017593", 3.59),
-    (1, 2): (4519, "35b1a719b0018d14", 7.54), (3, 2): (3010, "c5ded07d429a0145", 5.08),
-    (4, 2): (3564, "a5500da74fa016d3", 6.05),
-    (1, 6): (8773, "7ecab43b3fe41110", 18.73), (3, 6): (4811, "0aed521cd54ec757", 8.76),
-    (4, 6): (9854, "d88d35acef7a9553", 19.42),
+    (1, 0): (1820, "556cf2b85cae9191", 2023.3739377149784, 2.68),
+    (3, 0): (1847, "41be6f274281a373", 1879.062031898341, 2.56),
+    (4, 0): (2277, "c58231db1055e23c", 2440.3341843894887, 2.95),
+    (1, 2): (4519, "4addbeb128d69968", 3719.1924251229693, 5.55),
+    (3, 2): (3010, "d70d46cb27d037e0", 2491.9823926125746, 3.69),
+    (4, 2): (3564, "c813ecf97092bbf7", 3109.827797054614, 4.66),
+    (1, 6): (8773, "18fc869a3b8f69c2", 5164.56617051723, 13.31),
+    (3, 6): (4811, "8e345b1aedf71d01", 3210.9563490427486, 6.68),
+    (4, 6): (9854, "afb12a9ed3c09ff9", 6055.351559108377, 13.70),
 }
 
 RUN = """
@@ -49,8 +55,9 @@ model = load(sys.argv[3], params={"tau": tau})
 start = time.perf_counter()
 trace = hyauto.simulate(model, t_end=20000, seed=seed, dt=0)
 wall = time.perf_counter() - start
-events = hashlib.blake2b(repr([(e.t, e.component, e.edge, e.binding) for e in trace.events]).encode()).hexdigest()
-print(json.dumps({"wall": wall, "status": trace.status, "steps": trace.events[-1].j, "events": events}))
+labels = hashlib.blake2b(repr([(e.component, e.edge, e.binding) for e in trace.events]).encode()).hexdigest()
+print(json.dumps({"wall": wall, "status": trace.status, "steps": trace.transitions, "labels": labels,
+                  "t": trace.t_final}))
 """
 
 
@@ -72,12 +79,14 @@ def test_cooperative_transport_wall_time():
             if baseline_tree:
                 base = one_run(Path(baseline_tree), seed, tau)
             current = one_run(ROOT, seed, tau)
-            recorded_steps, recorded_events, recorded_wall = RECORDED[seed, tau]
+            recorded_steps, recorded_labels, recorded_t, recorded_wall = RECORDED[seed, tau]
             assert current["status"] == "completed"
             assert current["steps"] == recorded_steps
-            assert current["events"].startswith(recorded_events), f"seed {seed}, tau {tau}: the events differ"
+            assert current["labels"].startswith(recorded_labels), f"seed {seed}, tau {tau}: the transitions differ"
+            assert current["t"] == pytest.approx(recorded_t, rel=1e-9)
             if baseline_tree:
-                assert base["events"] == current["events"], f"seed {seed}, tau {tau}: the events differ"
+                assert base["labels"] == current["labels"], f"seed {seed}, tau {tau}: the transitions differ"
+                assert base["t"] == pytest.approx(current["t"], rel=1e-9)
                 before.append(base["wall"])
             else:
                 before.append(recorded_wall)

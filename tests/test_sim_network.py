@@ -145,3 +145,43 @@ system { a: A[2] }
     tr = simulate(hyauto.loads(text, "guard.ha"), t_end=5)
     assert [(e.component, e.t) for e in tr.events] == [("a[1]", pytest.approx(2.0))]
     assert tr.status == "deadlock"
+
+
+# A sender that could send all along waits for a partner: the receiver arrives at t = 3,
+# but its guard needs the shared flag that a third component sets at t = 5.  The binary
+# move fires the moment the receiver's side becomes ready, whoever made it so.
+WAITING_SENDER = """
+channel go
+shared bool open = false
+automaton Sender {
+    initial mode Wait {}
+    mode Done {}
+    edge send: Wait -> Done on go!
+}
+automaton Receiver {
+    clock c = 0
+    initial mode Away { invariant c <= 3 }
+    mode Ready {}
+    mode Got {}
+    edge arrive: Away -> Ready when c >= 3
+    edge take: Ready -> Got when open on go?
+}
+automaton Opener {
+    clock c = 0
+    initial mode Closed { invariant c <= 5 }
+    mode Opened {}
+    edge unlock: Closed -> Opened when c >= 5 do open := true
+}
+system { s: Sender() r: Receiver() o: Opener() goal: r.Got }
+"""
+
+
+@pytest.mark.parametrize("delay", [5, 2])
+def test_waiting_sender_fires_when_the_receiver_becomes_ready(delay):
+    # delay 5: the flag opens after the receiver arrives; delay 2: before it
+    tr = simulate(hyauto.loads(WAITING_SENDER.replace("5", str(delay)), "wait.ha"), t_end=20)
+    assert tr.status == "completed"
+    sync_at = max(delay, 3)
+    assert tr.t_final == pytest.approx(sync_at)
+    got = [(e.component, e.edge) for e in tr.events if e.t == pytest.approx(sync_at)]
+    assert got[-2:] == [("s", "send"), ("r", "take")]

@@ -185,3 +185,43 @@ def test_waiting_sender_fires_when_the_receiver_becomes_ready(delay):
     assert tr.t_final == pytest.approx(sync_at)
     got = [(e.component, e.edge) for e in tr.events if e.t == pytest.approx(sync_at)]
     assert got[-2:] == [("s", "send"), ("r", "take")]
+
+
+# Watchers wait on shared variables that only another component's resets change: an
+# array indexed by a select binding, and a continuous variable that no flow moves.  The
+# simulator keeps atoms over shared variables between steps (in guards that also have
+# closed-form atoms, here the clocks); each reset must show at once.
+SHARED_WAIT = """
+shared bool ready[3] = false
+shared continuous level = 0
+automaton Setter {
+    clock c = 0
+    initial mode A { invariant c <= 2 }
+    mode B { invariant c <= 3 }
+    mode C {}
+    edge A -> B when c >= 2 do ready[1] := true
+    edge B -> C when c >= 3 do level := 1.5
+}
+automaton Watcher(i in 0..2) {
+    clock c = 0
+    initial mode Wait {}
+    mode Seen {}
+    mode High {}
+    edge seen: Wait -> Seen
+        select j in 0..2
+        when ready[j] and j == i and c >= 1
+    edge high: Seen -> High
+        select j in 0..2
+        when level >= 1 and j == i and c >= 1
+}
+system { s: Setter() w: Watcher[3] goal: w[1].High }
+"""
+
+
+def test_resets_of_shared_variables_are_seen_at_once():
+    tr = simulate(hyauto.loads(SHARED_WAIT, "shared.ha"), t_end=20)
+    assert tr.status == "completed" and tr.t_final == pytest.approx(3.0)
+    seen = [(e.t, e.component, e.binding) for e in tr.events if e.edge == "seen"]
+    assert seen == [(pytest.approx(2.0), "w[1]", "j=1")]
+    high = [(e.t, e.component) for e in tr.events if e.edge == "high"]
+    assert high == [(pytest.approx(3.0), "w[1]")]

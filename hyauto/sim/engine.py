@@ -68,10 +68,11 @@ class Engine:
         self.memo: dict[tuple, tuple] = {}  # see _eval
         self._all_groups: dict[tuple, dict] = {}  # see all_groups
         self.numeric_mode: dict[tuple[int, int], bool] = {}  # see Phase._numeric_mode
-        # see _shared_memo: the valuation positions of discrete shared variables
+        # see _shared_memo: the valuation positions of the shared variables that only discrete
+        # steps change (no flow writes them, and they are not clocks)
         moving = A.moving_shared(net.model)
         self.discrete_shared = np.array(sorted(i for name, slot in net.shared.items()
-                                               if name not in moving and slot.var.kind not in ("clock", "continuous")
+                                               if name not in moving and slot.var.kind != "clock"
                                                for i in range(slot.start, slot.stop)), dtype=np.int64)
         self._shared_atoms: dict[tuple, tuple] = {}
         self._shared_key: bytes | None = None
@@ -303,9 +304,7 @@ class Engine:
                 continue
             leaf[i] = np.full(shape, 2, dtype=np.int8)
             if path == A.CLOSED and ca.atom.poly:
-                times[i] = self._once(("rise", ca.phi, ca.atom.side, id(cg.sel), members.tobytes()),
-                                      lambda: X.rise_time2(*self._poly(fam, ca, members, v, cg)))
-                now[i] = self._poly_now(fam, ca, members, v, cg)
+                times[i], now[i] = self._rise_now(fam, ca, members, v, cg)
             elif path == A.CLOSED:
                 g0, rate, alpha = self._closed(fam, ca, members, v, w, cg)
                 if ca.atom.quadratic:
@@ -334,10 +333,7 @@ class Engine:
                 false = leaf == 0
                 blocked = false if blocked is None else blocked | false
             elif path == A.CLOSED and ca.atom.poly:
-                # shared by the guards with this atom (lead and join: one phi getter, see Family._shared)
-                tau, now = self._once(("rise", ca.phi, ca.atom.side, id(cg.sel), members.tobytes()),
-                                      lambda: (X.rise_time2(*self._poly(fam, ca, members, v, cg)),
-                                               self._poly_now(fam, ca, members, v, cg)))
+                tau, now = self._rise_now(fam, ca, members, v, cg)
                 times.append((i, tau))
             elif path == A.CLOSED:
                 g0, rate, alpha = self._closed(fam, ca, members, v, w, cg)
@@ -356,6 +352,13 @@ class Engine:
         if unable is None:
             return np.ones(len(members), dtype=bool)
         return ~unable.all(axis=0)
+
+    def _rise_now(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> tuple[np.ndarray, np.ndarray]:
+        """A degree-2 atom's rise times and its status now, computed once per refresh for
+        the guards that share it (lead and join sense with one phi getter: Family._shared)."""
+        return self._once(("rise", ca.phi, ca.atom.side, id(cg.sel), members.tobytes()),
+                          lambda: (X.rise_time2(*self._poly(fam, ca, members, v, cg)),
+                                   self._poly_now(fam, ca, members, v, cg)))
 
     def _poly_now(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> np.ndarray:
         """``_definite`` of a degree-2 atom from phi = lhs - rhs (already evaluated) and rhs."""

@@ -17,6 +17,7 @@ array indexed per component cannot be laid out as one numpy array over the famil
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -104,12 +105,12 @@ class CCondition:
     cond: A.Condition
     atoms: list[CAtom]
 
-    @property
+    @cached_property  # asked at every refresh
     def closed(self) -> bool:
         """Whether any atom has a closed-form crossing time."""
         return any(a.atom.path == A.CLOSED for a in self.atoms)
 
-    @property
+    @cached_property  # asked at every refresh
     def conjunction(self) -> bool:
         """Whether the condition is one atom or an "and" of atoms (most guards are)."""
         tree = self.cond.tree
@@ -135,11 +136,11 @@ class CGuard:
     sel: tuple  # (B, 1) columns, or () when the edge has no select
     cond: CCondition | None
 
-    @property
+    @cached_property  # asked at every refresh
     def closed(self) -> bool:
         return self.cond is not None and self.cond.closed
 
-    @property
+    @cached_property  # asked at every refresh
     def numeric(self) -> bool:
         """Whether an atom is located numerically (it may come to hold without a closed-form crossing)."""
         return self.cond is not None and any(a.atom.path == A.NUMERIC for a in self.cond.atoms)

@@ -47,16 +47,20 @@ class Kinematics:
             lin = np.flatnonzero(self.cls == LINEAR)
             self._index = (r, lin, np.flatnonzero(self.cls == ODE), np.sort(np.concatenate([r, lin])))
             self._gathered = None
+        return self._index
+
+    def gathered(self):
+        """The references of the rate, quadratic and linear entries, in ``index`` order."""
+        r, lin, _, _ = self.index()
         if self._gathered is None:
-            r, lin = self._index[0], self._index[1]
             self._gathered = (self.xref[r], self.dref[r], self.tref[r], self.aref[r] / 2,
                               self.xref[lin], self.dref[lin], self.tref[lin], self.alpha[lin])
-        return self._index
+        return self._gathered
 
     def fill(self, t: float, v: np.ndarray) -> None:
         """Write the closed-form entries at time ``t`` into ``v``."""
-        r, lin, _, _ = self.index()
-        xr, dr, tr, half, xl, dl, tl, al = self._gathered
+        xr, dr, tr, half, xl, dl, tl, al = self.gathered()
+        r, lin, _, _ = self._index
         if len(r):
             tau = t - tr
             v[r] = xr + (dr + half * tau) * tau
@@ -66,8 +70,8 @@ class Kinematics:
     def fill_grid(self, ts: np.ndarray, base: np.ndarray) -> np.ndarray:
         """The valuation at each time of ``ts``: a (len(ts), n) array."""
         out = np.tile(base, (len(ts), 1))
-        r, lin, _, _ = self.index()
-        xr, dr, tr, half, xl, dl, tl, al = self._gathered
+        xr, dr, tr, half, xl, dl, tl, al = self.gathered()
+        r, lin, _, _ = self._index
         if len(r):
             tau = ts[:, None] - tr
             out[:, r] = xr + (dr + half * tau) * tau

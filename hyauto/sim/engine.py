@@ -67,7 +67,6 @@ class Engine:
             for fam in fams for cm in fam.modes)
         self.memo: dict[tuple, tuple] = {}  # see _eval
         self._all_groups: dict[tuple, dict] = {}  # see all_groups
-        self.numeric_mode: dict[tuple[int, int], bool] = {}  # see Phase._numeric_mode
         # see _shared_memo: the valuation positions of the shared variables that only discrete
         # steps change (no flow writes them, and they are not clocks)
         moving = A.moving_shared(net.model)
@@ -578,7 +577,8 @@ class Engine:
         booleans that are not comparisons, and atoms that cannot be evaluated count as
         unknown, so ``compose`` is still asked about everything that may hold.  A group of
         one component, or of a few evaluations, is passed on as it is (``compose`` would
-        evaluate as much).
+        evaluate as much).  Components refreshed in this very valuation are judged by what
+        the refresh found (``maybe``), which applies the same rule.
         """
         out: list[int] = []
         if v is self.fresh_v:

@@ -153,6 +153,13 @@ class CMode:
     invariant: CCondition | None
     guards: list[CGuard]
 
+    @cached_property
+    def numeric(self) -> bool:
+        """Whether a watched guard or the invariant has an atom located numerically."""
+        conds = [cg.cond for cg in self.guards if cg.watch and cg.cond is not None]
+        conds += [self.invariant] if self.invariant is not None else []
+        return any(a.atom.path == A.NUMERIC for cond in conds for a in cond.atoms)
+
 
 class Family:
     """The components of one template, their layout in the valuation and compiled code."""

@@ -229,8 +229,8 @@ class Phase:
         if not self.blocks or self.t_last != t or len(eng.kin.index()[2]):
             return False
         for c in dirty:
-            f = int(eng.fam_of[c])
-            if self._numeric_mode(f, self.modes[c]) or self._numeric_mode(f, modes[c]):
+            fam = eng.fams[int(eng.fam_of[c])]
+            if fam.modes[self.modes[c]].numeric or fam.modes[modes[c]].numeric:
                 return False
         if changed & self._numeric_reads():
             return False
@@ -242,16 +242,6 @@ class Phase:
         self.found = False
         self.g_lo = self.g_last
         return True
-
-    def _numeric_mode(self, f: int, m: int) -> bool:
-        """Whether mode ``m`` of family ``f`` has a watched numeric atom (guard or invariant)."""
-        key = (f, m)
-        if key not in self.eng.numeric_mode:
-            cm = self.eng.fams[f].modes[m]
-            conds = [cg.cond for cg in cm.guards if cg.watch and cg.cond is not None] + \
-                ([cm.invariant] if cm.invariant is not None else [])
-            self.eng.numeric_mode[key] = any(a.atom.path == A.NUMERIC for cond in conds for a in cond.atoms)
-        return self.eng.numeric_mode[key]
 
     def _numeric_reads(self) -> set[int]:
         """The valuation entries of shared variables that the current numeric blocks' modes read."""

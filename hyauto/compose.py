@@ -129,27 +129,25 @@ def local_transitions(net: Network, state: State, component: int, skip_receivers
                 yield Transition(component, k, b)
 
 
-def receivers(net: Network, state: State, channel: str, index: int | None, exclude: int):
-    """Enabled receiving transitions on ``channel[index]``, of components other than ``exclude``."""
-    for ci, c in enumerate(net.components):
-        if ci == exclude:
+def receivers(net: Network, state: State, channel: str, index: int | None, exclude: int, holds=None):
+    """Enabled receiving transitions on ``channel[index]``, of components other than ``exclude``.
+
+    ``holds(state, transition)``, when given, decides the receivers' guards (the
+    simulator's ``ReceiverGuards`` remembers them); else they are evaluated here.
+    """
+    for ci, k in net.listeners.get(channel, ()):
+        e = net.components[ci].edges[k]
+        if ci == exclude or e.source != state.modes[ci]:
             continue
-        for k in c.edges_from[state.modes[ci]]:
-            e = c.edges[k]
-            if e.sync_channel != channel or e.sync_dir != "?":
-                continue
-            if e.by_channel_index is not None:  # the binding is the index: no need to evaluate it
-                for n in e.by_channel_index.get(index, ()):
-                    b = e.bindings[n]
-                    if e.guard is None or e.guard(Env(state.v, state.modes, b, None, ci)):
-                        yield Transition(ci, k, b)
-                continue
-            for b in e.bindings:
-                t = Transition(ci, k, b)
-                if e.sync_index is not None and channel_index(net, state, t) != index:
-                    continue
-                if e.guard is None or e.guard(Env(state.v, state.modes, b, None, ci)):
-                    yield t
+        if e.by_channel_index is not None:  # the binding is the index: no need to evaluate it
+            bindings = (e.bindings[n] for n in e.by_channel_index.get(index, ()))
+        else:
+            bindings = (b for b in e.bindings
+                        if e.sync_index is None or channel_index(net, state, Transition(ci, k, b)) == index)
+        for b in bindings:
+            t = Transition(ci, k, b)
+            if e.guard is None or (holds(state, t) if holds is not None else e.guard(Env(state.v, state.modes, b, None, ci))):
+                yield t
 
 
 def enabled_moves(net: Network, state: State, components=None, edges: dict | None = None) -> list[Move]:
@@ -189,8 +187,8 @@ def _apply(net: Network, state: State, t: Transition, rng, v: np.ndarray, modes:
     return any(r.random for r in e.resets)
 
 
-def fire(net: Network, state: State, move: Move, rng: np.random.Generator | None = None) -> Fired:
-    """The state after ``move``, with the transitions actually taken."""
+def fire(net: Network, state: State, move: Move, rng: np.random.Generator | None = None, holds=None) -> Fired:
+    """The state after ``move``, with the transitions actually taken (``holds``: see ``receivers``)."""
     modes = list(state.modes)
     v = state.v.copy()
     taken = [move.first]
@@ -204,7 +202,7 @@ def fire(net: Network, state: State, move: Move, rng: np.random.Generator | None
     elif move.kind == "broadcast":
         # every priority is read in the state after the sender's updates, once per candidate
         prio = {t: priority(net, current, t)
-                for t in receivers(net, current, move.channel, move.channel_index, move.first.component)}
+                for t in receivers(net, current, move.channel, move.channel_index, move.first.component, holds)}
         best: dict[int, Transition] = {}
         for t in sorted(prio, key=lambda t: (-prio[t], t.component, t.edge, t.binding)):
             best.setdefault(t.component, t)

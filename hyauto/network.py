@@ -126,6 +126,8 @@ class Network:
     properties: dict[str, Getter]
     instances: dict[str, tuple[int, int | None]]  # instance name -> (first component, count or None)
     shared_clocks: tuple[int, ...]
+    # per channel, the (component, edge) pairs that receive on it (``?``), in that order
+    listeners: dict[str, tuple[tuple[int, int], ...]] = field(default_factory=dict)
     _by_name: dict[str, int] = field(default_factory=dict, repr=False)
 
     @property
@@ -401,6 +403,7 @@ class _Builder:
             channels=channels, names=tuple(self.names), kinds=tuple(self.kinds), types=tuple(self.types),
             lower=np.array(self.lower), upper=np.array(self.upper), init=tuple(self.init), goal=goal,
             properties=props, instances=self.instances, shared_clocks=shared_clocks,
+            listeners=_listeners(self.components),
         )
 
     def bind_params(self, inst: ir.Instance, template: ir.Automaton, position: int | None) -> dict[str, Any]:
@@ -507,6 +510,15 @@ class _Builder:
             label=e.name or f"{e.source}->{e.target}",
             columns=columns, by_channel_index=by_channel_index,
         )
+
+
+def _listeners(components: list[Component]) -> dict[str, tuple[tuple[int, int], ...]]:
+    out: dict[str, list[tuple[int, int]]] = {}
+    for c in components:
+        for k, e in enumerate(c.edges):
+            if e.sync_dir == "?":
+                out.setdefault(e.sync_channel, []).append((c.index, k))
+    return {name: tuple(pairs) for name, pairs in out.items()}
 
 
 def _text(e: E.Expr) -> str:

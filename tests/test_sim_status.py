@@ -208,6 +208,17 @@ def test_random_draws_reset_the_livelock_search():
     assert tr.status == "timeout"
 
 
+def test_the_livelock_digest_ignores_drift_in_the_last_bits_only():
+    from hyauto.sim.run import DIGEST_BITS, _rounded
+
+    w = np.array([5.0, 1234.5678, -3.25, 0.0, np.inf, 1e-300])
+    drifted = w * (1 + 4e-16)  # a clock reset by the same period, a few ulps off
+    moved = w * (1 + 1e-8)  # a real change, in the 8th digit
+    assert _rounded(w, DIGEST_BITS).tobytes() == _rounded(drifted, DIGEST_BITS).tobytes()
+    assert (_rounded(w, DIGEST_BITS) != _rounded(moved, DIGEST_BITS)).tolist() == [True, True, True, False, False, True]
+    assert _rounded(w, DIGEST_BITS).view(float)[3:5].tolist() == [0.0, np.inf]
+
+
 PING = """
 automaton P {
     initial mode A {}

@@ -31,6 +31,7 @@ from hyauto.sim.engine import Engine
 from hyauto.sim.family import families, scalar
 from hyauto.sim.follow import Follower, read_witness, witness_params
 from hyauto.sim.phase import Phase, SolverFailure, solver_class
+from hyauto.sim.receive import ReceiverGuards
 from hyauto.sim.trace import Event, Recorder, Trace
 
 # Two discrete steps this close in time (relative to t) count as simultaneous.
@@ -39,6 +40,7 @@ ZERO_TIME = 1e-12
 # (the check fires k^2 moves, and only runs when a state repeats: see Run._livelock).
 CONFLUENT_LIMIT = 32
 DEAD_CACHE = 4096  # tuples of modes whose dead positions are remembered
+DIGEST_BITS = 34  # significant bits of the values compared by the livelock check
 
 
 @dataclass(frozen=True)
@@ -130,6 +132,7 @@ class Run:
         self.readers = self._shared_readers()
         self.sync_edges = self._sync_edges()
         self.eng = Engine(net, fams, fam_of, local_of, self.opts.exact, self.v)
+        self.receiving = ReceiverGuards(net)
         candidates, moves, phase = None, None, None
         while True:
             dirty, stale = self._settle(candidates, moves)
@@ -187,7 +190,7 @@ class Run:
             if move is None:
                 return dirty, stale
             self.recorder.row(self.t, self.j, self.modes, self.v)
-            fired = compose.fire(net, State(self.modes, self.v), move, self.rng)
+            fired = compose.fire(net, State(self.modes, self.v), move, self.rng, self.receiving)
             old = self.v
             self.v, self.modes = fired.state.v, fired.state.modes
             self.j += 1
@@ -376,9 +379,9 @@ class Run:
 
         Variables that are dead in their component's mode (``hyauto.model.liveness``: no
         path reads them before writing them, like the clock of a robot that waits) are
-        left out, and the others are compared to 10 significant digits: clocks that the
-        same period resets again and again drift in the last bits of a float, so an exact
-        comparison would never see the repetition.
+        left out, and the others are compared to ``DIGEST_BITS`` significant bits (about
+        10 digits): clocks that the same period resets again and again drift in the last
+        bits of a float, so an exact comparison would never see the repetition.
         """
         if self.dead is None:
             self.dead = _dead_positions(self.net)
@@ -392,7 +395,7 @@ class Run:
         w[dead] = 0.0
         h = hashlib.blake2b(digest_size=16)
         h.update(np.asarray(self.modes, dtype=np.int64).tobytes())
-        h.update(_significant(w, 10).tobytes())
+        h.update(_rounded(w, DIGEST_BITS).tobytes())
         return h.digest()
 
     def _livelock(self, fired, tie, label: str) -> None:
@@ -550,13 +553,13 @@ class Run:
         return format_expr(e) if e is not None else "true"
 
 
-def _significant(w: np.ndarray, digits: int) -> np.ndarray:
-    """``w`` rounded to ``digits`` significant digits, element-wise (zeros and non-finite values kept)."""
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        exponent = np.floor(np.log10(np.abs(w)))
-        exponent = np.where(np.isfinite(exponent), exponent, 0.0)
-        scale = 10.0 ** (digits - 1 - exponent)
-        return np.where(np.isfinite(w), np.round(w * scale) / scale, w)
+def _rounded(w: np.ndarray, bits: int) -> np.ndarray:
+    """The bit patterns of ``w`` with the mantissas rounded to ``bits`` bits (half up),
+    element-wise: the values within about 2**-bits of each other, relatively, mostly share
+    one pattern (zeros and infinities keep theirs)."""
+    drop = 52 - bits
+    u = w.view(np.uint64)
+    return (u + np.uint64(1 << (drop - 1))) & np.uint64((1 << 64) - (1 << drop))
 
 
 def _confluent(net: Network, state: State, ties: list, limit: int = CONFLUENT_LIMIT) -> bool:

@@ -1,0 +1,72 @@
+"""Broadcast receivers' guards remembered under the values they read (sim/receive.py):
+a remembered value is used only while nothing the guard reads has changed."""
+
+from __future__ import annotations
+
+import hyauto
+from hyauto.compose import Transition
+from hyauto.network import build_network
+from hyauto.sim import simulate
+from hyauto.sim.receive import ReceiverGuards
+
+# The boss offers at t = 1, 2, 3, ... and raises the budget by one before each offer, so
+# at the offer at t = n the budget is n: a worker with limit L takes the offer at t = L.
+OFFERS = """
+shared int budget = 0
+broadcast channel offer
+automaton Boss {
+    clock c = 0
+    initial mode Run { invariant c <= 1 }
+    edge give: Run -> Run when c >= 1 on offer! do c := 0, budget := budget + 1
+}
+automaton Worker(limit) {
+    initial mode Wait {}
+    mode Done {}
+    edge take: Wait -> Done when budget >= limit on offer?
+}
+automaton Walker {
+    continuous x = 0
+    initial mode Walk { flow x' = 1 }
+    mode Done {}
+    edge take: Walk -> Done when x >= 2.5 and budget >= 1 on offer?
+}
+system { boss: Boss() a: Worker(limit = 2) b: Worker(limit = 4) w: Walker() }
+"""
+
+
+def test_a_waiting_receiver_takes_the_offer_once_the_shared_variable_it_reads_allows_it():
+    tr = simulate(hyauto.loads(OFFERS, "offers.ha"), t_end=6)
+    taken = [(e.component, round(e.t, 9)) for e in tr.events if e.edge == "take"]
+    # a: budget 2 at t = 2; b: at t = 4; w: x >= 2.5 first at the offer at t = 3
+    assert taken == [("a", 2.0), ("w", 3.0), ("b", 4.0)]
+
+
+def test_the_guard_is_evaluated_again_only_when_what_it_reads_changes():
+    net = build_network(hyauto.loads(OFFERS, "offers.ha"))
+    state = net.initial_state()
+    holds = ReceiverGuards(net)
+    a = next(c.index for c in net.components if c.name == "a")
+    take = Transition(a, 0)
+    assert holds(state, take) is False
+    assert len(holds.results) == 1
+    other = state.v.copy()
+    other[net.position("boss.c")] = 0.5  # not read by a's guard
+    assert holds(type(state)(state.modes, other), take) is False
+    assert len(holds.results) == 1  # remembered
+    raised = state.v.copy()
+    raised[net.position("budget")] = 2
+    assert holds(type(state)(state.modes, raised), take) is True
+    assert len(holds.results) == 2
+
+
+def test_a_guard_that_reads_a_flowing_variable_is_never_remembered():
+    net = build_network(hyauto.loads(OFFERS, "offers.ha"))
+    state = net.initial_state()
+    holds = ReceiverGuards(net)
+    w = next(c.index for c in net.components if c.name == "w")
+    moved = state.v.copy()
+    moved[net.position("w.x")] = 3.0
+    moved[net.position("budget")] = 1
+    assert holds(state, Transition(w, 0)) is False
+    assert holds(type(state)(state.modes, moved), Transition(w, 0)) is True
+    assert holds.results == {} and holds.specs[(w, 0)] is None

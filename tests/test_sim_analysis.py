@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import hyauto
 from hyauto.lang.parser import parse_tree
@@ -157,8 +159,9 @@ def test_rise_and_fall_times():
 @pytest.mark.parametrize("vectorised", [True, False])
 def test_quadratic_rise_and_fall_times(vectorised):
     def rise(g0, g1, g2):
-        if vectorised:
-            return float(X.rise_time2(np.array([g0]), np.array([g1]), np.array([g2]))[0])
+        if vectorised:  # enough copies for the array arithmetic (few real roots are solved one by one)
+            n = X.SPARSE_ROOTS + 1
+            return float(X.rise_time2(np.full(n, g0), np.full(n, g1), np.full(n, g2))[0])
         return X.rise_time2_1(g0, g1, g2)
 
     # a ball dropped from 10: g = -h = -10 + 9.81 t^2 / 2 reaches 0 at sqrt(20 / 9.81)
@@ -177,6 +180,17 @@ def test_quadratic_rise_and_fall_times(vectorised):
     fall = X.fall_time2(np.array([2.0]), np.array([1.0]), np.array([-9.81]))[0] if vectorised \
         else X.fall_time2_1(2.0, 1.0, -9.81)
     assert fall == pytest.approx((1 + math.sqrt(1 + 8 * 4.905)) / (2 * 4.905), rel=1e-14)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(*[st.one_of(st.sampled_from([0.0, 1.0, -1.0]), st.floats(-1e3, 1e3))] * 3),
+                min_size=1, max_size=3 * X.SPARSE_ROOTS))
+def test_quadratic_rise_times_of_arrays_are_those_of_each_entry(rows):
+    # the array arithmetic (many real roots) and the one-by-one one (few) give rise_time2_1's times
+    g0, g1, g2 = (np.array(col).reshape(1, -1) for col in zip(*rows))
+    got = X.rise_time2(g0, g1, g2)
+    assert got.shape == g0.shape
+    assert got[0].tolist() == [X.rise_time2_1(*row) for row in rows]
 
 
 def test_open_atoms_after_constant_propagation():

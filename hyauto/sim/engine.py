@@ -362,12 +362,12 @@ class Engine:
     def _poly_now(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> np.ndarray:
         """``_definite`` of a degree-2 atom from phi = lhs - rhs (already evaluated) and rhs."""
         phi = self._eval(fam, ca.phi, members, v, cg)
-        if ca.rhs_shared:
+        if ca.rhs_shared:  # the same for every member: (B, 1), broadcast below
             memo = self._shared_memo(v)
-            key = ("rhs", id(ca), id(cg.sel), members.tobytes())
+            key = ("rhs", id(ca), id(cg.sel))
             rhs = memo.get(key)
             if rhs is None:
-                rhs = memo[key] = self._eval(fam, ca.rhs, members, v, cg)
+                rhs = memo[key] = self._eval(fam, ca.rhs, members[:1], v, cg)
         else:
             rhs = self._eval(fam, ca.rhs, members, v, cg)
         return _definite(ca, phi + rhs, rhs, np.abs(phi) + np.abs(rhs))
@@ -376,21 +376,23 @@ class Engine:
         """A constant atom's value (0/1) and status now (``_definite``) over bindings and members.
 
         An atom that reads only shared variables (``CAtom.shared_only``: ``leader[j] == -1``)
-        is remembered until a discrete shared variable changes: most refreshes follow a
-        step that changed none (an explorer turning), so its arrays are computed once."""
-        key = None
+        is the same for every member, and is remembered until a discrete shared variable
+        changes: most refreshes follow a step that changed none (an explorer turning), so
+        its arrays are computed once, for every explorer."""
         if ca.shared_only:
             memo = self._shared_memo(v)
-            key = (id(ca), id(cg.sel), members.tobytes())
+            key = (id(ca), id(cg.sel))
             hit = memo.get(key)
-            if hit is not None:
-                return hit
+            if hit is None:
+                lhs = self._eval(fam, ca.lhs, members[:1], v, cg)
+                rhs = self._eval(fam, ca.rhs, members[:1], v, cg)
+                hit = memo[key] = X.compare(ca.atom.op, lhs, rhs).astype(np.int8), _definite(ca, lhs, rhs)
+            n = len(members)
+            return hit if n == 1 else (np.broadcast_to(hit[0], (hit[0].shape[0], n)),
+                                       np.broadcast_to(hit[1], (hit[1].shape[0], n)))
         lhs = self._eval(fam, ca.lhs, members, v, cg)
         rhs = self._eval(fam, ca.rhs, members, v, cg)
-        out = X.compare(ca.atom.op, lhs, rhs).astype(np.int8), _definite(ca, lhs, rhs)
-        if key is not None:
-            memo[key] = out
-        return out
+        return X.compare(ca.atom.op, lhs, rhs).astype(np.int8), _definite(ca, lhs, rhs)
 
     def _shared_memo(self, v: np.ndarray) -> dict:
         """The memo of shared-only atoms, emptied when a discrete shared variable differs

@@ -29,6 +29,9 @@ from hyauto.sim.analysis import Tree
 INF = math.inf
 EPS = np.finfo(float).eps
 SLACK = 1e-9
+# rise_time2 solves this many entries with a real root one by one (rise_time2_1, the same
+# arithmetic in Python floats), and more of them as arrays
+SPARSE_ROOTS = 8
 
 
 def _invert(q: np.ndarray, alpha: np.ndarray) -> np.ndarray:
@@ -59,6 +62,14 @@ def rise_time2(g0: np.ndarray, rate: np.ndarray, accel: np.ndarray) -> np.ndarra
     """
     a, b, c = accel / 2, rate, g0
     disc = b * b - 4 * a * c
+    if disc.ndim:  # most entries have no real root (a robot's line misses most discs)
+        few = np.flatnonzero((disc >= 0) | (a == 0))
+        if len(few) <= SPARSE_ROOTS:
+            out = np.full(disc.shape, INF)
+            g0s, rates, accels = (np.broadcast_to(x, disc.shape).ravel() for x in (g0, rate, accel))
+            for i in few.tolist():
+                out.flat[i] = rise_time2_1(float(g0s[i]), float(rates[i]), float(accels[i]))
+            return out
     q = -(b + np.copysign(np.sqrt(np.maximum(disc, 0.0)), b)) / 2
     if np.all(a > 0):  # convex everywhere (a robot moving towards discs): the same, in fewer steps
         r1 = q / a

@@ -31,7 +31,7 @@ EPS = np.finfo(float).eps
 SLACK = 1e-9
 # rise_time2 solves this many entries with a real root one by one (rise_time2_1, the same
 # arithmetic in Python floats), and more of them as arrays
-SPARSE_ROOTS = 8
+SPARSE_ROOTS = 16
 
 
 def _invert(q: np.ndarray, alpha: np.ndarray) -> np.ndarray:
@@ -66,9 +66,12 @@ def rise_time2(g0: np.ndarray, rate: np.ndarray, accel: np.ndarray) -> np.ndarra
         few = np.flatnonzero((disc >= 0) | (a == 0))
         if len(few) <= SPARSE_ROOTS:
             out = np.full(disc.shape, INF)
-            g0s, rates, accels = (np.broadcast_to(x, disc.shape).ravel() for x in (g0, rate, accel))
-            for i in few.tolist():
-                out.flat[i] = rise_time2_1(float(g0s[i]), float(rates[i]), float(accels[i]))
+            if len(few):
+                flat = out.reshape(-1)
+                g0s, rates, accels = ((x if x.shape == disc.shape else np.broadcast_to(x, disc.shape)).reshape(-1)[few].tolist()
+                                      for x in (g0, rate, accel))
+                for i, x, y, z in zip(few.tolist(), g0s, rates, accels):
+                    flat[i] = rise_time2_1(x, y, z)
             return out
     q = -(b + np.copysign(np.sqrt(np.maximum(disc, 0.0)), b)) / 2
     if np.all(a > 0):  # convex everywhere (a robot moving towards discs): the same, in fewer steps

@@ -182,7 +182,7 @@ class Run:
         while True:
             if moves is None:
                 ask = self._ask(None if candidates is None else sorted(candidates))
-                moves = compose.enabled_moves(net, State(self.modes, self.v), ask)
+                moves = compose.enabled_moves(net, State(self.modes, self.v), ask, self._fresh_edges(ask))
             if not moves:
                 return dirty, stale
             following = self._following()
@@ -265,6 +265,15 @@ class Run:
             return None
         leaving = {c for c, _ in ev.exits}
         return self.eng.edges_now([c for c in comps if c not in leaving], ev.t)
+
+    def _fresh_edges(self, comps) -> dict[int, set[int]] | None:
+        """After a step, the edges to look at of the components refreshed in the current
+        valuation (``Engine.edges_now``: their other guards are false beyond their slack);
+        every edge of the others, and in a followed run."""
+        eng = self.eng
+        if self.follow is not None or eng.fresh_v is not self.v:
+            return None
+        return eng.edges_now([c for c in comps if c in eng.fresh], self.t)
 
     def _give_up(self) -> bool:
         """The witness's next move can never become enabled: stop following; True when

@@ -697,8 +697,8 @@ def simulate(model, t_end: float, seed: int | None = 0, params: Mapping[str, obj
     bar = Bar(t_end, "simulating", every=0.1, delay=1.0, counts=False) if progress else None
     run = Run(net, opts, int(seed), bar if bar is not None and bar.enabled else None, follow)
     status, reason = run.execute()
-    wall = time.perf_counter() - start
     t, j, modes, data = run.recorder.arrays()
+    wall = time.perf_counter() - start
     return Trace(
         status=status, reason=reason, t=t, j=j, mode_index=modes, data=data, names=net.names,
         components=tuple(c.name for c in net.components), mode_names=tuple(c.modes for c in net.components),

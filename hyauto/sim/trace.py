@@ -30,26 +30,51 @@ class Event:
     binding: str = ""  # select values, e.g. "j=3"
 
 
+class _Rows:
+    """A table that grows by rows: appending is a copy into spare room (doubled when full)."""
+
+    def __init__(self, width: int, dtype):
+        self.buf = np.empty((64, width), dtype=dtype)
+        self.k = 0
+
+    def _room(self, rows: int) -> None:
+        if self.k + rows > len(self.buf):
+            grown = np.empty((max(2 * len(self.buf), self.k + rows), self.buf.shape[1]), dtype=self.buf.dtype)
+            grown[:self.k] = self.buf[:self.k]
+            self.buf = grown
+
+    def add(self, row) -> None:
+        self._room(1)
+        self.buf[self.k] = row
+        self.k += 1
+
+    def extend(self, rows: np.ndarray) -> None:
+        self._room(len(rows))
+        self.buf[self.k:self.k + len(rows)] = rows
+        self.k += len(rows)
+
+    def array(self) -> np.ndarray:
+        return self.buf[:self.k].copy()
+
+
 class Recorder:
     """Collects trace rows: on the --dt grid during flows and around every discrete step."""
 
     def __init__(self, n: int, ncomp: int, dt: float | None):
         self.dt = dt
         self.next_k = 1  # the next grid time is next_k * dt
-        self.ts: list[np.ndarray] = []
-        self.js: list[np.ndarray] = []
-        self.ms: list[np.ndarray] = []
-        self.vs: list[np.ndarray] = []
+        self.tj = _Rows(2, float)  # t and j (exact as floats: j < 2**53)
+        self.ms = _Rows(ncomp, np.int32)
+        self.vs = _Rows(n, float)
         self.n, self.ncomp = n, ncomp
         self.last: tuple[float, int] | None = None
 
     def row(self, t: float, j: int, modes, v: np.ndarray) -> None:
         if self.last == (t, j):
             return
-        self.ts.append(np.array([t]))
-        self.js.append(np.array([j]))
-        self.ms.append(np.array([modes], dtype=np.int32))
-        self.vs.append(v.reshape(1, -1).copy())
+        self.tj.add((t, j))
+        self.ms.add(modes)
+        self.vs.add(v)
         self.last = (t, j)
 
     def grid(self, t_until: float, after: float, j: int, modes, states) -> None:
@@ -65,16 +90,14 @@ class Recorder:
         self.next_k = k_hi + 1
         if not len(ts):
             return
-        self.ts.append(ts)
-        self.js.append(np.full(len(ts), j))
-        self.ms.append(np.tile(np.array(modes, dtype=np.int32), (len(ts), 1)))
-        self.vs.append(states(ts))
+        self.tj.extend(np.column_stack([ts, np.full(len(ts), j)]))
+        self.ms.extend(np.tile(np.array(modes, dtype=np.int32), (len(ts), 1)))
+        self.vs.extend(states(ts))
         self.last = (float(ts[-1]), j)
 
     def arrays(self):
-        if not self.ts:
-            return np.zeros(0), np.zeros(0, dtype=int), np.zeros((0, self.ncomp), dtype=np.int32), np.zeros((0, self.n))
-        return np.concatenate(self.ts), np.concatenate(self.js), np.concatenate(self.ms), np.concatenate(self.vs)
+        tj = self.tj.array()
+        return tj[:, 0].copy(), tj[:, 1].astype(int), self.ms.array(), self.vs.array()
 
 
 @dataclass

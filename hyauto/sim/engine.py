@@ -67,6 +67,7 @@ class Engine:
             for fam in fams for cm in fam.modes)
         self.memo: dict[tuple, tuple] = {}  # see _eval
         self._all_groups: dict[tuple, dict] = {}  # see all_groups
+        self._reads: dict[frozenset, set[int]] = {}  # see shared_reads
         # see _shared_memo: the valuation positions of the shared variables that only discrete
         # steps change (no flow writes them, and they are not clocks)
         moving = A.moving_shared(net.model)
@@ -86,6 +87,19 @@ class Engine:
             slot = net.shared[name]
             if slot.var.kind != "clock":
                 self.kin.set(np.arange(slot.start, slot.stop), ODE)
+
+    def shared_reads(self, pairs) -> set[int]:
+        """The valuation entries of the shared variables that the (family, mode) ``pairs``
+        read (``ModePlan.shared_reads``), remembered per set of pairs."""
+        key = frozenset(pairs)
+        out = self._reads.get(key)
+        if out is None:
+            out = self._reads[key] = set()
+            for f, m in key:
+                for name in self.fams[f].modes[m].plan.shared_reads:
+                    slot = self.net.shared[name]
+                    out.update(range(slot.start, slot.stop))
+        return out
 
     def integrates(self, c: int, modes) -> bool:
         """Whether component ``c`` has a flow integrated numerically in its current mode."""

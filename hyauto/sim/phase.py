@@ -223,19 +223,22 @@ class Phase:
         touched none of its numeric atoms: no touched component (``dirty``) is in a mode
         with numeric atoms, before or after, and none of the ``changed`` entries is a
         shared variable that such a mode reads.  The atoms, where they matter, and their
-        values at ``t`` (the last event's) then stand; only the closed-form horizon moves.
+        values at ``t`` (the last event's) then stand (and where none matters, none does);
+        only the closed-form horizon moves.
         """
         eng = self.eng
-        if not self.blocks or self.t_last != t or len(eng.kin.index()[2]):
+        if self.t_last != t or len(eng.kin.index()[2]):
             return False
         for c in dirty:
             fam = eng.fams[int(eng.fam_of[c])]
             if fam.modes[self.modes[c]].numeric or fam.modes[modes[c]].numeric:
                 return False
-        if changed & self._numeric_reads():
+        if changed and changed & self._numeric_reads():
             return False
         eng.stats["flows"] += 1
         self.modes = modes
+        self.groups = eng.all_groups(modes) if eng.numeric_modes else {}
+        self._shared_reads = None
         self.base = v.copy()
         self._memo = (None, None, None)
         self.t_lo = self.t_hi = t
@@ -244,14 +247,10 @@ class Phase:
         return True
 
     def _numeric_reads(self) -> set[int]:
-        """The valuation entries of shared variables that the current numeric blocks' modes read."""
+        """The valuation entries of shared variables that the modes with numeric atoms read
+        (whether or not their atoms matter now: a change may bring them in)."""
         if self._shared_reads is None:
-            out: set[int] = set()
-            for nb in self.blocks:
-                for name in nb.fam.modes[self.modes[int(nb.comps[0])]].plan.shared_reads:
-                    slot = self.net.shared[name]
-                    out.update(range(slot.start, slot.stop))
-            self._shared_reads = out
+            self._shared_reads = self.eng.shared_reads([fm for fm in self.groups if self.eng.fams[fm[0]].modes[fm[1]].numeric])
         return self._shared_reads
 
     def _reads(self, c: int) -> set[int]:

@@ -31,30 +31,32 @@ class Event:
 
 
 class _Rows:
-    """A table that grows by rows: appending is a copy into spare room (doubled when full)."""
+    """A table that grows by rows, kept in blocks of ``BLOCK`` rows: appending copies into
+    the last block, and the blocks are joined once at the end (a table that is copied into
+    a larger one as it grows touches twice the memory, and fresh memory is slow to touch)."""
+
+    BLOCK = 512
 
     def __init__(self, width: int, dtype):
-        self.buf = np.empty((64, width), dtype=dtype)
-        self.k = 0
-
-    def _room(self, rows: int) -> None:
-        if self.k + rows > len(self.buf):
-            grown = np.empty((max(2 * len(self.buf), self.k + rows), self.buf.shape[1]), dtype=self.buf.dtype)
-            grown[:self.k] = self.buf[:self.k]
-            self.buf = grown
+        self.width, self.dtype = width, dtype
+        self.blocks: list[np.ndarray] = []
+        self.k = self.BLOCK  # rows used in the last block
 
     def add(self, row) -> None:
-        self._room(1)
-        self.buf[self.k] = row
+        if self.k == self.BLOCK:
+            self.blocks.append(np.empty((self.BLOCK, self.width), dtype=self.dtype))
+            self.k = 0
+        self.blocks[-1][self.k] = row
         self.k += 1
 
     def extend(self, rows: np.ndarray) -> None:
-        self._room(len(rows))
-        self.buf[self.k:self.k + len(rows)] = rows
-        self.k += len(rows)
+        for row in rows:
+            self.add(row)
 
     def array(self) -> np.ndarray:
-        return self.buf[:self.k].copy()
+        if not self.blocks:
+            return np.zeros((0, self.width), dtype=self.dtype)
+        return np.concatenate(self.blocks[:-1] + [self.blocks[-1][:self.k]])
 
 
 class Recorder:

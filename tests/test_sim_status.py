@@ -393,3 +393,30 @@ def test_the_progress_bar_waits_a_second_and_only_draws_on_a_terminal(capsys):
     assert screen.getvalue().endswith("\r")
     run(TANK.replace("FLOW", "2"), progress=True)  # stderr is not a terminal here: nothing drawn
     assert capsys.readouterr().err == ""
+
+
+OPENED = """
+shared bool open = false
+automaton Watcher {
+    continuous x = 0
+    initial mode Run { flow x' = 1 }
+    mode Done {}
+    edge see: Run -> Done when open and sqrt(x) >= 2
+}
+automaton Opener {
+    clock c = 0
+    initial mode Shut {}
+    mode Opened {}
+    edge unlock: Shut -> Opened when c >= WHEN do open := true
+}
+system { w: Watcher() o: Opener() goal: w.Done }
+"""
+
+
+@pytest.mark.parametrize("when, seen", [(1.0, 4.0), (5.0, 5.0)])
+def test_a_numeric_guard_that_another_component_brings_in_is_watched(when, seen):
+    # sqrt(x) >= 2 is located numerically (x = t reaches 4 at t = 4); it only matters once
+    # the opener, which does not touch the watcher, has set the shared flag
+    tr = run(OPENED.replace("WHEN", str(when)), t_end=10)
+    assert tr.status == "completed"
+    assert tr.event_times("w", "see")[0] == pytest.approx(seen, rel=1e-9)

@@ -193,6 +193,34 @@ def test_quadratic_rise_times_of_arrays_are_those_of_each_entry(rows):
     assert got[0].tolist() == [X.rise_time2_1(*row) for row in rows]
 
 
+def _trees():
+    """Read-once and/or trees over atoms (numbered later) and constants."""
+    leaf = st.one_of(st.just(("atom",)), st.booleans().map(lambda b: ("const", b)))
+    return st.recursive(leaf, lambda kids: st.tuples(st.sampled_from(["and", "or"]),
+                                                     st.lists(kids, min_size=2, max_size=3).map(tuple)), max_leaves=8)
+
+
+def _numbered(tree, count):
+    if tree[0] == "atom":
+        count.append(None)
+        return ("atom", len(count) - 1)
+    if tree[0] == "const":
+        return tree
+    return (tree[0], tuple(_numbered(c, count) for c in tree[1]))
+
+
+@settings(max_examples=300, deadline=None)
+@given(_trees(), st.lists(st.sampled_from([0, 1, 2]), min_size=8, max_size=8))
+def test_open_atoms_of_one_entry_are_those_of_the_array_version(shape_tree, statuses):
+    count: list = []
+    tree = _numbered(shape_tree, count)
+    leaf = dict(enumerate(statuses[:len(count)]))
+    arrays = {i: np.full((1, 1), s, dtype=np.int8) for i, s in leaf.items()}
+    alive = X.open_atoms(tree, arrays, (1, 1))
+    assert X.open_atoms1(tree, leaf) == [i for i in sorted(alive) if alive[i][0, 0]]
+    assert X.status1(tree, leaf) == int(X.status(tree, arrays, (1, 1))[0, 0])
+
+
 def test_open_atoms_after_constant_propagation():
     model = hyauto.loads(MODEL)
     p = A.plan_mode(model, model.automaton("Bot"), 0, A.moving_shared(model))

@@ -264,8 +264,27 @@ def status1(tree: Tree, leaf: dict[int, int]) -> int:
 
 def open_atoms1(tree: Tree, leaf: dict[int, int]) -> list[int]:
     """:func:`open_atoms` for one component and one binding: the atoms that matter."""
-    if status1(tree, leaf) != 2:
-        return []
-    if tree[0] == "atom":
-        return [tree[1]]
-    return [i for c in tree[1] for i in open_atoms1(c, leaf)]
+    out: list[int] = []
+    return out if _open1(tree, leaf, out) == 2 else []
+
+
+def _open1(tree: Tree, leaf: dict[int, int], out: list[int]) -> int:
+    """``status1`` of ``tree``, appending its open atoms to ``out`` when it is open (2)."""
+    kind = tree[0]
+    if kind == "atom":
+        st = leaf[tree[1]]
+        if st == 2:
+            out.append(tree[1])
+        return st
+    if kind == "const":
+        return 1 if tree[1] else 0
+    decided, other = (0, 1) if kind == "and" else (1, 0)
+    mark = len(out)
+    all_other = True
+    for c in tree[1]:
+        st = _open1(c, leaf, out)
+        if st == decided:
+            del out[mark:]
+            return decided
+        all_other = all_other and st == other
+    return other if all_other else 2

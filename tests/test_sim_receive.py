@@ -48,15 +48,16 @@ def test_the_guard_is_evaluated_again_only_when_what_it_reads_changes():
     a = next(c.index for c in net.components if c.name == "a")
     take = Transition(a, 0)
     assert holds(state, take) is False
-    assert len(holds.results) == 1
+    first = holds.results[take]
+    assert first[0].tolist() == [net.position("budget")]  # what `budget >= limit` read
     other = state.v.copy()
     other[net.position("boss.c")] = 0.5  # not read by a's guard
     assert holds(type(state)(state.modes, other), take) is False
-    assert len(holds.results) == 1  # remembered
+    assert holds.results[take] is first  # remembered
     raised = state.v.copy()
     raised[net.position("budget")] = 2
     assert holds(type(state)(state.modes, raised), take) is True
-    assert len(holds.results) == 2
+    assert holds.results[take] is not first
 
 
 def test_a_guard_that_reads_a_flowing_variable_is_never_remembered():
@@ -69,4 +70,4 @@ def test_a_guard_that_reads_a_flowing_variable_is_never_remembered():
     moved[net.position("budget")] = 1
     assert holds(state, Transition(w, 0)) is False
     assert holds(type(state)(state.modes, moved), Transition(w, 0)) is True
-    assert holds.results == {} and holds.specs[(w, 0)] is None
+    assert holds.results == {} and holds.kept[(w, 0)] is False

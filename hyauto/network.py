@@ -23,7 +23,7 @@ import numpy as np
 from hyauto.errors import HyautoError, Span
 from hyauto.model import expr as E
 from hyauto.model import ir
-from hyauto.model.compile import Getter, Scope, compile_expr, const_eval, index_value
+from hyauto.model.compile import Getter, Scope, compile_expr, const_eval, constant, index_value
 
 
 class Env:
@@ -218,14 +218,12 @@ class _ComponentScope(Scope):
             k = self.selects[ident]
             return lambda env: env.sel[k]
         if ident in self.params:
-            value = self.params[ident]
-            return lambda env: value
+            return constant(self.params[ident])
         slot = self.slots.get(ident) or self.b.shared.get(ident)
         if slot is not None:
             return _slot_getter(slot)
         if ident in self.b.values:
-            value = self.b.values[ident]
-            return lambda env: value
+            return constant(self.b.values[ident])
         raise HyautoError(f"unknown name '{ident}'", node.span)
 
     def random(self, node: E.Call, args: list[Getter]) -> Getter:

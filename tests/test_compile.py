@@ -84,6 +84,16 @@ def test_error_points_at_the_inner_division():
     assert (info.value.line, info.value.column) == (1, 5)
 
 
+def test_constant_parts_are_folded_but_errors_wait_for_evaluation():
+    scope = MappingScope({"N": 10, "x": 3}, FUNCTIONS)
+    folded = compile_expr(expr("2 ^ 3 * N - -1"), scope)
+    assert folded.constant_value == 81 and folded(None) == 81
+    getter = compile_expr(expr("1 / (N - 10)"), scope)  # compiling does not raise
+    with pytest.raises(HyautoError, match="division by zero"):
+        getter(None)
+    assert compile_expr(expr("if x > 2 then 1 else 1 / 0"), scope)(None) == 1
+
+
 def test_negative_base_with_fractional_power_is_nan():
     assert math.isnan(ev("(-8) ^ (1 / 3)"))
 

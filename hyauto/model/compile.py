@@ -12,6 +12,7 @@ takes one argument, ``env``, which the scope's getters know how to read.
 from __future__ import annotations
 
 import math
+import operator
 from typing import Any, Callable, Mapping
 
 import numpy as np
@@ -21,6 +22,23 @@ from hyauto.model import expr as E
 from hyauto.model.ir import Function
 
 Getter = Callable[[Any], Any]
+
+
+_VARYING = object()
+
+
+def constant(value) -> Getter:
+    """A getter of a fixed value.  Operators with a constant operand use the value itself
+    (``constant_value``) and skip the call; two constant operands are folded."""
+    def get(env):
+        return value
+
+    get.constant_value = value
+    return get
+
+
+def _constant_of(getter: Getter):
+    return getattr(getter, "constant_value", _VARYING)
 
 
 class Scope:
@@ -55,8 +73,7 @@ class MappingScope(Scope):
     def name(self, node: E.Name) -> Getter:
         if node.id not in self.values:
             raise HyautoError(f"'{node.id}' is not a constant here", node.span)
-        value = self.values[node.id]
-        return lambda env: value
+        return constant(self.values[node.id])
 
     def function(self, name: str) -> Function | None:
         return self.functions.get(name)
@@ -207,21 +224,73 @@ def _arith(op: str, span) -> Callable[[Any, Any], Any]:
 
 
 # Comparisons and the operators that need no checks: one closure over both operands
-# (a hot path of every guard), rather than a closure calling an operator function.
-_COMPARE = {
+# (a hot path of every guard), rather than a closure calling an operator function; a
+# constant operand is held by the closure itself.
+_OPERATORS = {
+    "<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge,
+    "==": operator.eq, "!=": operator.ne, "+": operator.add, "-": operator.sub, "*": operator.mul,
+}
+
+_BOTH = {
     "<": lambda lf, rf: lambda env: lf(env) < rf(env),
     "<=": lambda lf, rf: lambda env: lf(env) <= rf(env),
     ">": lambda lf, rf: lambda env: lf(env) > rf(env),
     ">=": lambda lf, rf: lambda env: lf(env) >= rf(env),
     "==": lambda lf, rf: lambda env: lf(env) == rf(env),
     "!=": lambda lf, rf: lambda env: lf(env) != rf(env),
-}
-
-_PLAIN = {
     "+": lambda lf, rf: lambda env: lf(env) + rf(env),
     "-": lambda lf, rf: lambda env: lf(env) - rf(env),
     "*": lambda lf, rf: lambda env: lf(env) * rf(env),
 }
+
+_RIGHT = {  # the right operand is the constant c
+    "<": lambda lf, c: lambda env: lf(env) < c,
+    "<=": lambda lf, c: lambda env: lf(env) <= c,
+    ">": lambda lf, c: lambda env: lf(env) > c,
+    ">=": lambda lf, c: lambda env: lf(env) >= c,
+    "==": lambda lf, c: lambda env: lf(env) == c,
+    "!=": lambda lf, c: lambda env: lf(env) != c,
+    "+": lambda lf, c: lambda env: lf(env) + c,
+    "-": lambda lf, c: lambda env: lf(env) - c,
+    "*": lambda lf, c: lambda env: lf(env) * c,
+}
+
+_LEFT = {  # the left operand is the constant c
+    "<": lambda c, rf: lambda env: c < rf(env),
+    "<=": lambda c, rf: lambda env: c <= rf(env),
+    ">": lambda c, rf: lambda env: c > rf(env),
+    ">=": lambda c, rf: lambda env: c >= rf(env),
+    "==": lambda c, rf: lambda env: c == rf(env),
+    "!=": lambda c, rf: lambda env: c != rf(env),
+    "+": lambda c, rf: lambda env: c + rf(env),
+    "-": lambda c, rf: lambda env: c - rf(env),
+    "*": lambda c, rf: lambda env: c * rf(env),
+}
+
+
+def _binary(fn: Callable[[Any, Any], Any], lf: Getter, rf: Getter, fused: tuple | None = None) -> Getter:
+    """``fn(left, right)`` as a closure: folded when both operands are constant (and ``fn``
+    does not raise on them), else with a constant operand held by the closure (``fused``:
+    the _BOTH, _RIGHT and _LEFT closures of an operator)."""
+    a, b = _constant_of(lf), _constant_of(rf)
+    if a is not _VARYING and b is not _VARYING:
+        try:
+            with np.errstate(all="raise"):
+                return constant(fn(a, b))
+        except (HyautoError, ArithmeticError, TypeError, ValueError, FloatingPointError):
+            pass
+    if fused is not None:
+        both, right, left = fused
+        if b is not _VARYING:
+            return right(lf, b)
+        if a is not _VARYING:
+            return left(a, rf)
+        return both(lf, rf)
+    if b is not _VARYING:
+        return lambda env: fn(lf(env), b)
+    if a is not _VARYING:
+        return lambda env: fn(a, rf(env))
+    return lambda env: fn(lf(env), rf(env))
 
 
 def index_value(array, i, span=None):
@@ -274,12 +343,11 @@ def compile_expr(node: E.Expr, scope: Scope) -> Getter:
     """A closure ``env -> value`` computing ``node`` under ``scope``."""
     match node:
         case E.Num(value):
-            return lambda env: value
+            return constant(value)
         case E.BoolLit(value):
-            return lambda env: value
+            return constant(value)
         case E.Name(id) if id in _CONSTANTS:
-            value = _CONSTANTS[id]
-            return lambda env: value
+            return constant(_CONSTANTS[id])
         case E.Name():
             return scope.name(node)
         case E.Member():
@@ -296,6 +364,9 @@ def compile_expr(node: E.Expr, scope: Scope) -> Getter:
             return lambda env: np.array([p(env) for p in parts])
         case E.Unary("-", operand):
             f = compile_expr(operand, scope)
+            value = _constant_of(f)
+            if value is not _VARYING and not _is_array(value):
+                return constant(-value)
             return lambda env: -f(env)
         case E.Unary("not", operand):
             f = compile_expr(operand, scope)
@@ -331,13 +402,11 @@ def compile_expr(node: E.Expr, scope: Scope) -> Getter:
                 return b if _is_array(b) else bool(b)
 
             return disj
-        case E.Binary(op, left, right) if op in _COMPARE:
-            return _COMPARE[op](compile_expr(left, scope), compile_expr(right, scope))
-        case E.Binary(op, left, right) if op in _PLAIN:
-            return _PLAIN[op](compile_expr(left, scope), compile_expr(right, scope))
+        case E.Binary(op, left, right) if op in _OPERATORS:
+            return _binary(_OPERATORS[op], compile_expr(left, scope), compile_expr(right, scope),
+                           (_BOTH[op], _RIGHT[op], _LEFT[op]))
         case E.Binary(op, left, right):
-            lf, rf, fn = compile_expr(left, scope), compile_expr(right, scope), _arith(op, node.span)
-            return lambda env: fn(lf(env), rf(env))
+            return _binary(_arith(op, node.span), compile_expr(left, scope), compile_expr(right, scope))
         case E.Cond(test, then, other):
             tf, af, bf = (compile_expr(x, scope) for x in (test, then, other))
 

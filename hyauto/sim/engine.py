@@ -78,6 +78,9 @@ class Engine:
         self._shared_key: bytes | None = None
         self._shared_v: np.ndarray | None = None
         self.last_step: float | None = None  # the integrator's last step size
+        self.shared_pos = np.zeros(n, dtype=bool)  # see rebase
+        for slot in net.shared.values():
+            self.shared_pos[slot.start:slot.stop] = True
         self.stats = {"closed events": 0, "numeric events": 0, "flows": 0, "integrated flows": 0, "solver steps": 0}
         for slot in net.shared.values():
             pos = np.arange(slot.start, slot.stop)
@@ -633,6 +636,10 @@ class Engine:
     # -- shared clocks written by a reset
 
     def rebase(self, pos: np.ndarray, t: float, v: np.ndarray) -> None:
+        """Re-reference the shared variables among ``pos`` (written by a step) that have a
+        closed-form rate; a component's own variables are re-referenced by its refresh,
+        which follows every step that touches it."""
+        pos = pos[self.shared_pos[pos]]
         rate = pos[self.kin.cls[pos] == RATE]
         if len(rate):
             self.kin.set(rate, RATE, t, v[rate], self.kin.dref[rate])

@@ -95,6 +95,7 @@ class Run:
         self.eng: Engine | None = None
         self.urgent = [c for c in net.components if c.urgent]
         self.changed: set[int] = set()  # valuation entries written by the discrete steps at this time
+        self.described: dict[compose.Transition, tuple] = {}  # see _record
         # entries that may not be infinite (a discrete real may hold inf)
         self.flowing = np.array([k in ("continuous", "clock") for k in net.kinds], dtype=bool)
 
@@ -353,10 +354,15 @@ class Run:
     def _record(self, fired) -> str:
         parts = []
         for tr in fired.transitions:
-            d = compose.describe(self.net, tr)
-            binding = ",".join(f"{k}={v}" for k, v in d["binding"].items())
-            self.events.append(Event(self.t, self.j, d["component"], d["edge"], d["source"], d["target"], d["sync"], binding))
-            parts.append(f"{d['component']}.{d['edge']}" + (f"[{binding}]" if binding else ""))
+            fields = self.described.get(tr)
+            if fields is None:  # a transition's description never changes: made once per run
+                d = compose.describe(self.net, tr)
+                binding = ",".join(f"{k}={v}" for k, v in d["binding"].items())
+                fields = self.described[tr] = (
+                    (d["component"], d["edge"], d["source"], d["target"], d["sync"], binding),
+                    f"{d['component']}.{d['edge']}" + (f"[{binding}]" if binding else ""))
+            self.events.append(Event(self.t, self.j, *fields[0]))
+            parts.append(fields[1])
         return " + ".join(parts)
 
     def _sample(self, phase: Phase, t_until: float) -> None:
@@ -455,6 +461,8 @@ class Run:
 
     def _check_finite(self) -> None:
         v = self.v
+        if np.isfinite(v).all():
+            return
         bad = np.isnan(v) | (np.isinf(v) & self.flowing)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])

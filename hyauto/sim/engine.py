@@ -609,7 +609,7 @@ class Engine:
         self.memo = {}
         for (f, m), members in self.groups(comps, modes).items():
             fam, cm = self.fams[f], self.fams[f].modes[m]
-            work = sum(len(cg.bindings) for cg in cm.guards if not cg.receiver) * len(members)
+            work = cm.bindings * len(members)
             if work <= 8 or len(members) == 1:
                 out.extend(int(c) for c in fam.comps[members])
                 continue

@@ -154,6 +154,11 @@ class CMode:
     guards: list[CGuard]
 
     @cached_property
+    def bindings(self) -> int:
+        """How many (edge, binding) pairs may start a move (receivers' never do)."""
+        return sum(len(cg.bindings) for cg in self.guards if not cg.receiver)
+
+    @cached_property
     def numeric(self) -> bool:
         """Whether a watched guard or the invariant has an atom located numerically."""
         conds = [cg.cond for cg in self.guards if cg.watch and cg.cond is not None]

@@ -237,8 +237,7 @@ class Phase:
             return False
         eng.stats["flows"] += 1
         self.modes = modes
-        self.groups = eng.all_groups(modes) if eng.numeric_modes else {}
-        self._shared_reads = None
+        self.groups = eng.all_groups(modes) if eng.numeric_modes else {}  # the same pairs with numeric atoms
         self.base = v.copy()
         self._memo = (None, None, None)
         self.t_lo = self.t_hi = t

@@ -27,6 +27,7 @@ class Kinematics:
         self.aref = np.zeros(n)  # x'' of quadratic entries
         self.alpha = np.zeros(n)
         self._index = None  # entries by class (see index)
+        self._quadratic = False  # whether some entry is quadratic (with index)
         self._gathered = None  # their references, gathered
 
     def set(self, pos: np.ndarray, cls, t: float = 0.0, x=0.0, d=0.0, alpha=0.0, accel=0.0) -> None:
@@ -43,9 +44,11 @@ class Kinematics:
     def index(self):
         """Entries by class: (rate and quadratic, linear, ode, every closed-form one)."""
         if self._index is None:
-            r = np.flatnonzero((self.cls == RATE) | (self.cls == QUAD))
+            quad = self.cls == QUAD
+            r = np.flatnonzero((self.cls == RATE) | quad)
             lin = np.flatnonzero(self.cls == LINEAR)
             self._index = (r, lin, np.flatnonzero(self.cls == ODE), np.sort(np.concatenate([r, lin])))
+            self._quadratic = bool(quad.any())
             self._gathered = None
         return self._index
 
@@ -83,7 +86,7 @@ class Kinematics:
         """``v`` with every closed-form entry replaced by its rate at ``t``."""
         w = v.copy()
         r, lin, _, _ = self.index()
-        w[r] = self.dref[r] + self.aref[r] * (t - self.tref[r])
+        w[r] = self.dref[r] + self.aref[r] * (t - self.tref[r]) if self._quadratic else self.dref[r]
         if len(lin):
             w[lin] = self.dref[lin] * np.exp(self.alpha[lin] * (t - self.tref[lin]))
         return w

@@ -71,3 +71,43 @@ def test_a_guard_that_reads_a_flowing_variable_is_never_remembered():
     assert holds(state, Transition(w, 0)) is False
     assert holds(type(state)(state.modes, moved), Transition(w, 0)) is True
     assert holds.results == {} and holds.kept[(w, 0)] is False
+
+
+SLOTS = """
+shared bool free[3] = true
+broadcast channel call
+automaton Caller {
+    clock c = 0
+    initial mode Run { invariant c <= 1 }
+    edge ring: Run -> Run when c >= 1 on call! do c := 0
+}
+automaton Taker {
+    discrete int pick in 0..2 = 1
+    initial mode Wait {}
+    mode Done {}
+    edge take: Wait -> Done when free[pick] and (exists j in 0..2: not free[j]) on call?
+}
+system { caller: Caller() t: Taker() }
+"""
+
+
+def test_the_entries_a_guard_reads_follow_its_indices_and_short_circuits():
+    net = build_network(hyauto.loads(SLOTS, "slots.ha"))
+    state = net.initial_state()
+    holds = ReceiverGuards(net)
+    take = Transition(next(c.index for c in net.components if c.name == "t"), 0)
+    assert holds(state, take) is False  # every slot is free: exists ... is false
+    free = [net.position(f"free[{j}]") for j in range(3)]
+    # read: t.pick, free[pick] = free[1], then every free[j] of the quantifier
+    assert holds.results[take][0].tolist() == sorted([net.position("t.pick"), *free])
+    taken = state.v.copy()
+    taken[free[1]] = 0.0  # free[pick] false: the quantifier is not evaluated
+    assert holds(type(state)(state.modes, taken), take) is False
+    assert holds.results[take][0].tolist() == sorted([net.position("t.pick"), free[1]])
+    other = taken.copy()
+    other[free[2]] = 0.0  # not read while free[1] is false: the kept value stands
+    kept = holds.results[take]
+    assert holds(type(state)(state.modes, other), take) is False and holds.results[take] is kept
+    moved = state.v.copy()
+    moved[free[0]] = 0.0  # pick = 1 is free and some slot is not
+    assert holds(type(state)(state.modes, moved), take) is True

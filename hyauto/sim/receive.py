@@ -72,7 +72,7 @@ class ReceiverGuards:
 
 
 class _Reads:
-    """A valuation that records which entries are read (as ints or slices)."""
+    """A valuation that records which entries are read (by an int, a slice or an index array)."""
 
     __slots__ = ("v", "positions")
 
@@ -80,9 +80,14 @@ class _Reads:
         self.v = v
         self.positions: set[int] = set()
 
+    def __len__(self) -> int:
+        return len(self.v)
+
     def __getitem__(self, i):
         if isinstance(i, slice):
             self.positions.update(range(*i.indices(len(self.v))))
+        elif isinstance(i, np.ndarray):
+            self.positions.update(np.arange(len(self.v))[i].ravel().tolist())
         else:
             self.positions.add(int(i))
         return self.v[i]

@@ -127,7 +127,7 @@ class Network:
     instances: dict[str, tuple[int, int | None]]  # instance name -> (first component, count or None)
     shared_clocks: tuple[int, ...]
     # per channel, the (component, edge) pairs that receive on it (``?``), in that order
-    listeners: dict[str, tuple[tuple[int, int], ...]] = field(default_factory=dict)
+    listeners: dict[str, tuple[tuple[int, int], ...]]
     _by_name: dict[str, int] = field(default_factory=dict, repr=False)
 
     @property

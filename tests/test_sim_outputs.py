@@ -168,3 +168,19 @@ def test_cli_explain_names_the_paths(capsys):
     assert main(["simulate", BALL, "--t-end", "1", "--explain", "--no-closed-forms"]) == 0
     text = capsys.readouterr().out
     assert "flow h' = v: integrated numerically" in text and "h <= 0: numeric" in text
+
+
+def test_trace_rows_across_blocks_keep_their_order():
+    from hyauto.sim.trace import Recorder
+
+    rec = Recorder(2, 1, dt=1.0)
+    n = 1300  # more than two blocks of rows
+    for j in range(n):
+        rec.row(float(j), j, (j % 3,), np.array([j, -j], dtype=float))
+    rec.grid(n + 700.5, n - 1.0, n, (1,), lambda ts: np.column_stack([ts, ts]))  # 701 grid rows at once
+    t, js, modes, data = rec.arrays()
+    assert len(t) == n + 701
+    assert t[:n].tolist() == list(range(n)) and js[:n].tolist() == list(range(n))
+    assert data[:n, 1].tolist() == [-j for j in range(n)] and modes[:n, 0].tolist() == [j % 3 for j in range(n)]
+    assert t[n:].tolist() == [float(k) for k in range(n, n + 701)] and (data[n:, 0] == t[n:]).all()
+    assert js[n:].tolist() == [n] * 701 and (modes[n:, 0] == 1).all()

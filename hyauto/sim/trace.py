@@ -42,16 +42,24 @@ class _Rows:
         self.blocks: list[np.ndarray] = []
         self.k = self.BLOCK  # rows used in the last block
 
-    def add(self, row) -> None:
+    def _room(self) -> np.ndarray:
         if self.k == self.BLOCK:
             self.blocks.append(np.empty((self.BLOCK, self.width), dtype=self.dtype))
             self.k = 0
-        self.blocks[-1][self.k] = row
+        return self.blocks[-1]
+
+    def add(self, row) -> None:
+        self._room()[self.k] = row
         self.k += 1
 
     def extend(self, rows: np.ndarray) -> None:
-        for row in rows:
-            self.add(row)
+        done = 0
+        while done < len(rows):
+            block = self._room()
+            take = min(self.BLOCK - self.k, len(rows) - done)
+            block[self.k:self.k + take] = rows[done:done + take]
+            self.k += take
+            done += take
 
     def array(self) -> np.ndarray:
         if not self.blocks:

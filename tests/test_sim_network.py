@@ -225,3 +225,21 @@ def test_resets_of_shared_variables_are_seen_at_once():
     assert seen == [(pytest.approx(2.0), "w[1]", "j=1")]
     high = [(e.t, e.component) for e in tr.events if e.edge == "high"]
     assert high == [(pytest.approx(3.0), "w[1]")]
+
+
+@pytest.mark.parametrize("path, t_end", [("swarm.ha", 60.0), ("cooperative_transport.ha", 400.0)])
+def test_groups_evaluated_member_by_member_run_like_arrays(monkeypatch, path, t_end):
+    # a group of a few members has its one-binding guards and invariants evaluated in
+    # Python floats, member by member; as numpy arrays over the group, the run is the same
+    from pathlib import Path
+
+    from hyauto.sim import engine
+
+    model = hyauto.load(Path(__file__).resolve().parent.parent / "models" / path)
+    each = simulate(model, t_end=t_end, seed=3, dt=0)
+    monkeypatch.setattr(engine, "FEW_MEMBERS", 1)
+    arrays = simulate(model, t_end=t_end, seed=3, dt=0)
+    assert len(each.events) > 50
+    assert [(e.component, e.edge, e.binding) for e in each.events] == \
+        [(e.component, e.edge, e.binding) for e in arrays.events]
+    np.testing.assert_allclose([e.t for e in each.events], [e.t for e in arrays.events], rtol=1e-12)

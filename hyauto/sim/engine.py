@@ -23,6 +23,9 @@ from hyauto.sim.kinematics import CONST, LINEAR, ODE, QUAD, RATE, Kinematics
 INF = np.inf
 POLY_STEP = 1.0  # the time offset of the differences giving a degree-2 atom's coefficients
 GROUPS_CACHE = 4096  # tuples of modes whose groups are remembered
+# a group of at most this many members has its one-binding guards and its invariant
+# evaluated member by member in Python floats (numpy's cost per operation is higher)
+FEW_MEMBERS = 16
 
 
 @dataclass
@@ -236,30 +239,33 @@ class Engine:
         violated = np.zeros(n, dtype=bool)
         maybe = np.zeros(n, dtype=bool)
         one = n == 1
+        each = n <= FEW_MEMBERS  # one binding: member by member in Python floats (see _each)
         # per member, the edges whose guard may hold now or later without a crossing (numeric
         # atoms), and the earliest crossing of each closed-form guard: see edges_now
         open_edges: list[set[int]] = [set() for _ in members]
         crossing: list[dict[int, float]] = [{} for _ in members]
         for cg in cm.guards:
+            single = len(cg.bindings) == 1
             if cg.receiver:  # never starts a move; a binary receiver's crossing still counts
                 if cg.closed and cg.watch:
-                    self._guard1(fam, cg, int(members[0]), t, v, w, best_g) if one and len(cg.bindings) == 1 \
+                    self._each(fam, cg, members, t, v, w, best_g) if each and single \
                         else self._guard(fam, cg, members, t, v, w, best_g)
                 continue
             if cg.cond is None:
                 here = np.ones(n, dtype=bool)
-            elif not cg.closed and one and len(cg.bindings) == 1:
-                env = fam.env1(int(members[0]), v, tuple(int(x) for x in cg.bindings[0]))
-                leaf1 = {i: _definite1(ca, value(ca.lhs, env), value(ca.rhs, env)) for i, ca in enumerate(cg.cond.atoms)}
-                here = X.status1(cg.cond.cond.tree, leaf1) != 0
+            elif not cg.closed and each and single:
+                here = self._maybe1(fam, cg, int(members[0]), v) if one else \
+                    np.array([self._maybe1(fam, cg, m, v) for m in members.tolist()], dtype=bool)
             elif not cg.closed:
                 shape = (len(cg.bindings), n)
                 leaf = {i: self._definite(fam, ca, members, v, cg, shape) for i, ca in enumerate(cg.cond.atoms)}
                 here = (X.status(cg.cond.cond.tree, leaf, shape) != 0).any(axis=0)
             else:
                 own = [Hit() for _ in members]
-                if one and len(cg.bindings) == 1:
+                if one and single:
                     here = self._guard1(fam, cg, int(members[0]), t, v, w, own)
+                elif each and single:
+                    here = self._each(fam, cg, members, t, v, w, own)
                 else:
                     here = self._guard(fam, cg, members, t, v, w, own)
                 for g, hit in enumerate(own):
@@ -280,8 +286,9 @@ class Engine:
             for g in np.flatnonzero(here).tolist():
                 open_edges[g].add(cg.edge)
         if cm.invariant is not None and (entry or cm.invariant.closed):
-            if one:
-                best_i[0], violated[0] = self._invariant1(fam, cm.invariant, int(members[0]), t, v, w)
+            if each:
+                for g, m in enumerate(members.tolist()):
+                    best_i[g], violated[g] = self._invariant1(fam, cm.invariant, m, t, v, w)
             else:
                 violated = self._invariant(fam, cm.invariant, members, t, v, w, best_i)
         self.maybe[comps] = maybe
@@ -291,6 +298,24 @@ class Engine:
             self.open_edges[c], self.crossing[c] = open_edges[g], crossing[g]
             if entry:
                 self.violated[c] = violated[g]
+
+    @staticmethod
+    def _maybe1(fam: Family, cg: CGuard, member: int, v) -> bool:
+        """Whether a guard without closed-form atoms and with one binding may hold now for
+        one member (no atom false beyond its slack, under the and/or structure)."""
+        env = fam.env1(member, v, tuple(int(x) for x in cg.bindings[0]))
+        leaf = {i: _definite1(ca, value(ca.lhs, env), value(ca.rhs, env)) for i, ca in enumerate(cg.cond.atoms)}
+        return X.status1(cg.cond.cond.tree, leaf) != 0
+
+    def _each(self, fam: Family, cg: CGuard, members, t, v, w, best: list[Hit]) -> np.ndarray:
+        """``_guard`` of a one-binding guard, member by member (``_guard1``): for a few
+        members, Python floats cost less than numpy arrays."""
+        here = np.empty(len(members), dtype=bool)
+        for g, m in enumerate(members.tolist()):
+            mine = [best[g]]
+            here[g] = self._guard1(fam, cg, m, t, v, w, mine)
+            best[g] = mine[0]
+        return here
 
     def edges_now(self, comps, t: float) -> dict[int, set[int]]:
         """Per component of ``comps``, the edges whose guard may hold at ``t`` (after the

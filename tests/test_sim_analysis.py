@@ -193,6 +193,12 @@ def test_quadratic_rise_times_of_arrays_are_those_of_each_entry(rows):
     assert got[0].tolist() == [X.rise_time2_1(*row) for row in rows]
 
 
+def test_quadratic_rise_times_broadcast_scalar_operands():
+    # g = -1 + t + t^2 rises through 0 at (sqrt(5) - 1) / 2; g = -4 + t^2 at 2
+    got = X.rise_time2(np.array([[-1.0], [-4.0]]), np.array([[1.0], [0.0]]), 2.0)
+    np.testing.assert_allclose(got[:, 0], [(math.sqrt(5) - 1) / 2, 2.0], rtol=1e-15)
+
+
 def _trees():
     """Read-once and/or trees over atoms (numbered later) and constants."""
     leaf = st.one_of(st.just(("atom",)), st.booleans().map(lambda b: ("const", b)))

@@ -68,7 +68,8 @@ def rise_time2(g0: np.ndarray, rate: np.ndarray, accel: np.ndarray) -> np.ndarra
             out = np.full(disc.shape, INF)
             if len(few):
                 flat = out.reshape(-1)
-                g0s, rates, accels = ((x if x.shape == disc.shape else np.broadcast_to(x, disc.shape)).reshape(-1)[few].tolist()
+                g0s, rates, accels = (np.broadcast_to(x, disc.shape).reshape(-1)[few].tolist()
+                                      if np.shape(x) != disc.shape else x.reshape(-1)[few].tolist()
                                       for x in (g0, rate, accel))
                 for i, x, y, z in zip(few.tolist(), g0s, rates, accels):
                     flat[i] = rise_time2_1(x, y, z)

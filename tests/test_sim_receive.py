@@ -60,17 +60,25 @@ def test_the_guard_is_evaluated_again_only_when_what_it_reads_changes():
     assert holds.results[take] is not first
 
 
-def test_a_guard_that_reads_a_flowing_variable_is_never_remembered():
+def test_a_guard_that_reads_a_flowing_variable_is_kept_only_where_its_bounds_decide_it():
     net = build_network(hyauto.loads(OFFERS, "offers.ha"))
     state = net.initial_state()
     holds = ReceiverGuards(net)
-    w = next(c.index for c in net.components if c.name == "w")
+    w = Transition(next(c.index for c in net.components if c.name == "w"), 0)
+    budget = net.position("budget")
+    # budget = 0: `x >= 2.5 and budget >= 1` is false wherever w is, kept with the budget
+    assert holds(state, w) is False
+    assert holds.results[w][0].tolist() == [budget] and holds.results[w][2] is False
     moved = state.v.copy()
     moved[net.position("w.x")] = 3.0
-    moved[net.position("budget")] = 1
-    assert holds(state, Transition(w, 0)) is False
-    assert holds(type(state)(state.modes, moved), Transition(w, 0)) is True
-    assert holds.results == {} and holds.kept[(w, 0)] is False
+    assert holds(type(state)(state.modes, moved), w) is False  # the budget alone decides
+    moved[budget] = 1
+    # budget = 1: undecided by the bounds (x >= 2.5 depends on x), so evaluated in each state
+    assert holds(type(state)(state.modes, moved), w) is True
+    assert holds.results[w][2] is None
+    back = moved.copy()
+    back[net.position("w.x")] = 2.0
+    assert holds(type(state)(state.modes, back), w) is False
 
 
 SLOTS = """

@@ -9,9 +9,11 @@ constants only (no random draws, no time), so its value is kept with the entries
 read (recorded while it was evaluated) and their values, and evaluated again only when
 one of them differs.
 
-Only guards that read no flowing variable are kept: no local variable with a flow in the
-edge's source mode, no clock and no continuous shared variable (an explorer's position
-changes between offers; its guard is evaluated each time).
+A guard that reads a flowing variable (a local variable with a flow in the edge's source
+mode, a clock, a continuous shared variable: an explorer's position changes between
+offers) is kept the same way when its interval bounds (``sim/bounds.py``) decide it for
+every value of those variables, with the entries the bounds read; otherwise, and while
+those entries stay the same, it is evaluated each time without trying the bounds again.
 """
 
 from __future__ import annotations
@@ -22,6 +24,9 @@ from hyauto.compose import Transition
 from hyauto.model import expr as E
 from hyauto.network import Env, Network, State
 from hyauto.sim.analysis import reads
+from hyauto.sim.bounds import bounds
+
+KEEP, EXACT = "keep", "exact"
 
 
 class ReceiverGuards:
@@ -30,45 +35,52 @@ class ReceiverGuards:
     def __init__(self, net: Network):
         self.net = net
         self.functions = {f.name: f for f in net.model.functions}
-        self.kept: dict[tuple[int, int], bool] = {}  # per (component, edge): whether its guard may be kept
-        # per transition: the valuation entries its guard read, their values (bytes), the value
-        self.results: dict[Transition, tuple[np.ndarray, bytes, bool]] = {}
+        self.how: dict[tuple[int, int], object] = {}  # per (component, edge): KEEP, EXACT or its bounds
+        # per transition: the valuation entries its guard read (its bounds, for a guard that
+        # reads flowing variables), their values (bytes), and the value (None: undecided)
+        self.results: dict[Transition, tuple[np.ndarray, bytes, bool | None]] = {}
 
     def __call__(self, state: State, t: Transition) -> bool:
         c, k = t.component, t.edge
         e = self.net.components[c].edges[k]
-        kept = self.kept.get((c, k))
-        if kept is None:
-            kept = self.kept[(c, k)] = self._may_keep(c, k)
+        how = self.how.get((c, k))
+        if how is None:
+            how = self.how[(c, k)] = self._plan(c, k)
         v = state.v
-        if not kept:
+        if how is EXACT:
             return bool(e.guard(Env(v, state.modes, t.binding, None, c)))
         hit = self.results.get(t)
         if hit is not None and v[hit[0]].tobytes() == hit[1]:
-            return hit[2]
-        seen = _Reads(v)
-        value = bool(e.guard(Env(seen, state.modes, t.binding, None, c)))
-        pos = np.array(sorted(seen.positions), dtype=np.int64)
-        self.results[t] = (pos, v[pos].tobytes(), value)
+            value = hit[2]
+        else:
+            seen = _Reads(v)
+            env = Env(seen, state.modes, t.binding, None, c)
+            value = bool(e.guard(env)) if how is KEEP else how(env)
+            pos = np.array(sorted(seen.positions), dtype=np.int64)
+            self.results[t] = (pos, v[pos].tobytes(), value)
+        if value is None:  # depends on the flowing variables: evaluated in the state
+            return bool(e.guard(Env(v, state.modes, t.binding, None, c)))
         return value
 
-    def _may_keep(self, c: int, k: int) -> bool:
-        """Whether the guard of edge ``k`` of component ``c`` reads nothing that changes
-        while time passes (in the edge's source mode)."""
+    def _plan(self, c: int, k: int):
+        """KEEP for a guard that reads nothing that changes while time passes (in the edge's
+        source mode); else its ``bounds`` (decided for every value of what flows), or
+        EXACT when it has none."""
         net = self.net
         comp = net.components[c]
         e = comp.edges[k]
         if e.guard is None or e.edge.guard is None:
-            return False
-        guard = e.edge.guard
+            return EXACT
         template = comp.template
-        flowing = {_target(f.target) for f in template.modes[e.source].flows}
-        flowing |= {v.name for v in template.variables if v.kind == "clock"}
+        moving = {_target(f.target) for f in template.modes[e.source].flows}
+        moving |= {v.name for v in template.variables if v.kind == "clock"}
         local_names = frozenset(comp.slots) - set(e.select_names)
         shared_names = frozenset(net.shared) - local_names - set(e.select_names) - set(comp.params)
-        local = reads(guard, local_names, self.functions)
-        shared = reads(guard, shared_names, self.functions)
-        return not (local & flowing) and all(net.shared[n].var.kind == "discrete" for n in shared)
+        flowing = frozenset(local_names & moving) | {n for n in shared_names if net.shared[n].var.kind != "discrete"}
+        if not reads(e.edge.guard, flowing, self.functions):
+            return KEEP
+        decide = bounds(net, c, k, flowing)
+        return EXACT if decide is None else decide
 
 
 class _Reads:

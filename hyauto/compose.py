@@ -20,6 +20,7 @@ receiver's ``select`` binding is chosen to make them equal.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -27,9 +28,9 @@ from hyauto.errors import HyautoError
 from hyauto.network import CompiledEdge, Env, Network, State, check_value
 
 
-@dataclass(frozen=True)
-class Transition:
-    """One component's edge under one select binding."""
+class Transition(NamedTuple):
+    """One component's edge under one select binding (a named tuple: one is made and
+    hashed for every receiver asked at every broadcast, and a tuple costs less)."""
 
     component: int
     edge: int

@@ -27,12 +27,12 @@ class Kinematics:
         self.aref = np.zeros(n)  # x'' of quadratic entries
         self.alpha = np.zeros(n)
         self._index = None  # entries by class (see index)
+        self._built = self.cls.copy()  # the classes _index was built from
+        self._checked = False  # whether _index was checked against cls since the last set
         self._quadratic = False  # whether some entry is quadratic (with index)
         self._gathered = None  # their references, gathered
 
     def set(self, pos: np.ndarray, cls, t: float = 0.0, x=0.0, d=0.0, alpha=0.0, accel=0.0) -> None:
-        if self._index is not None and np.any(self.cls[pos] != cls):
-            self._index = None  # the entries by class change; else only the references do
         self.cls[pos] = cls
         self.xref[pos] = x
         self.tref[pos] = t
@@ -40,16 +40,24 @@ class Kinematics:
         self.alpha[pos] = alpha
         self.aref[pos] = accel
         self._gathered = None
+        self._checked = False  # see index
 
     def index(self):
-        """Entries by class: (rate and quadratic, linear, ode, every closed-form one)."""
-        if self._index is None:
-            quad = self.cls == QUAD
-            r = np.flatnonzero((self.cls == RATE) | quad)
-            lin = np.flatnonzero(self.cls == LINEAR)
-            self._index = (r, lin, np.flatnonzero(self.cls == ODE), np.sort(np.concatenate([r, lin])))
-            self._quadratic = bool(quad.any())
-            self._gathered = None
+        """Entries by class: (rate and quadratic, linear, ode, every closed-form one).
+
+        Rebuilt only when some class differs from the classes it was built from (checked
+        once after any number of ``set``: a refresh sets several parts of a component's
+        entries, mostly to the classes they had)."""
+        if not self._checked:
+            if self._index is None or not np.array_equal(self.cls, self._built):
+                quad = self.cls == QUAD
+                r = np.flatnonzero((self.cls == RATE) | quad)
+                lin = np.flatnonzero(self.cls == LINEAR)
+                self._index = (r, lin, np.flatnonzero(self.cls == ODE), np.sort(np.concatenate([r, lin])))
+                self._quadratic = bool(quad.any())
+                self._built = self.cls.copy()
+                self._gathered = None
+            self._checked = True
         return self._index
 
     def gathered(self):

@@ -1,0 +1,35 @@
+"""Closed-form kinematics (sim/kinematics.py): positions and rates from a reference, and
+the entries-by-class index rebuilt exactly when some entry's class changes."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hyauto.sim.kinematics import CONST, LINEAR, QUAD, RATE, Kinematics
+
+
+def test_rate_quadratic_and_linear_entries_are_where_their_closed_forms_say():
+    kin = Kinematics(4)
+    kin.set(np.array([0]), RATE, 1.0, 2.0, 3.0)  # x = 2 + 3 (t - 1)
+    kin.set(np.array([1]), QUAD, 0.0, 0.0, 1.0, 0.0, -2.0)  # x = t - t^2
+    kin.set(np.array([2]), LINEAR, 0.0, 1.0, 1.0, 1.0)  # x' = x: x = 1 + (e^t - 1)
+    v = np.full(4, 7.0)
+    kin.fill(2.0, v)
+    assert np.allclose(v, [5.0, 2.0 - 4.0, np.exp(2.0), 7.0])
+    w = kin.rates(2.0, v)
+    assert np.allclose(w, [3.0, 1.0 - 4.0, np.exp(2.0), 7.0])
+
+
+def test_the_index_is_rebuilt_only_when_a_class_changes():
+    kin = Kinematics(3)
+    kin.set(np.array([0, 1]), RATE, 0.0, 0.0, 1.0)
+    first = kin.index()
+    assert first[0].tolist() == [0, 1]
+    kin.set(np.array([0, 1, 2]), CONST)  # a refresh sets a component's entries constant,
+    kin.set(np.array([0, 1]), RATE, 5.0, 1.0, 2.0)  # then its flowing ones again
+    assert kin.index() is first
+    v = np.zeros(3)
+    kin.fill(6.0, v)  # the new references count although the index stands
+    assert v.tolist() == [3.0, 3.0, 0.0]
+    kin.set(np.array([1]), CONST)
+    assert kin.index()[0].tolist() == [0] and kin.index()[3].tolist() == [0]

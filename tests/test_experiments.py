@@ -215,4 +215,41 @@ def test_metric_samples_at_once_equal_one_by_one():
     for m in model.system.metrics:
         f = compile_in(net, m.expr)
         one_by_one = [float(f(Env(trace.data[r], tuple(trace.mode_index[r])))) for r in range(len(trace.t))]
-        np.testing.assert_array_equal(_samples(f, trace, Env), one_by_one)
+        np.testing.assert_array_equal(_samples(f, trace, trace.data.T, Env), one_by_one)
+
+
+def test_metrics_from_a_trace_that_recorded_only_what_they_read():
+    import hyauto
+    from hyauto.errors import HyautoError
+    from hyauto.experiments.runs import metric_curves, metric_variables
+
+    model = hyauto.loads(METRICS)
+    assert metric_variables(model) == ["n"]  # `done` reads modes only, which are always kept
+    full = hyauto.simulate(model, t_end=100, seed=0)
+    kept = hyauto.simulate(model, t_end=100, seed=0, record=metric_variables(model))
+    assert kept.names == ("n[0]", "n[1]", "n[2]") and kept.data.shape == (len(full.t), 3)
+    assert metric_curves(model, kept) == metric_curves(model, full)  # `guarded` sample by sample
+    partial = hyauto.simulate(model, t_end=100, seed=0, record=["n[0]"])
+    with pytest.raises(HyautoError, match=r"did not record n\[1\]"):
+        metric_curves(model, partial)
+
+
+def test_metric_variables_follow_instance_members():
+    import hyauto
+    from hyauto.experiments.runs import metric_variables
+
+    model = hyauto.loads("""
+shared real far = 0
+automaton W(i in 0..1) {
+    continuous x = 0
+    continuous y = 0
+    initial mode Go { flow x' = i + 1, y' = 0 }
+}
+system {
+    ws: W[2]
+    metric ahead: sum i in 0..1: ws[i].x
+    metric going: count i in 0..1: ws[i].Go
+    metric reach: far
+}
+""")
+    assert metric_variables(model) == ["far", "ws[0].x", "ws[1].x"]

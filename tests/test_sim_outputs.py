@@ -86,6 +86,25 @@ def test_trace_accessors():
                                                             if e.component == "robots[0]" and e.edge == "turn"])
 
 
+def test_a_trace_that_records_some_variables_has_their_columns_of_the_same_run(tmp_path):
+    full = hyauto.simulate(SWARM, t_end=20, params={"N": 3}, seed=1)
+    part = hyauto.simulate(SWARM, t_end=20, params={"N": 3}, seed=1, record=["robots[2]", "robots[0].x"])
+    assert part.names == ("robots[0].x",) + tuple(n for n in full.names if n.startswith("robots[2]."))
+    assert [(e.t, e.component, e.edge) for e in part.events] == [(e.t, e.component, e.edge) for e in full.events]
+    np.testing.assert_array_equal(part.t, full.t)
+    np.testing.assert_array_equal(part.mode_index, full.mode_index)
+    for name in part.names:
+        np.testing.assert_array_equal(part.values(name), full.values(name))
+    with pytest.raises(KeyError, match="no variable 'robots\\[1\\].x' in the trace"):
+        part.values("robots[1].x")
+    rows = read_csv(part.to_csv(tmp_path)[0])
+    assert list(rows[0])[2 + 3:] == list(part.names)  # t, j, the three modes, the recorded variables
+    with pytest.raises(HyautoError, match="no variable, array or component 'robots\\[3\\]'"):
+        hyauto.simulate(SWARM, t_end=1, params={"N": 3}, record=["robots[3]"])
+    with pytest.raises(HyautoError, match="list of variable names"):
+        hyauto.simulate(SWARM, t_end=1, params={"N": 3}, record="robots[0].x")
+
+
 def test_same_seed_same_events_other_seed_other_events(tmp_path):
     files = []
     for seed, name in ((5, "a"), (5, "b"), (6, "c")):
@@ -116,6 +135,14 @@ def test_cli_timeout_writes_files(tmp_path, capsys):
     text = capsys.readouterr().out
     assert text.startswith("timeout: t_end = 3 reached")
     assert {p.name for p in out.iterdir()} == {"trace.csv", "events.csv", "summary.json", "variables.png", "modes.png"}
+
+
+def test_cli_record_keeps_the_named_variables(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["simulate", BALL, "--t-end", "3", "--out", str(out), "--record", "ball.v"]) == 0
+    assert list(read_csv(out / "trace.csv")[0]) == ["t", "j", "ball.mode", "ball.v"]
+    assert main(["simulate", BALL, "--t-end", "3", "--record", "ball.w"]) == 2
+    assert "no variable, array or component 'ball.w'" in capsys.readouterr().err
 
 
 def test_cli_zeno_exits_1_and_json(capsys):

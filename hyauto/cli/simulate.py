@@ -29,6 +29,8 @@ def register(sub) -> None:
     p.add_argument("--out", metavar="DIR", help="write summary.json, events.csv and trace.csv into DIR")
     p.add_argument("--plot", action="store_true", help="also write variables.png, modes.png (and arena.png) into DIR")
     p.add_argument("--dt", type=float, metavar="DT", help="sample the trace every DT (default t_end/1000; 0: events only)")
+    p.add_argument("--record", metavar="NAMES", help="keep only these variables in the trace, comma-separated "
+                   "(robots[0].x, k[2]; an array or a component stands for all its entries: delivered, robots[0])")
     p.add_argument("--max-zero-steps", type=int, default=1000, metavar="N",
                    help="stop with status zeno after more than N discrete steps in a row without time passing (default 1000)")
     p.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance of the integrator (default 1e-8)")
@@ -81,7 +83,8 @@ def run(args) -> int:
     trace = simulate(model, t_end=args.t_end, seed=args.seed, rtol=args.rtol, atol=args.atol,
                      max_step=args.max_step, method=args.method, dt=args.dt,
                      max_zero_steps=args.max_zero_steps, closed_forms=not args.no_closed_forms, progress=not args.no_progress,
-                     params=params if witness is not None else None, replay=witness)
+                     params=params if witness is not None else None, replay=witness,
+                     record=None if args.record is None else [n.strip() for n in args.record.split(",") if n.strip()])
     written = []
     if args.out:
         written = trace.save(args.out)

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from hyauto.errors import HyautoError
+from hyauto.model import expr as E
 
 _CACHE: dict[tuple[str, str], Any] = {}
 
@@ -62,32 +63,83 @@ def _step_curve(t: np.ndarray, values: np.ndarray) -> list[list[float]]:
 
 
 def metric_curves(model, trace) -> dict[str, list[list[float]]]:
-    """The model's declared metrics evaluated at every sample of the trace."""
+    """The model's declared metrics evaluated at every sample of the trace (which must
+    have recorded the variables they read: see ``metric_variables``)."""
     from hyauto.network import Env, compile_in, network_of
 
     metrics = model.system.metrics if model.system is not None else ()
     if not metrics:
         return {}
     net = network_of(model)
+    values = trace.data.T
+    if trace.names != net.names:
+        values = _Recorded(values, [net.position(name) for name in trace.names], net)
     out = {}
     for m in metrics:
         f = compile_in(net, m.expr)
-        out[m.name] = _step_curve(trace.t, _samples(f, trace, Env))
+        out[m.name] = _step_curve(trace.t, _samples(f, trace, values, Env))
     return out
 
 
-def _samples(f, trace, Env) -> np.ndarray:
+def metric_variables(model) -> list[str]:
+    """The variables the model's metrics read (shared ones, and instance variables read as
+    ``robots[i].x``): all a sweep keeps of each run's trace (``simulate``'s ``record``)."""
+    from hyauto.network import network_of
+    from hyauto.sim.analysis import reads
+
+    metrics = model.system.metrics if model.system is not None else ()
+    net = network_of(model)
+    functions = {f.name: f for f in model.functions}
+    out: set[str] = set()
+    for m in metrics:
+        out |= reads(m.expr, frozenset(net.shared), functions)
+        for node in E.walk(m.expr):
+            if isinstance(node, E.Member):
+                base = node.base.base if isinstance(node.base, E.Index) else node.base
+                out.update(f"{c.name}.{node.name}" for c in net.components
+                           if (c.name == base.id or c.name.startswith(f"{base.id}[")) and node.name in c.slots)
+    return sorted(out)
+
+
+class _Recorded:
+    """The trace's samples (variables x samples) addressed by valuation position, for a
+    trace that recorded some variables only; reading another one is an error."""
+
+    def __init__(self, values: np.ndarray, positions: list[int], net, column: np.ndarray | None = None):
+        self.values, self.net, self.positions = values, net, positions
+        if column is None:
+            column = np.full(net.size, -1, dtype=np.int64)
+            column[positions] = np.arange(len(positions))
+        self.column = column
+
+    def sample(self, r: int) -> "_Recorded":
+        """The valuation of sample ``r`` alone."""
+        return _Recorded(self.values[:, r], self.positions, self.net, self.column)
+
+    def __len__(self) -> int:
+        return len(self.column)
+
+    def __getitem__(self, i):
+        cols = self.column[i]
+        if np.any(cols < 0):
+            missing = np.atleast_1d(np.arange(len(self.column))[i])[np.atleast_1d(cols) < 0]
+            raise HyautoError(f"the trace did not record {self.net.names[int(missing[0])]}")
+        return self.values[cols]
+
+
+def _samples(f, trace, values, Env) -> np.ndarray:
     """``f`` at every sample of the trace: at once, over the samples as numpy arrays (the
     compiled closures accept arrays), or one sample at a time when that fails."""
     n = len(trace.t)
     try:
         with np.errstate(all="ignore"):
-            x = np.asarray(f(Env(trace.data.T, trace.mode_index.T)), dtype=float)
+            x = np.asarray(f(Env(values, trace.mode_index.T)), dtype=float)
         if x.shape in ((n,), ()):
             return np.broadcast_to(x, (n,))
     except (HyautoError, TypeError, ValueError, IndexError, ArithmeticError):
         pass
-    return np.array([float(f(Env(trace.data[r], tuple(trace.mode_index[r])))) for r in range(n)])
+    one = values.sample if isinstance(values, _Recorded) else lambda r: values[:, r]
+    return np.array([float(f(Env(one(r), tuple(trace.mode_index[r])))) for r in range(n)])
 
 
 def _reallocations(model, trace) -> int:
@@ -107,7 +159,9 @@ def execute(task: Task) -> dict:
     start = time.perf_counter()
     try:
         model = _with(_model(task), params)
-        trace = simulate(model, t_end=task.t_end, seed=task.seed, **dict(task.options))
+        options = dict(task.options)
+        options.setdefault("record", _kept(model))
+        trace = simulate(model, t_end=task.t_end, seed=task.seed, **options)
         row.update(
             status=trace.status,
             reason=trace.reason,
@@ -125,6 +179,17 @@ def execute(task: Task) -> dict:
     return row
 
 
+def _kept(model) -> list[str]:
+    """``metric_variables(model)``, remembered for the model (the same object for every run
+    of a grid point)."""
+    hit = _KEPT.get(id(model))
+    if hit is None or hit[0] is not model:
+        _KEPT.clear()
+        hit = _KEPT[id(model)] = (model, metric_variables(model))
+    return hit[1]
+
+
+_KEPT: dict[int, tuple[Any, list[str]]] = {}
 _POINTS: dict[tuple, Any] = {}
 POINT_CACHE = 16
 

@@ -16,7 +16,7 @@ import time
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping
+from typing import Iterable, Mapping
 
 import numpy as np
 
@@ -71,7 +71,7 @@ def _at(t: float) -> str:
 
 class Run:
     def __init__(self, net: Network, opts: Options, seed: int, progress: Bar | None,
-                 follow: Follower | None = None):
+                 follow: Follower | None = None, columns: np.ndarray | None = None):
         self.net, self.opts, self.seed = net, opts, seed
         self.follow = follow
         self.released: list | None = None  # the moves enabled when the follower gave up
@@ -81,7 +81,7 @@ class Run:
         self.v = np.zeros(net.size)
         self.modes: tuple[int, ...] = tuple(c.initial_mode for c in net.components)
         self.events: list[Event] = []
-        self.recorder = Recorder(net.size, len(net.components), opts.dt)
+        self.recorder = Recorder(net.size, len(net.components), opts.dt, columns)
         self.zero_run, self.last_step = 0, 0.0
         self.zero_labels: deque[str] = deque(maxlen=max(2 * opts.max_zero_steps, 2))
         self.has_goal = net.goal is not None
@@ -665,10 +665,24 @@ def _positive(name: str, value, allow_inf: bool = False, allow_zero: bool = Fals
     return x
 
 
+def record_positions(net: Network, names: Iterable[str]) -> np.ndarray:
+    """The valuation entries of the variables ``names`` (see ``simulate``'s ``record``), in
+    the network's order."""
+    if isinstance(names, str):
+        raise HyautoError(f"record takes a list of variable names, not the string {names!r}")
+    out: set[int] = set()
+    for name in names:
+        found = [i for i, n in enumerate(net.names) if n == name or n.startswith(f"{name}[") or n.startswith(f"{name}.")]
+        if not found:
+            raise HyautoError(f"record: no variable, array or component '{name}' in the network")
+        out.update(found)
+    return np.array(sorted(out), dtype=np.int64)
+
+
 def simulate(model, t_end: float, seed: int | None = 0, params: Mapping[str, object] | None = None,
              rtol: float = 1e-8, atol: float = 1e-10, max_step: float = math.inf, method: str = "RK45",
              dt: float | None = None, max_zero_steps: int = 1000, closed_forms: bool = True,
-             progress: bool = False, replay=None) -> Trace:
+             progress: bool = False, replay=None, record: Iterable[str] | None = None) -> Trace:
     """Simulate ``model`` (a Model or a path) from time 0 to ``t_end``; return the :class:`Trace`.
 
     ``seed`` seeds the run's one ``numpy.random.Generator`` (``None``: a fresh seed, recorded
@@ -682,6 +696,9 @@ def simulate(model, t_end: float, seed: int | None = 0, params: Mapping[str, obj
     ``replay`` (a witness dict or the path of a ``--witness-out`` file) makes the run
     follow the witness's moves (see :mod:`hyauto.sim.follow`); its params apply unless
     ``params`` overrides them, and ``Trace.replay`` says whether it was confirmed.
+    ``record`` names the variables the trace keeps (``"k[0]"``, ``"robots[2].x"``; an array
+    or a component stands for all its entries: ``"delivered"``, ``"robots[2]"``); the
+    default keeps every variable.  The run is the same either way.
     """
     t_end = _positive("t_end", t_end)
     rtol = _positive("rtol", rtol)
@@ -703,12 +720,14 @@ def simulate(model, t_end: float, seed: int | None = 0, params: Mapping[str, obj
     follow = None if witness is None else Follower(net, witness)
     start = time.perf_counter()
     bar = Bar(t_end, "simulating", every=0.1, delay=1.0, counts=False) if progress else None
-    run = Run(net, opts, int(seed), bar if bar is not None and bar.enabled else None, follow)
+    columns = None if record is None else record_positions(net, record)
+    run = Run(net, opts, int(seed), bar if bar is not None and bar.enabled else None, follow, columns)
     status, reason = run.execute()
     t, j, modes, data = run.recorder.arrays()
     wall = time.perf_counter() - start
+    names = net.names if columns is None else tuple(net.names[i] for i in columns)
     return Trace(
-        status=status, reason=reason, t=t, j=j, mode_index=modes, data=data, names=net.names,
+        status=status, reason=reason, t=t, j=j, mode_index=modes, data=data, names=names,
         components=tuple(c.name for c in net.components), mode_names=tuple(c.modes for c in net.components),
         events=run.events, t_final=float(run.t), horizon=t_end, transitions=run.j, seed=int(seed),
         params={p.name: net.values[p.name] for p in m.params}, wall_time=wall, model=m.filename,

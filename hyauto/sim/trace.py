@@ -68,14 +68,18 @@ class _Rows:
 
 
 class Recorder:
-    """Collects trace rows: on the --dt grid during flows and around every discrete step."""
+    """Collects trace rows: on the --dt grid during flows and around every discrete step.
 
-    def __init__(self, n: int, ncomp: int, dt: float | None):
+    ``columns``: the valuation entries kept in each row (None: all of them)."""
+
+    def __init__(self, n: int, ncomp: int, dt: float | None, columns: np.ndarray | None = None):
         self.dt = dt
         self.next_k = 1  # the next grid time is next_k * dt
+        self.columns = columns
+        width = n if columns is None else len(columns)
         self.tj = _Rows(2, float)  # t and j (exact as floats: j < 2**53)
         self.ms = _Rows(ncomp, np.int32)
-        self.vs = _Rows(n, float)
+        self.vs = _Rows(width, float)
         self.n, self.ncomp = n, ncomp
         self.last: tuple[float, int] | None = None
 
@@ -84,7 +88,7 @@ class Recorder:
             return
         self.tj.add((t, j))
         self.ms.add(modes)
-        self.vs.add(v)
+        self.vs.add(v if self.columns is None else v[self.columns])
         self.last = (t, j)
 
     def grid(self, t_until: float, after: float, j: int, modes, states) -> None:
@@ -102,7 +106,8 @@ class Recorder:
             return
         self.tj.extend(np.column_stack([ts, np.full(len(ts), j)]))
         self.ms.extend(np.tile(np.array(modes, dtype=np.int32), (len(ts), 1)))
-        self.vs.extend(states(ts))
+        rows = states(ts)
+        self.vs.extend(rows if self.columns is None else rows[:, self.columns])
         self.last = (float(ts[-1]), j)
 
     def arrays(self):
@@ -139,7 +144,7 @@ class Trace:
         try:
             return self.data[:, self.names.index(name)]
         except ValueError:
-            raise KeyError(f"no variable '{name}' (variables: {', '.join(self.names[:20])}"
+            raise KeyError(f"no variable '{name}' in the trace (recorded: {', '.join(self.names[:20])}"
                            f"{', ...' if len(self.names) > 20 else ''})") from None
 
     def modes(self, component: str) -> np.ndarray:

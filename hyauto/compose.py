@@ -136,19 +136,23 @@ def receivers(net: Network, state: State, channel: str, index: int | None, exclu
     ``holds(state, transition)``, when given, decides the receivers' guards (the
     simulator's ``ReceiverGuards`` remembers them); else they are evaluated here.
     """
-    for ci, k in net.listeners.get(channel, ()):
-        e = net.components[ci].edges[k]
-        if ci == exclude or e.source != state.modes[ci]:
+    modes = state.modes
+    for ci, by_mode in net.listeners.get(channel, ()):
+        edges = by_mode.get(modes[ci])
+        if edges is None or ci == exclude:
             continue
-        if e.by_channel_index is not None:  # the binding is the index: no need to evaluate it
-            bindings = (e.bindings[n] for n in e.by_channel_index.get(index, ()))
-        else:
-            bindings = (b for b in e.bindings
-                        if e.sync_index is None or channel_index(net, state, Transition(ci, k, b)) == index)
-        for b in bindings:
-            t = Transition(ci, k, b)
-            if e.guard is None or (holds(state, t) if holds is not None else e.guard(Env(state.v, state.modes, b, None, ci))):
-                yield t
+        for k in edges:
+            e = net.components[ci].edges[k]
+            if e.by_channel_index is not None:  # the binding is the index: no need to evaluate it
+                bindings = (e.bindings[n] for n in e.by_channel_index.get(index, ()))
+            else:
+                bindings = (b for b in e.bindings
+                            if e.sync_index is None or channel_index(net, state, Transition(ci, k, b)) == index)
+            for b in bindings:
+                t = Transition(ci, k, b)
+                if e.guard is None or (holds(state, t) if holds is not None
+                                       else e.guard(Env(state.v, state.modes, b, None, ci))):
+                    yield t
 
 
 def enabled_moves(net: Network, state: State, components=None, edges: dict | None = None) -> list[Move]:

@@ -126,8 +126,9 @@ class Network:
     properties: dict[str, Getter]
     instances: dict[str, tuple[int, int | None]]  # instance name -> (first component, count or None)
     shared_clocks: tuple[int, ...]
-    # per channel, the (component, edge) pairs that receive on it (``?``), in that order
-    listeners: dict[str, tuple[tuple[int, int], ...]]
+    # per channel, the components that receive on it (``?``), in component order, each with
+    # its receiving edges by source mode (edge order)
+    listeners: dict[str, tuple[tuple[int, dict[int, tuple[int, ...]]], ...]]
     _by_name: dict[str, int] = field(default_factory=dict, repr=False)
 
     @property
@@ -510,13 +511,14 @@ class _Builder:
         )
 
 
-def _listeners(components: list[Component]) -> dict[str, tuple[tuple[int, int], ...]]:
-    out: dict[str, list[tuple[int, int]]] = {}
+def _listeners(components: list[Component]) -> dict[str, tuple[tuple[int, dict[int, tuple[int, ...]]], ...]]:
+    out: dict[str, dict[int, dict[int, list[int]]]] = {}
     for c in components:
         for k, e in enumerate(c.edges):
             if e.sync_dir == "?":
-                out.setdefault(e.sync_channel, []).append((c.index, k))
-    return {name: tuple(pairs) for name, pairs in out.items()}
+                out.setdefault(e.sync_channel, {}).setdefault(c.index, {}).setdefault(e.source, []).append(k)
+    return {name: tuple((ci, {mode: tuple(ks) for mode, ks in modes.items()}) for ci, modes in comps.items())
+            for name, comps in out.items()}
 
 
 def _text(e: E.Expr) -> str:

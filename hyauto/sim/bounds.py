@@ -42,16 +42,19 @@ class Unknown(Exception):
     """The interval evaluation cannot vouch for every point of the box."""
 
 
-def bounds(net: Network, component: int, edge: int, flowing: frozenset[str]) -> Callable | None:
+def bounds(net: Network, component: int, edge: int, flowing: frozenset[str], memo: dict | None = None) -> Callable | None:
     """``env -> True | False | None`` for the guard of ``edge`` of ``component``: its value
     for every real value of the names in ``flowing``, or None when that is not one value.
     None instead of a function when the guard's flowing part has a construct that is not
-    bounded here (quantifiers, indices, array literals over flowing variables)."""
+    bounded here (quantifiers, indices, array literals over flowing variables).
+
+    ``memo`` (a dict, given again for every component of a template) keeps what does not
+    depend on the component: functions inlined and which sub-expressions read ``flowing``."""
     ce = net.components[component].edges[edge]
     if ce.edge.guard is None:
         return None
     functions = {f.name: f for f in net.model.functions}
-    builder = _Builder(net, component, ce.select_names, flowing, functions)
+    builder = _Builder(net, component, ce.select_names, flowing, functions, {} if memo is None else memo)
     try:
         node = builder.build(ce.edge.guard)
     except Unknown:
@@ -67,19 +70,34 @@ def bounds(net: Network, component: int, edge: int, flowing: frozenset[str]) -> 
 
 
 class _Builder:
-    def __init__(self, net: Network, component: int, selects: tuple[str, ...], flowing: frozenset[str], functions):
+    def __init__(self, net: Network, component: int, selects: tuple[str, ...], flowing: frozenset[str], functions,
+                 memo: dict):
         self.net, self.component, self.selects = net, component, selects
-        self.flowing, self.functions = flowing, functions
+        self.flowing, self.functions, self.memo = flowing, functions, memo
+
+    def _flows(self, e: E.Expr) -> bool:
+        key = ("reads", id(e), self.flowing)
+        hit = self.memo.get(key)
+        if hit is None:
+            hit = self.memo[key] = (e, bool(reads(e, self.flowing, self.functions)))  # e held: its id stays its own
+        return hit[1]
+
+    def _inlined(self, e: E.Call) -> E.Expr:
+        key = ("inline", id(e))
+        hit = self.memo.get(key)
+        if hit is None:
+            hit = self.memo[key] = (e, _inline(e, self.functions))
+        return hit[1]
 
     def build(self, e: E.Expr) -> Callable:
-        if not reads(e, self.flowing, self.functions):
+        if not self._flows(e):
             getter = compile_in(self.net, e, self.component, self.selects)
             return lambda env: _point(getter(env))
         match e:
             case E.Name():
                 return lambda env: FULL
             case E.Call(func) if func in self.functions:
-                return self.build(_inline(e, self.functions))
+                return self.build(self._inlined(e))
             case E.Call(func, args) if func in _MATH:
                 parts = [self.build(a) for a in args]
                 op = _MATH[func]

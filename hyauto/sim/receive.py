@@ -36,6 +36,7 @@ class ReceiverGuards:
         self.net = net
         self.functions = {f.name: f for f in net.model.functions}
         self.how: dict[tuple[int, int], object] = {}  # per (component, edge): KEEP, EXACT or its bounds
+        self.memo: dict[tuple[str, int], dict] = {}  # per (template, edge): what its bounds share (see bounds)
         # per transition: the valuation entries its guard read (its bounds, for a guard that
         # reads flowing variables), their values (bytes), and the value (None: undecided)
         self.results: dict[Transition, tuple[np.ndarray, bytes, bool | None]] = {}
@@ -79,7 +80,7 @@ class ReceiverGuards:
         flowing = frozenset(local_names & moving) | {n for n in shared_names if net.shared[n].var.kind != "discrete"}
         if not reads(e.edge.guard, flowing, self.functions):
             return KEEP
-        decide = bounds(net, c, k, flowing)
+        decide = bounds(net, c, k, flowing, self.memo.setdefault((comp.template.name, k), {}))
         return EXACT if decide is None else decide
 
 

@@ -48,6 +48,7 @@ class Engine:
         self.fams = fams
         self.fam_of = fam_of
         self.local_of = local_of
+        self._fam_list, self._local_list = fam_of.tolist(), local_of.tolist()  # for groups
         self.exact = exact
         n = net.size
         self.kin = Kinematics(n)
@@ -116,12 +117,12 @@ class Engine:
 
     def groups(self, comps, modes) -> dict[tuple[int, int], np.ndarray]:
         """``comps`` split by (family, mode): local member indices."""
+        if len(comps) <= FEW_MEMBERS:  # in Python: numpy's sorting costs more on a few
+            found: dict[tuple[int, int], list[int]] = {}
+            for c in comps:
+                found.setdefault((self._fam_list[c], modes[c]), []).append(self._local_list[c])
+            return {key: np.array(found[key], dtype=int) for key in sorted(found)}
         comps = np.asarray(comps, dtype=int)
-        if len(comps) == 0:
-            return {}
-        if len(comps) == 1:
-            c = int(comps[0])
-            return {(int(self.fam_of[c]), modes[c]): self.local_of[comps]}
         mode_of = np.asarray(modes, dtype=int)[comps]
         keys = self.fam_of[comps] * (int(mode_of.max(initial=0)) + 1) + mode_of
         order = np.argsort(keys, kind="stable")

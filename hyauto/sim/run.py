@@ -89,7 +89,8 @@ class Run:
         self.seen: dict[bytes, tuple[int, float]] = {}
         self.ties: list[tuple[int, State, list]] = []  # ties since the last clearing, not yet known to commute
         self.dead: list[list[np.ndarray]] | None = None
-        self.dead_by_modes: dict[tuple[int, ...], np.ndarray] = {}  # the dead positions of a tuple of modes
+        # per tuple of modes: its dead positions, and the modes as bytes (see _digest)
+        self.dead_by_modes: dict[tuple[int, ...], tuple[np.ndarray, bytes]] = {}
         self.stretch: list[str] = []
         self.stretch_start = 0
         self.eng: Engine | None = None
@@ -400,18 +401,17 @@ class Run:
         """
         if self.dead is None:
             self.dead = _dead_positions(self.net)
-        dead = self.dead_by_modes.get(self.modes)
-        if dead is None:
+        hit = self.dead_by_modes.get(self.modes)
+        if hit is None:
             if len(self.dead_by_modes) >= DEAD_CACHE:
                 self.dead_by_modes.clear()
-            dead = self.dead_by_modes[self.modes] = np.concatenate(
-                [self.dead[c][m] for c, m in enumerate(self.modes)] or [np.zeros(0, dtype=np.int64)])
-        w = self.v.copy()
-        w[dead] = 0.0
-        h = hashlib.blake2b(digest_size=16)
-        h.update(np.asarray(self.modes, dtype=np.int64).tobytes())
-        h.update(_rounded(w, DIGEST_BITS).tobytes())
-        return h.digest()
+            hit = self.dead_by_modes[self.modes] = (
+                np.concatenate([self.dead[c][m] for c, m in enumerate(self.modes)] or [np.zeros(0, dtype=np.int64)]),
+                np.asarray(self.modes, dtype=np.int64).tobytes())
+        dead, modes = hit
+        u = _rounded(self.v, DIGEST_BITS)
+        u[dead] = 0  # the pattern of 0.0
+        return hashlib.blake2b(modes + u.tobytes(), digest_size=16).digest()
 
     def _livelock(self, fired, tie, label: str) -> None:
         """Detect a repeated state with no real choice in between.
@@ -574,9 +574,14 @@ def _rounded(w: np.ndarray, bits: int) -> np.ndarray:
     """The bit patterns of ``w`` with the mantissas rounded to ``bits`` bits (half up),
     element-wise: the values within about 2**-bits of each other, relatively, mostly share
     one pattern (zeros and infinities keep theirs)."""
-    drop = 52 - bits
-    u = w.view(np.uint64)
-    return (u + np.uint64(1 << (drop - 1))) & np.uint64((1 << 64) - (1 << drop))
+    half, mask = _ROUNDING[bits]
+    u = w.view(np.uint64) + half
+    u &= mask
+    return u
+
+
+# per number of bits kept: the half unit added and the mask of the kept bits (see _rounded)
+_ROUNDING = {bits: (np.uint64(1 << (51 - bits)), np.uint64((1 << 64) - (1 << (52 - bits)))) for bits in range(1, 52)}
 
 
 def _confluent(net: Network, state: State, ties: list, limit: int = CONFLUENT_LIMIT) -> bool:

@@ -420,3 +420,30 @@ def test_a_numeric_guard_that_another_component_brings_in_is_watched(when, seen)
     tr = run(OPENED.replace("WHEN", str(when)), t_end=10)
     assert tr.status == "completed"
     assert tr.event_times("w", "see")[0] == pytest.approx(seen, rel=1e-9)
+
+
+
+GOAL = """
+shared bool done[3] = false
+automaton Worker(i in 0..2) {
+    clock c = 0
+    initial mode Work {}
+    mode Rest {}
+    edge finish: Work -> Rest when c >= i + 1 do done[i] := true
+}
+system {
+    ws: Worker[3]
+    goal: GOAL
+}
+"""
+
+
+def test_the_goal_is_checked_again_whenever_what_it_read_changes():
+    # done[0] at t = 1 (the forall stops at done[1] then), done[1] at 2, done[2] at 3
+    tr = run(GOAL.replace("GOAL", "(forall i in 0..2: done[i]) and ws[0].Rest"))
+    assert tr.status == "completed" and tr.t_final == pytest.approx(3.0) and tr.transitions == 3
+    tr = run(GOAL.replace("GOAL", "ws[2].Rest and ws[1].Rest"))  # modes only
+    assert tr.status == "completed" and tr.t_final == pytest.approx(3.0)
+    # every object done at t = 3, but ws[0] rests: the goal never holds, nothing moves
+    tr = run(GOAL.replace("GOAL", "(forall i in 0..2: done[i]) and ws[0].Work"))
+    assert tr.status == "deadlock" and tr.t_final == pytest.approx(3.0)

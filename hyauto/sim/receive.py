@@ -54,7 +54,7 @@ class ReceiverGuards:
         if hit is not None and v[hit[0]].tobytes() == hit[1]:
             value = hit[2]
         else:
-            seen = _Reads(v)
+            seen = Reads(v)
             env = Env(seen, state.modes, t.binding, None, c)
             value = bool(e.guard(env)) if how is KEEP else how(env)
             pos = np.array(sorted(seen.positions), dtype=np.int64)
@@ -84,7 +84,7 @@ class ReceiverGuards:
         return EXACT if decide is None else decide
 
 
-class _Reads:
+class Reads:
     """A valuation that records which entries are read (by an int, a slice or an index array)."""
 
     __slots__ = ("v", "positions")

@@ -31,7 +31,7 @@ from hyauto.sim.engine import Engine
 from hyauto.sim.family import families, scalar
 from hyauto.sim.follow import Follower, read_witness, witness_params
 from hyauto.sim.phase import Phase, SolverFailure, solver_class
-from hyauto.sim.receive import ReceiverGuards
+from hyauto.sim.receive import ReceiverGuards, Reads
 from hyauto.sim.trace import Event, Recorder, Trace
 
 # Two discrete steps this close in time (relative to t) count as simultaneous.
@@ -85,6 +85,7 @@ class Run:
         self.zero_run, self.last_step = 0, 0.0
         self.zero_labels: deque[str] = deque(maxlen=max(2 * opts.max_zero_steps, 2))
         self.has_goal = net.goal is not None
+        self.goal_kept: tuple | None = None  # see _goal_holds
         self.final_goal = not self.has_goal and any(c.final for c in net.components)
         self.seen: dict[bytes, tuple[int, float]] = {}
         self.ties: list[tuple[int, State, list]] = []  # ties since the last clearing, not yet known to commute
@@ -385,10 +386,23 @@ class Run:
 
     def _check_goal(self) -> None:
         if self.has_goal:
-            if self.net.goal(Env(self.v, self.modes)):
+            if self._goal_holds():
                 raise Stop("completed", f"{_at(self.t)}: the goal holds after {self.j} discrete steps")
         elif self.final_goal and all(self.modes[c.index] in c.final for c in self.net.components):
             raise Stop("completed", f"{_at(self.t)}: every component is in a final mode")
+
+    def _goal_holds(self) -> bool:
+        """The goal in the current state, kept with the modes and the valuation entries it
+        read (a goal over discrete variables, like "every object delivered", stays false
+        across most steps; a short-circuit reads few entries)."""
+        kept = self.goal_kept
+        if kept is not None and kept[0] == self.modes and self.v[kept[1]].tobytes() == kept[2]:
+            return kept[3]
+        seen = Reads(self.v)
+        value = bool(self.net.goal(Env(seen, self.modes)))
+        pos = np.array(sorted(seen.positions), dtype=np.int64)
+        self.goal_kept = (self.modes, pos, self.v[pos].tobytes(), value)
+        return value
 
     def _digest(self) -> bytes:
         """The state for livelock detection: the modes, and the values that still matter.

@@ -243,3 +243,45 @@ def test_groups_evaluated_member_by_member_run_like_arrays(monkeypatch, path, t_
     assert [(e.component, e.edge, e.binding) for e in each.events] == \
         [(e.component, e.edge, e.binding) for e in arrays.events]
     np.testing.assert_allclose([e.t for e in each.events], [e.t for e in arrays.events], rtol=1e-12)
+
+
+CHASE = """
+shared continuous p = 0
+automaton Lead {
+    initial mode Go { flow p' = 1 }
+}
+automaton Follow {
+    continuous x = 5
+    initial mode Wait { flow x' = -1 }
+    mode Met {}
+    edge meet: Wait -> Met when (x - p) ^ 2 <= 1
+    edge near: Wait -> Met when (x - 9) ^ 2 <= 1 and p > 100
+}
+system { lead: Lead() follow: Follow() }
+"""
+
+
+def test_quadratic_atoms_at_three_instants_in_one_evaluation_run_like_one_by_one(monkeypatch):
+    # the sensing atom reads the robot's position and discrete shared arrays: its values at
+    # t and t +- 1 come from one evaluation over the three valuations side by side
+    from pathlib import Path
+
+    from hyauto.sim import engine
+    from hyauto.sim.family import families
+
+    model = hyauto.load(Path(__file__).resolve().parent.parent / "models" / "cooperative_transport.ha")
+    stacked = simulate(model, t_end=400.0, seed=3, dt=0)
+    monkeypatch.setattr(engine.Engine, "_at_three", lambda *args: None)
+    alone = simulate(model, t_end=400.0, seed=3, dt=0)
+    assert len(stacked.events) > 50
+    assert [(e.t, e.component, e.edge, e.binding) for e in stacked.events] == \
+        [(e.t, e.component, e.edge, e.binding) for e in alone.events]
+    # an atom over a continuous shared variable is not stacked (its entries differ between
+    # the instants, and shared variables are read at one place; it is located numerically,
+    # sampled every max_step): meet at x - p = 1, t = 2
+    net = build_network(hyauto.loads(CHASE, "chase.ha"))
+    fams, _, _ = families(net)
+    wait = next(f for f in fams if f.template.name == "Follow").modes[0]
+    assert [[a.stacks for a in cg.cond.atoms] for cg in wait.guards] == [[False], [True, False]]
+    tr = simulate(hyauto.loads(CHASE, "chase.ha"), t_end=10, max_step=0.25)
+    assert tr.events[0].edge == "meet" and tr.events[0].t == pytest.approx(2.0)

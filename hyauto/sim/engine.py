@@ -17,7 +17,7 @@ from hyauto.errors import HyautoError
 from hyauto.network import Env, Network
 from hyauto.sim import analysis as A
 from hyauto.sim import events as X
-from hyauto.sim.family import CAtom, CCondition, CGuard, CMode, Family, evaluate
+from hyauto.sim.family import CAtom, CCondition, CGuard, CMode, FamEnv, Family, evaluate
 from hyauto.sim.kinematics import CONST, LINEAR, ODE, QUAD, RATE, Kinematics
 
 INF = np.inf
@@ -72,6 +72,8 @@ class Engine:
         self.memo: dict[tuple, tuple] = {}  # see _eval
         self._all_groups: dict[tuple, dict] = {}  # see all_groups
         self._reads: dict[frozenset, set[int]] = {}  # see shared_reads
+        self._stacked: dict[tuple, FamEnv] = {}  # see _stacked_env
+        self._stack: tuple = (None, None)  # the valuation ahead and the three side by side (_at_three)
         # see _shared_memo: the valuation positions of the shared variables that only discrete
         # steps change (no flow writes them, and they are not clocks)
         moving = A.moving_shared(net.model)
@@ -565,11 +567,54 @@ class Engine:
         """g, g' and g'' of a degree-2 atom, from its values at t and t ± POLY_STEP (g is a
         quadratic in time along straight legs, so the differences are exact but for rounding)."""
         ahead, back = self._shifted()
-        f0 = self._eval(fam, ca.phi, members, v, cg)
-        fa = self._eval(fam, ca.phi, members, ahead, cg)
-        fb = self._eval(fam, ca.phi, members, back, cg)
+        three = self._at_three(fam, ca, members, v, cg) if ca.stacks and fam.vectorised else None
+        if three is not None:
+            f0, fa, fb = three
+        else:
+            f0 = self._eval(fam, ca.phi, members, v, cg)
+            fa = self._eval(fam, ca.phi, members, ahead, cg)
+            fb = self._eval(fam, ca.phi, members, back, cg)
         side, h = ca.atom.side, POLY_STEP
         return side * f0, side * (fa - fb) / (2 * h), side * (fa - 2 * f0 + fb) / (h * h)
+
+    def _at_three(self, fam: Family, ca: CAtom, members, v, cg):
+        """phi at t, t + POLY_STEP and t - POLY_STEP in one evaluation, over the three
+        valuations side by side (each member at its columns in each: ``CAtom.stacks``);
+        None when that evaluation raises or does not give one value per entry (then the
+        three are evaluated one by one, as ``evaluate`` would)."""
+        key = (ca.phi, id(v), None if cg is None else id(cg.sel), members.tobytes())  # as _eval's
+        if key in self.memo:
+            return None  # phi at t is known: the other two one by one cost as much
+        ahead, back = self._shifted()
+        if self._stack[0] is not ahead:
+            self._stack = (ahead, np.concatenate([v, ahead, back]))
+        env = self._stacked_env(fam, members, cg)
+        env.v = self._stack[1]
+        try:
+            x = np.asarray(ca.phi(env), dtype=float)
+        except HyautoError:
+            return None
+        n = len(members)
+        if x.shape != (len(cg.bindings) if cg is not None else 1, 3 * n):
+            return None
+        f0 = x[:, :n]
+        self.memo[key] = (f0, v)
+        return f0, x[:, n:2 * n], x[:, 2 * n:]
+
+    def _stacked_env(self, fam: Family, members, cg):
+        """An environment over ``members`` three times, at their columns in the first,
+        second and third valuation of a stacked one (see _at_three)."""
+        key = (id(fam), members.tobytes(), None if cg is None else id(cg.sel))
+        env = self._stacked.get(key)
+        if env is None:
+            if len(self._stacked) >= GROUPS_CACHE:
+                self._stacked.clear()
+            n, cols, starts = self.net.size, fam.cols[:, members], fam.starts[:, members]
+            env = self._stacked[key] = FamEnv(
+                None, np.concatenate([cols, cols + n, cols + 2 * n], axis=1),
+                np.concatenate([starts, starts + n, starts + 2 * n], axis=1),
+                [np.tile(p[members], 3) for p in fam.pvalues], cg.sel if cg is not None else (), False)
+        return env
 
     def _poly1(self, ca: CAtom, env, v) -> tuple[float, float, float]:
         ahead, back = self._shifted()

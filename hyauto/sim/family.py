@@ -98,6 +98,11 @@ class CAtom:
     # over the bindings is the same for every member and changes only with shared variables
     shared_only: bool = False
     rhs_shared: bool = False  # the same of its right-hand side alone
+    # reads no shared variable that changes while time passes (continuous, clock): its
+    # values at several instants can be read off one valuation of the instants side by
+    # side, each member at its own columns in each (Engine._poly), the shared entries being
+    # the same in all of them
+    stacks: bool = False
 
 
 @dataclass
@@ -172,6 +177,7 @@ class Family:
     def __init__(self, net: Network, template: ir.Automaton, comps: list[int], shared_moving: frozenset[str], exact: bool):
         self.net = net
         self.template = template
+        self.shared_moving = shared_moving
         self.comps = np.array(comps, dtype=int)
         self.local = {c: k for k, c in enumerate(comps)}
         components = [net.components[c] for c in comps]
@@ -231,11 +237,14 @@ class Family:
         make = self._shared if guard else self.compile
         own = frozenset(v.name for v in self.template.variables) | frozenset(self.varying)
         functions = {f.name: f for f in self.net.model.functions}
+        changing = (frozenset(self.shared_moving) | {n for n, slot in self.net.shared.items() if slot.var.kind == "clock"}) \
+            - own - frozenset(selects)
         atoms = [
             CAtom(a, make(a.lhs, selects), make(a.rhs, selects), make(E.Binary("-", a.lhs, a.rhs), selects),
                   make(a.deriv, selects) if a.deriv is not None else None,
                   not A.reads(a.lhs, own, functions) and not A.reads(a.rhs, own, functions),
-                  not A.reads(a.rhs, own, functions))
+                  not A.reads(a.rhs, own, functions),
+                  not A.reads(a.lhs, changing, functions) and not A.reads(a.rhs, changing, functions))
             for a in cond.atoms
         ]
         return CCondition(cond, atoms)

@@ -285,3 +285,23 @@ def test_quadratic_atoms_at_three_instants_in_one_evaluation_run_like_one_by_one
     assert [[a.stacks for a in cg.cond.atoms] for cg in wait.guards] == [[False], [True, False]]
     tr = simulate(hyauto.loads(CHASE, "chase.ha"), t_end=10, max_step=0.25)
     assert tr.events[0].edge == "meet" and tr.events[0].t == pytest.approx(2.0)
+
+
+MIXED = """
+automaton A {
+    continuous x = 0
+    initial mode Go { flow x' = 1 }
+    mode Done {}
+    edge fire: Go -> Done when x >= 3 and sin(x) > 0.5
+}
+system { a: A() }
+"""
+
+
+def test_a_guard_with_a_closed_and_a_numeric_atom_fires_where_both_hold():
+    # sin(x) > 0.5 first on (pi/6, 5pi/6), while x < 3: not there; x >= 3 from t = 3, where
+    # sin(3) < 0.5; both on (2pi + pi/6, ...): the guard's closed atom was false beyond its
+    # slack at the start, so the edge is looked at only once its crossing is due
+    tr = simulate(hyauto.loads(MIXED, "mixed.ha"), t_end=10, max_step=0.1)  # numeric: sampled
+    assert [e.edge for e in tr.events] == ["fire"]
+    assert tr.events[0].t == pytest.approx(2 * np.pi + np.pi / 6, rel=1e-7)

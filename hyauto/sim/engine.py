@@ -276,7 +276,12 @@ class Engine:
                         crossing[g][cg.edge] = hit.t
                         if hit.t < best_g[g].t:
                             best_g[g] = hit
-            if cg.cond is not None and cg.numeric:
+            if cg.numeric and not cg.closed:
+                # its numeric atoms were evaluated now (``_definite``), but may come to hold
+                # later without a crossing: open.  A closed guard's numeric atoms count as
+                # unknown above already, and its other atoms change only at their crossings
+                # (kept in ``crossing``) or at steps that refresh it: where one of them is
+                # false beyond its slack the guard cannot hold before one of those.
                 here = True
             if one:  # Python truth values: numpy on one element costs more than it does
                 if here if isinstance(here, (bool, np.bool_)) else here[0]:

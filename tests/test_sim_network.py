@@ -305,3 +305,29 @@ def test_a_guard_with_a_closed_and_a_numeric_atom_fires_where_both_hold():
     tr = simulate(hyauto.loads(MIXED, "mixed.ha"), t_end=10, max_step=0.1)  # numeric: sampled
     assert [e.edge for e in tr.events] == ["fire"]
     assert tr.events[0].t == pytest.approx(2 * np.pi + np.pi / 6, rel=1e-7)
+
+
+SLOTS = """
+shared int free[3] in 0..1 = {1, 0, 0}
+automaton Taker(i in 0..1) {
+    clock c = 0
+    initial mode Wait {}
+    mode Got {}
+    edge take: Wait -> Got select j in 0..2 when free[j] == 1 and c >= 2 + i do free[j] := 0
+}
+automaton Opener {
+    clock c = 0
+    initial mode Run { invariant c <= 2.5 }
+    mode Done {}
+    edge open: Run -> Done when c >= 2.5 do free[2] := 1
+}
+system { ts: Taker[2] o: Opener() }
+"""
+
+
+def test_constant_atoms_over_shared_variables_follow_the_steps_that_change_them():
+    # `free[j] == 1` is the same for both takers and kept until free changes: ts[0] takes
+    # slot 0 at t = 2, the opener frees slot 2 at t = 2.5, ts[1] takes it at t = 3
+    tr = simulate(hyauto.loads(SLOTS, "slots.ha"), t_end=10)
+    assert [(round(e.t, 9), e.component, e.binding) for e in tr.events] == [
+        (2.0, "ts[0]", "j=0"), (2.5, "o", ""), (3.0, "ts[1]", "j=2")]

@@ -375,9 +375,14 @@ class Engine:
         beyond its slack (the general and/or evaluation gives the same, at more cost)."""
         blocked = unable = None  # where a constant atom is false; where some atom is false beyond its slack
         times = []
+        shared = self._shared_consts(fam, cg, members, v)
+        if shared is not None:
+            blocked, unable = shared
         for i, ca in enumerate(cg.cond.atoms):
             path = ca.atom.path
             if path in (A.CONST, A.EQUALITY):
+                if shared is not None:
+                    continue
                 leaf, now = self._const_atom(fam, ca, members, v, cg)
                 false = leaf == 0
                 blocked = false if blocked is None else blocked | false
@@ -401,6 +406,28 @@ class Engine:
         if unable is None:
             return np.ones(len(members), dtype=bool)
         return ~unable.all(axis=0)
+
+    def _shared_consts(self, fam: Family, cg: CGuard, members, v):
+        """For a conjunction whose constant atoms all read shared variables only: where one
+        of them is false, and where one is false beyond its slack, over the bindings (the
+        same for every member; kept like the atoms, see _const_atom).  None otherwise."""
+        if not cg.shared_consts:
+            return None
+        memo = self._shared_memo(v)
+        key = ("and", id(cg.cond), id(cg.sel))
+        hit = memo.get(key)
+        if hit is None:
+            blocked = unable = None
+            for ca in cg.cond.atoms:
+                if ca.atom.path in (A.CONST, A.EQUALITY):
+                    leaf, now = self._const_atom(fam, ca, members[:1], v, cg)
+                    blocked = leaf == 0 if blocked is None else blocked | (leaf == 0)
+                    unable = now == 0 if unable is None else unable | (now == 0)
+            hit = memo[key] = (blocked, unable)
+        n = len(members)
+        if n == 1:
+            return hit
+        return tuple(np.broadcast_to(x, (x.shape[0], n)) for x in hit)
 
     def _rise_now(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> tuple[np.ndarray, np.ndarray]:
         """A degree-2 atom's rise times and its status now, computed once per refresh for

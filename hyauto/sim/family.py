@@ -150,6 +150,12 @@ class CGuard:
         """Whether an atom is located numerically (it may come to hold without a closed-form crossing)."""
         return self.cond is not None and any(a.atom.path == A.NUMERIC for a in self.cond.atoms)
 
+    @cached_property  # asked at every refresh
+    def shared_consts(self) -> bool:
+        """Whether it has constant atoms and each reads shared variables only (``leader[j] == -1``)."""
+        consts = [a for a in self.cond.atoms if a.atom.path in (A.CONST, A.EQUALITY)] if self.cond is not None else []
+        return bool(consts) and all(a.shared_only for a in consts)
+
 
 @dataclass
 class CMode:

@@ -20,6 +20,7 @@ receiver's ``select`` binding is chosen to make them equal.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 from typing import NamedTuple
 
 import numpy as np
@@ -130,12 +131,9 @@ def local_transitions(net: Network, state: State, component: int, skip_receivers
                 yield Transition(component, k, b)
 
 
-def receivers(net: Network, state: State, channel: str, index: int | None, exclude: int, holds=None):
-    """Enabled receiving transitions on ``channel[index]``, of components other than ``exclude``.
-
-    ``holds(state, transition)``, when given, decides the receivers' guards (the
-    simulator's ``ReceiverGuards`` remembers them); else they are evaluated here.
-    """
+def listening(net: Network, state: State, channel: str, index: int | None, exclude: int):
+    """The receiving transitions on ``channel[index]`` in the current modes of the components
+    other than ``exclude``, whether or not their guards hold (in listener order)."""
     modes = state.modes
     for ci, by_mode in net.listeners.get(channel, ()):
         edges = by_mode.get(modes[ci])
@@ -144,15 +142,20 @@ def receivers(net: Network, state: State, channel: str, index: int | None, exclu
         for k in edges:
             e = net.components[ci].edges[k]
             if e.by_channel_index is not None:  # the binding is the index: no need to evaluate it
-                bindings = (e.bindings[n] for n in e.by_channel_index.get(index, ()))
+                for n in e.by_channel_index.get(index, ()):
+                    yield Transition(ci, k, e.bindings[n])
             else:
-                bindings = (b for b in e.bindings
-                            if e.sync_index is None or channel_index(net, state, Transition(ci, k, b)) == index)
-            for b in bindings:
-                t = Transition(ci, k, b)
-                if e.guard is None or (holds(state, t) if holds is not None
-                                       else e.guard(Env(state.v, state.modes, b, None, ci))):
-                    yield t
+                for b in e.bindings:
+                    if e.sync_index is None or channel_index(net, state, Transition(ci, k, b)) == index:
+                        yield Transition(ci, k, b)
+
+
+def receivers(net: Network, state: State, channel: str, index: int | None, exclude: int):
+    """Enabled receiving transitions on ``channel[index]``, of components other than ``exclude``."""
+    for t in listening(net, state, channel, index, exclude):
+        e = net.components[t.component].edges[t.edge]
+        if e.guard is None or e.guard(Env(state.v, state.modes, t.binding, None, t.component)):
+            yield t
 
 
 def enabled_moves(net: Network, state: State, components=None, edges: dict | None = None) -> list[Move]:
@@ -192,8 +195,12 @@ def _apply(net: Network, state: State, t: Transition, rng, v: np.ndarray, modes:
     return any(r.random for r in e.resets)
 
 
-def fire(net: Network, state: State, move: Move, rng: np.random.Generator | None = None, holds=None) -> Fired:
-    """The state after ``move``, with the transitions actually taken (``holds``: see ``receivers``)."""
+def fire(net: Network, state: State, move: Move, rng: np.random.Generator | None = None, receiving=None) -> Fired:
+    """The state after ``move``, with the transitions actually taken.
+
+    ``receiving(state, channel, index, exclude)``, when given, lists a broadcast's enabled
+    receivers as ``receivers`` does (the simulator's ``sim.receive.Receivers`` remembers
+    them between offers)."""
     modes = list(state.modes)
     v = state.v.copy()
     taken = [move.first]
@@ -207,7 +214,8 @@ def fire(net: Network, state: State, move: Move, rng: np.random.Generator | None
     elif move.kind == "broadcast":
         # every priority is read in the state after the sender's updates, once per candidate
         prio = {t: priority(net, current, t)
-                for t in receivers(net, current, move.channel, move.channel_index, move.first.component, holds)}
+                for t in (receiving or partial(receivers, net))(current, move.channel, move.channel_index,
+                                                                  move.first.component)}
         best: dict[int, Transition] = {}
         for t in sorted(prio, key=lambda t: (-prio[t], t.component, t.edge, t.binding)):
             best.setdefault(t.component, t)

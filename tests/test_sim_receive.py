@@ -119,3 +119,33 @@ def test_the_entries_a_guard_reads_follow_its_indices_and_short_circuits():
     moved = state.v.copy()
     moved[free[0]] = 0.0  # pick = 1 is free and some slot is not
     assert holds(type(state)(state.modes, moved), take) is True
+
+
+def test_a_broadcasts_receivers_are_remembered_while_modes_and_read_entries_stay():
+    from hyauto.sim.receive import Receivers
+
+    net = build_network(hyauto.loads(OFFERS, "offers.ha"))
+    state = net.initial_state()
+    receiving = Receivers(net, ReceiverGuards(net))
+    boss = next(c.index for c in net.components if c.name == "boss")
+    a, b, w = (Transition(next(c.index for c in net.components if c.name == n), 0) for n in "abw")
+    budget, x = net.position("budget"), net.position("w.x")
+
+    def at(**values):
+        v = state.v.copy()
+        for i, value in values.items():
+            v[{"budget": budget, "x": x}[i]] = value
+        return type(state)(state.modes, v)
+
+    assert receiving(state, "offer", None, boss) == []
+    first = receiving.kept[("offer", None, boss)]
+    # budget 1: w's guard depends on where w is (evaluated each time), a's and b's are kept
+    assert receiving(at(budget=1, x=1.0), "offer", None, boss) == []
+    kept = receiving.kept[("offer", None, boss)]
+    assert kept is not first and [value for _, value in kept[3]] == [False, False, None]
+    assert receiving(at(budget=1, x=3.0), "offer", None, boss) == [w]
+    assert receiving.kept[("offer", None, boss)] is kept  # nothing it was found from changed
+    two = at(budget=2, x=3.0)
+    assert receiving(two, "offer", None, boss) == [a, w]
+    done = type(state)((state.modes[0], 1, state.modes[2], state.modes[3]), two.v)
+    assert receiving(done, "offer", None, boss) == [w]  # the same values, but a is done: not listening

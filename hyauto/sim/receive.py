@@ -20,13 +20,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from hyauto.compose import Transition
+from hyauto.compose import Transition, listening
 from hyauto.model import expr as E
 from hyauto.network import Env, Network, State
 from hyauto.sim.analysis import reads
 from hyauto.sim.bounds import bounds
 
 KEEP, EXACT = "keep", "exact"
+_NONE = np.zeros(0, dtype=np.int64)
 
 
 class ReceiverGuards:
@@ -42,26 +43,38 @@ class ReceiverGuards:
         self.results: dict[Transition, tuple[np.ndarray, bytes, bool | None]] = {}
 
     def __call__(self, state: State, t: Transition) -> bool:
+        value, _ = self.status(state, t)
+        if value is None:  # depends on the flowing variables: evaluated in the state
+            return self.exact(state, t)
+        return value
+
+    def exact(self, state: State, t: Transition) -> bool:
+        """The guard evaluated in ``state``."""
+        e = self.net.components[t.component].edges[t.edge]
+        return e.guard is None or bool(e.guard(Env(state.v, state.modes, t.binding, None, t.component)))
+
+    def status(self, state: State, t: Transition) -> tuple[bool | None, np.ndarray]:
+        """The guard's value as kept (None: it must be evaluated in each state), and the
+        valuation entries that value was found from (while they stay, so does the value)."""
         c, k = t.component, t.edge
         e = self.net.components[c].edges[k]
+        if e.guard is None:
+            return True, _NONE
         how = self.how.get((c, k))
         if how is None:
             how = self.how[(c, k)] = self._plan(c, k)
-        v = state.v
         if how is EXACT:
-            return bool(e.guard(Env(v, state.modes, t.binding, None, c)))
+            return None, _NONE
+        v = state.v
         hit = self.results.get(t)
         if hit is not None and v[hit[0]].tobytes() == hit[1]:
-            value = hit[2]
-        else:
-            seen = Reads(v)
-            env = Env(seen, state.modes, t.binding, None, c)
-            value = bool(e.guard(env)) if how is KEEP else how(env)
-            pos = np.array(sorted(seen.positions), dtype=np.int64)
-            self.results[t] = (pos, v[pos].tobytes(), value)
-        if value is None:  # depends on the flowing variables: evaluated in the state
-            return bool(e.guard(Env(v, state.modes, t.binding, None, c)))
-        return value
+            return hit[2], hit[0]
+        seen = Reads(v)
+        env = Env(seen, state.modes, t.binding, None, c)
+        value = bool(e.guard(env)) if how is KEEP else how(env)
+        pos = np.array(sorted(seen.positions), dtype=np.int64)
+        self.results[t] = (pos, v[pos].tobytes(), value)
+        return value, pos
 
     def _plan(self, c: int, k: int):
         """KEEP for a guard that reads nothing that changes while time passes (in the edge's
@@ -82,6 +95,45 @@ class ReceiverGuards:
             return KEEP
         decide = bounds(net, c, k, flowing, self.memo.setdefault((comp.template.name, k), {}))
         return EXACT if decide is None else decide
+
+
+class Receivers:
+    """``receiving(state, channel, index, exclude)`` for ``compose.fire``: a broadcast's
+    enabled receivers, remembered per (channel, index, sender) with the modes and the
+    valuation entries their guards' kept values were found from.
+
+    While those are the same, so is the list: only the guards that must be evaluated in
+    each state (an explorer's, when its bounds cannot decide it) are.  A leader offering
+    every few time units asks the same robots again and again; this answers with one
+    comparison of the modes and one of the entries.  Channels whose receivers choose
+    their binding by evaluating a sync index are not remembered (``compose.receivers``)."""
+
+    def __init__(self, net: Network, guards: ReceiverGuards):
+        self.net, self.guards = net, guards
+        self.kept: dict[tuple, tuple] = {}  # (channel, index, exclude) -> (modes, entries, bytes, [(t, value)])
+        self.fixed = {channel: all(net.components[ci].edges[k].by_channel_index is not None
+                                   or net.components[ci].edges[k].sync_index is None
+                                   for ci, by_mode in pairs for ks in by_mode.values() for k in ks)
+                      for channel, pairs in net.listeners.items()}
+
+    def __call__(self, state: State, channel: str, index: int | None, exclude: int) -> list[Transition]:
+        if not self.fixed.get(channel, True):
+            return [t for t in listening(self.net, state, channel, index, exclude) if self.guards(state, t)]
+        key = (channel, index, exclude)
+        hit = self.kept.get(key)
+        v = state.v
+        if hit is None or hit[0] != state.modes or v[hit[1]].tobytes() != hit[2]:
+            hit = self.kept[key] = self._build(state, channel, index, exclude)
+        return [t for t, value in hit[3] if value or (value is None and self.guards.exact(state, t))]
+
+    def _build(self, state: State, channel: str, index: int | None, exclude: int) -> tuple:
+        entries, reads = [], [_NONE]
+        for t in listening(self.net, state, channel, index, exclude):
+            value, pos = self.guards.status(state, t)
+            entries.append((t, value))
+            reads.append(pos)
+        pos = np.unique(np.concatenate(reads))
+        return state.modes, pos, state.v[pos].tobytes(), entries
 
 
 class Reads:

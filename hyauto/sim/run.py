@@ -31,7 +31,7 @@ from hyauto.sim.engine import Engine
 from hyauto.sim.family import families, scalar
 from hyauto.sim.follow import Follower, read_witness, witness_params
 from hyauto.sim.phase import Phase, SolverFailure, solver_class
-from hyauto.sim.receive import ReceiverGuards, Reads
+from hyauto.sim.receive import ReceiverGuards, Reads, Receivers
 from hyauto.sim.trace import Event, Recorder, Trace
 
 # Two discrete steps this close in time (relative to t) count as simultaneous.
@@ -135,7 +135,7 @@ class Run:
         self.readers = self._shared_readers()
         self.sync_edges = self._sync_edges()
         self.eng = Engine(net, fams, fam_of, local_of, self.opts.exact, self.v)
-        self.receiving = ReceiverGuards(net)
+        self.receiving = Receivers(net, ReceiverGuards(net))
         candidates, moves, phase = None, None, None
         while True:
             dirty, stale = self._settle(candidates, moves)

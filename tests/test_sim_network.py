@@ -331,3 +331,48 @@ def test_constant_atoms_over_shared_variables_follow_the_steps_that_change_them(
     tr = simulate(hyauto.loads(SLOTS, "slots.ha"), t_end=10)
     assert [(round(e.t, 9), e.component, e.binding) for e in tr.events] == [
         (2.0, "ts[0]", "j=0"), (2.5, "o", ""), (3.0, "ts[1]", "j=2")]
+
+
+READERS = """
+shared int flag in 0..1 = 0
+automaton Setter {
+    clock c = 0
+    initial mode A { invariant c <= 2 }
+    mode B {}
+    edge set: A -> B when c >= 2 do flag := 1
+}
+automaton Reader(d) {
+    clock c = 0
+    initial mode Wait { invariant c <= 5 }
+    mode Late {}
+    mode Seen {}
+    edge late: Wait -> Late when c >= 5
+    edge seen: Wait -> Seen when flag == 1 and c >= d
+}
+system { s: Setter() soon: Reader(d = 3) never: Reader(d = 6) }
+"""
+
+
+def test_a_reader_of_a_changed_shared_variable_recomputes_only_the_guards_that_read_it():
+    # at t = 2 the setter raises the flag: both readers are refreshed, `seen` (it reads the
+    # flag) is recomputed, `late` and the invariant are kept from t = 0
+    tr = simulate(hyauto.loads(READERS, "readers.ha"), t_end=10)
+    assert [(round(e.t, 9), e.component, e.edge) for e in tr.events] == [
+        (2.0, "s", "set"), (3.0, "soon", "seen"), (5.0, "never", "late")]
+
+
+def test_refreshing_readers_in_part_runs_like_refreshing_them_whole(monkeypatch):
+    from pathlib import Path
+
+    from hyauto.sim import engine
+
+    model = hyauto.load(Path(__file__).resolve().parent.parent / "models" / "cooperative_transport.ha")
+    part = simulate(model, t_end=1500.0, seed=5, dt=0)
+    whole = engine.Engine.refresh
+    monkeypatch.setattr(engine.Engine, "refresh", lambda self, comps, t, v, modes, entry=True, changed=None, moved=():
+                        whole(self, comps, t, v, modes, entry))
+    full = simulate(model, t_end=1500.0, seed=5, dt=0)
+    assert len(part.events) > 200
+    assert [(e.component, e.edge, e.binding) for e in part.events] == [(e.component, e.edge, e.binding) for e in full.events]
+    # the kept crossings were computed from the last refresh's references: equal but for rounding
+    np.testing.assert_allclose([e.t for e in part.events], [e.t for e in full.events], rtol=1e-12)

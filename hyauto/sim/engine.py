@@ -73,6 +73,10 @@ class Engine:
         self._all_groups: dict[tuple, dict] = {}  # see all_groups
         self._reads: dict[frozenset, set[int]] = {}  # see shared_reads
         self._stacked: dict[tuple, FamEnv] = {}  # see _stacked_env
+        # per component, from its last refresh: its mode, each guard's (earliest crossing,
+        # may hold now) and the invariant's (exit, violated); see refresh
+        self.parts: list[tuple | None] = [None] * len(net.components)
+        self._mode_read: dict[tuple[int, int], tuple] = {}  # see _mode_reads
         self._stack: tuple = (None, None)  # the valuation ahead and the three side by side (_at_three)
         # see _shared_memo: the valuation positions of the shared variables that only discrete
         # steps change (no flow writes them, and they are not clocks)
@@ -148,25 +152,85 @@ class Engine:
 
     # -- refreshing
 
-    def refresh(self, comps, t: float, v: np.ndarray, modes, entry: bool = True) -> None:
+    def refresh(self, comps, t: float, v: np.ndarray, modes, entry: bool = True,
+                changed: np.ndarray | None = None, moved=()) -> None:
         """Re-reference ``comps`` at (t, v) and recompute their closed-form crossing times.
 
         ``entry``: the components (may) have moved or entered their modes: re-reference
-        their flows and check their invariants; otherwise only time passed.
+        their flows and check their invariants; otherwise only time passed.  ``changed``
+        (the valuation entries a step changed) and ``moved`` (the components it moved): a
+        component that did not move, refreshed because it reads a changed shared entry,
+        has only its guards (and invariant) that read one recomputed, the others kept from
+        its last refresh in the same mode, and its flows keep their references (unless
+        they read one): its own variables and its mode are as they were.
         """
         groups = self.groups(comps, modes)
         self.memo = {}
+        split = []
+        for (f, m), members in groups.items():
+            fam, cm = self.fams[f], self.fams[f].modes[m]
+            keep = self._kept_parts(f, m, cm, members, changed, moved) if entry and changed is not None else None
+            if keep is None:
+                split.append((fam, cm, members, None))
+            else:
+                only, part = keep
+                if not part.all():
+                    split.append((fam, cm, members[~part], None))
+                split.append((fam, cm, members[part], only))
         if entry:  # after a crossing only, the flows and their references stand
-            for (f, m), members in groups.items():
-                self._flows(self.fams[f], self.fams[f].modes[m], members, t, v, modes)
+            for fam, cm, members, only in split:
+                if only is None:
+                    self._flows(fam, cm, members, t, v, modes)
         w = self.kin.rates(t, v)
         self._shift = (t, v, None)
         if v is not self.fresh_v:
             self.fresh, self.fresh_v = set(), v
-        for (f, m), members in groups.items():
-            self._crossings(self.fams[f], self.fams[f].modes[m], members, t, v, w, entry)
-            self.fresh.update(self.fams[f].comps[members].tolist())
+        for fam, cm, members, only in split:
+            self._crossings(fam, cm, members, t, v, w, entry, only)
+            self.fresh.update(fam.comps[members].tolist())
         self.memo = {}
+
+    def _kept_parts(self, f: int, m: int, cm: CMode, members, changed, moved):
+        """For a reader's refresh: the guards (indices; -1 the invariant) that read a changed
+        entry, and which members may keep the rest (not moved, last refreshed in this mode
+        with its invariant checked); None when no member may, or the flows read one."""
+        guard_reads, invariant_reads, flow_reads = self._mode_reads(f, m)
+        hit = set(changed.tolist())
+        if flow_reads & hit:
+            return None
+        part = np.array([c not in moved and self.parts[c] is not None and self.parts[c][0] is cm
+                         for c in self.fams[f].comps[members].tolist()], dtype=bool)
+        if not part.any():
+            return None
+        only = {gi for gi, r in enumerate(guard_reads) if r & hit}
+        if invariant_reads & hit:
+            only.add(-1)
+        return only, part
+
+    def _mode_reads(self, f: int, m: int):
+        """Per guard of mode ``m`` of family ``f``, the valuation entries of the shared
+        variables it reads; and those of the invariant, and of the flows."""
+        key = (f, m)
+        out = self._mode_read.get(key)
+        if out is None:
+            fam = self.fams[f]
+            a = fam.template
+            functions = {fn.name: fn for fn in self.net.model.functions}
+            names = frozenset(self.net.shared) - frozenset(v.name for v in a.variables)
+
+            def positions(exprs) -> frozenset[int]:
+                read: set[str] = set()
+                for x in exprs:
+                    if x is not None:
+                        read |= A.reads(x, names, functions)
+                return frozenset(i for n in read for i in range(self.net.shared[n].start, self.net.shared[n].stop))
+
+            mode = a.modes[m]
+            out = self._mode_read[key] = (
+                [positions([a.edges[cg.edge].guard]) for cg in fam.modes[m].guards],
+                positions([mode.invariant]),
+                positions([fl.rhs for fl in mode.flows]))
+        return out
 
     def _eval(self, fam: Family, getter, members, v, cg: CGuard | None = None) -> np.ndarray:
         """``evaluate(..., strict=False)``, remembered during one refresh or ``possible``:
@@ -234,28 +298,36 @@ class Engine:
                 accel = evaluate(fam, cf.deriv, members, w)[0]
                 kin.set(pos, QUAD, t, v[pos], d, 0.0, accel)
 
-    def _crossings(self, fam: Family, cm: CMode, members, t, v, w, entry: bool) -> None:
+    def _crossings(self, fam: Family, cm: CMode, members, t, v, w, entry: bool, only: set[int] | None = None) -> None:
+        """Each guard's earliest crossing and whether it may hold now, per member, and the
+        invariant's exit; then per component the earliest of them, the edges that may hold
+        (see edges_now) and whether some move may start now (see possible).  ``only``: the
+        guards to recompute (-1: the invariant), the others' results kept from the members'
+        last refresh (``parts``)."""
         comps = fam.comps[members]
         n = len(members)
-        best_g = [Hit() for _ in members]
-        best_i = [Hit() for _ in members]
-        violated = np.zeros(n, dtype=bool)
-        maybe = np.zeros(n, dtype=bool)
         one = n == 1
         each = n <= FEW_MEMBERS  # one binding: member by member in Python floats (see _each)
-        # per member, the edges whose guard may hold now or later without a crossing (numeric
-        # atoms), and the earliest crossing of each closed-form guard: see edges_now
-        open_edges: list[set[int]] = [set() for _ in members]
-        crossing: list[dict[int, float]] = [{} for _ in members]
-        for cg in cm.guards:
+        if only is None:
+            guard_parts = [[None] * len(cm.guards) for _ in members]
+            invariants = [(Hit(), False) for _ in members]  # no invariant, or not checked
+        else:
+            guard_parts = [list(self.parts[c][1]) for c in comps.tolist()]
+            invariants = [self.parts[c][2] for c in comps.tolist()]
+        for gi, cg in enumerate(cm.guards):
+            if only is not None and gi not in only:
+                continue
             single = len(cg.bindings) == 1
+            own = [Hit() for _ in members]
             if cg.receiver:  # never starts a move; a binary receiver's crossing still counts
                 if cg.closed and cg.watch:
-                    self._each(fam, cg, members, t, v, w, best_g) if each and single \
-                        else self._guard(fam, cg, members, t, v, w, best_g)
+                    self._each(fam, cg, members, t, v, w, own) if each and single \
+                        else self._guard(fam, cg, members, t, v, w, own)
+                for g in range(n):
+                    guard_parts[g][gi] = (own[g], False)
                 continue
             if cg.cond is None:
-                here = np.ones(n, dtype=bool)
+                here = True
             elif not cg.closed and each and single:
                 here = self._maybe1(fam, cg, int(members[0]), v) if one else \
                     np.array([self._maybe1(fam, cg, m, v) for m in members.tolist()], dtype=bool)
@@ -263,19 +335,12 @@ class Engine:
                 shape = (len(cg.bindings), n)
                 leaf = {i: self._definite(fam, ca, members, v, cg, shape) for i, ca in enumerate(cg.cond.atoms)}
                 here = (X.status(cg.cond.cond.tree, leaf, shape) != 0).any(axis=0)
+            elif one and single:
+                here = self._guard1(fam, cg, int(members[0]), t, v, w, own)
+            elif each and single:
+                here = self._each(fam, cg, members, t, v, w, own)
             else:
-                own = [Hit() for _ in members]
-                if one and single:
-                    here = self._guard1(fam, cg, int(members[0]), t, v, w, own)
-                elif each and single:
-                    here = self._each(fam, cg, members, t, v, w, own)
-                else:
-                    here = self._guard(fam, cg, members, t, v, w, own)
-                for g, hit in enumerate(own):
-                    if hit.t < INF:
-                        crossing[g][cg.edge] = hit.t
-                        if hit.t < best_g[g].t:
-                            best_g[g] = hit
+                here = self._guard(fam, cg, members, t, v, w, own)
             if cg.numeric and not cg.closed:
                 # its numeric atoms were evaluated now (``_definite``), but may come to hold
                 # later without a crossing: open.  A closed guard's numeric atoms count as
@@ -283,29 +348,44 @@ class Engine:
                 # (kept in ``crossing``) or at steps that refresh it: where one of them is
                 # false beyond its slack the guard cannot hold before one of those.
                 here = True
-            if one:  # Python truth values: numpy on one element costs more than it does
-                if here if isinstance(here, (bool, np.bool_)) else here[0]:
-                    maybe[0] = True
-                    open_edges[0].add(cg.edge)
-                continue
             if isinstance(here, (bool, np.bool_)):
-                here = np.full(n, bool(here))
-            maybe |= here
-            for g in np.flatnonzero(here).tolist():
-                open_edges[g].add(cg.edge)
-        if cm.invariant is not None and (entry or cm.invariant.closed):
+                for g in range(n):
+                    guard_parts[g][gi] = (own[g], bool(here))
+            else:
+                for g, h in enumerate(here.tolist()):
+                    guard_parts[g][gi] = (own[g], h)
+        invariant = cm.invariant
+        if invariant is not None and (entry or invariant.closed) and (only is None or -1 in only):
             if each:
                 for g, m in enumerate(members.tolist()):
-                    best_i[g], violated[g] = self._invariant1(fam, cm.invariant, m, t, v, w)
+                    invariants[g] = self._invariant1(fam, invariant, m, t, v, w)
             else:
-                violated = self._invariant(fam, cm.invariant, members, t, v, w, best_i)
-        self.maybe[comps] = maybe
+                best_i = [Hit() for _ in members]
+                violated = self._invariant(fam, invariant, members, t, v, w, best_i)
+                invariants = [(best_i[g], bool(violated[g])) for g in range(n)]
+        limit = X.nudge_limit(t)
         for g, c in enumerate(comps.tolist()):
-            self.guard_hit[c], self.exit_hit[c] = best_g[g], best_i[g]
-            self.next_t[c] = min(best_g[g].t, best_i[g].t)
-            self.open_edges[c], self.crossing[c] = open_edges[g], crossing[g]
+            best, crossing, open_edges, maybe = Hit(), {}, set(), False
+            for cg, (hit, here) in zip(cm.guards, guard_parts[g]):
+                if hit.t < INF:
+                    if not cg.receiver:
+                        crossing[cg.edge] = hit.t
+                    if hit.t < best.t:
+                        best = hit
+                if here:
+                    open_edges.add(cg.edge)
+                    maybe = True
+            if only is not None and not maybe:  # a kept guard's crossing may be due by now
+                maybe = any(when <= limit for when in crossing.values())
+            exit_hit, violated = invariants[g]
+            self.guard_hit[c], self.exit_hit[c] = best, exit_hit
+            self.next_t[c] = min(best.t, exit_hit.t)
+            self.open_edges[c], self.crossing[c] = open_edges, crossing
+            self.maybe[c] = maybe
             if entry:
-                self.violated[c] = violated[g]
+                self.violated[c] = violated
+            # what a reader's refresh may keep: from a refresh that checked the invariant
+            self.parts[c] = (cm, guard_parts[g], (exit_hit, bool(self.violated[c]))) if entry else None
 
     @staticmethod
     def _maybe1(fam: Family, cg: CGuard, member: int, v) -> bool:

@@ -209,7 +209,8 @@ class Run:
             self.changed.update(changed.tolist())
             step = {t.component for t in fired.transitions} | self._readers_of(changed)
             self.eng.rebase(changed, self.t, self.v)
-            self.eng.refresh(sorted(step), self.t, self.v, self.modes)
+            self.eng.refresh(sorted(step), self.t, self.v, self.modes, changed=changed,
+                             moved={t.component for t in fired.transitions})
             dirty |= step
             stale -= step
             candidates = None if self.follow is not None else \

@@ -134,6 +134,14 @@ class Run:
         self.fams, self.fam_of = fams, fam_of
         self.readers = self._shared_readers()
         self.sync_edges = self._sync_edges()
+        # per channel: each component with a sender edge on it, and those edges' source modes
+        self.sending = {}
+        for (channel, way), pairs in self.sync_edges.items():
+            if way == "!":
+                by: dict[int, set[int]] = {}
+                for p, k in pairs:
+                    by.setdefault(p, set()).add(net.components[p].edges[k].source)
+                self.sending[channel] = [(p, frozenset(ms)) for p, ms in by.items()]
         self.eng = Engine(net, fams, fam_of, local_of, self.opts.exact, self.v)
         self.receiving = Receivers(net, ReceiverGuards(net))
         candidates, moves, phase = None, None, None
@@ -555,8 +563,8 @@ class Run:
             for g in fam.modes[self.modes[c]].guards:
                 if not g.binary_receiver:
                     continue
-                for p, k in self.sync_edges.get((comp.edges[g.edge].sync_channel, "!"), ()):
-                    if p != c and k in net.components[p].edges_from[self.modes[p]]:
+                for p, modes in self.sending.get(comp.edges[g.edge].sync_channel, ()):
+                    if p != c and self.modes[p] in modes:
                         out.add(p)
         return out
 

@@ -432,7 +432,7 @@ class Phase:
         if hit.kind == "guard":
             fam = eng.fams[int(eng.fam_of[c])]
             member = int(eng.local_of[c])
-            binding = tuple(int(x) for x in hit.guard.bindings[hit.binding])
+            binding = tuple(hit.guard.bindings[hit.binding].tolist())
             t_n = X.nudge(t_c, self.holds(fam, member, hit.guard.cond.atoms[hit.atom], binding))
             if t_n is None:
                 t_n = X.nudge_limit(t_c)
@@ -466,7 +466,7 @@ class Phase:
         self.t_last = t_n
         self._sample_to(t_n)
         v = self.state_at(t_n)
-        cands = set(int(c) for c in np.flatnonzero(eng.next_t <= t_n))
+        cands = set(np.flatnonzero(eng.next_t <= t_n).tolist())
         exits = [(c, eng.exit_hit[c].atom) for c in cands if eng.exit_hit[c].t <= t_n]
         everyone = False
         g_n = self.g_last = self._numeric(v) if self.blocks else []

@@ -132,7 +132,7 @@ class Receivers:
             value, pos = self.guards.status(state, t)
             entries.append((t, value))
             reads.append(pos)
-        pos = np.unique(np.concatenate(reads))
+        pos = np.concatenate(reads)  # (repeats cost less than sorting them out)
         return state.modes, pos, state.v[pos].tobytes(), entries
 
 

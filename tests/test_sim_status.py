@@ -96,6 +96,24 @@ system { a: A() }
     assert "a.y is nan" in tr.reason and "mode a.Broken" in tr.reason
 
 
+def test_a_discrete_real_may_hold_inf_a_flowing_variable_may_not():
+    tr = run("""
+automaton A {
+    discrete real r = 0
+    continuous x = 0
+    clock c = 0
+    initial mode Go { flow x' = 1 }
+    mode Done {}
+    edge up: Go -> Go when c >= 1 and r == 0 do r := inf, c := 0
+    edge jump: Go -> Done when c >= 1 and r > 0 do x := exp(1000)
+}
+system { a: A() }
+""")
+    assert [e.edge for e in tr.events] == ["up", "jump"]  # r = inf from t = 1 on is a value
+    assert tr.status == "error" and tr.t_final == pytest.approx(2.0, rel=1e-12)
+    assert "a.x is inf" in tr.reason
+
+
 def test_nan_in_a_flow_is_an_error_naming_the_mode():
     tr = run("""
 automaton A {

@@ -789,6 +789,8 @@ class Engine:
             if len(fresh) == len(comps):
                 return sorted(out)
             comps = [c for c in comps if c not in self.fresh]
+        if len(comps) == 1:  # a group of one is passed on (below)
+            return sorted(out + [int(comps[0])])
         self.memo = {}
         for (f, m), members in self.groups(comps, modes).items():
             fam, cm = self.fams[f], self.fams[f].modes[m]

@@ -14,6 +14,10 @@ mode, a clock, a continuous shared variable: an explorer's position changes betw
 offers) is kept the same way when its interval bounds (``sim/bounds.py``) decide it for
 every value of those variables, with the entries the bounds read; otherwise, and while
 those entries stay the same, it is evaluated each time without trying the bounds again.
+
+``Receivers`` keeps, per offer (channel, index, sender), the list of listeners and their
+kept values with the modes and all the entries they were found from: an offer that
+finds them unchanged costs two comparisons and the guards that must be evaluated.
 """
 
 from __future__ import annotations

@@ -207,13 +207,13 @@ class Run:
             self.j += 1
             label = self._record(fired)
             self.recorder.row(self.t, self.j, self.modes, self.v)
-            self._check_finite()
+            changed = np.flatnonzero(old != self.v)
+            self._check_finite(changed)
             if following:
                 self.follow.followed(fired.state, self.t, self.j)
             self._zero_time(label)
             self._check_goal()
             self._livelock(fired, tie, label)
-            changed = np.flatnonzero(old != self.v)
             self.changed.update(changed.tolist())
             step = {t.component for t in fired.transitions} | self._readers_of(changed)
             self.eng.rebase(changed, self.t, self.v)
@@ -233,14 +233,13 @@ class Run:
             if self.modes[c.index] in c.urgent:
                 raise Stop("time-lock", f"{_at(self.t)}: {c.name} is in urgent mode {c.modes[self.modes[c.index]]}: "
                                         f"time cannot pass and no edge is enabled")
-        bad = np.flatnonzero(eng.violated)
-        if len(bad):
-            c = net.components[int(bad[0])]
+        if eng.violated.any():
+            c = net.components[int(np.flatnonzero(eng.violated)[0])]
             inv = c.template.modes[self.modes[c.index]].invariant
             raise Stop("time-lock", f"{_at(self.t)}: the invariant of {c.name} in mode {c.modes[self.modes[c.index]]} "
                                     f"does not hold ({self._text(inv)}) and no edge is enabled; {self._values(c)}")
         rates = eng.kin.dref[eng.kin.index()[3]]
-        if not np.all(np.isfinite(rates)):
+        if not np.isfinite(rates).all():
             i = int(eng.kin.index()[3][np.flatnonzero(~np.isfinite(rates))[0]])
             raise Stop("error", f"{_at(self.t)}: the flow of {net.names[i]} is {eng.kin.dref[i]} in {self._where(i)}")
         if previous is not None and previous.carry_on(self.t, self.v, self.modes, dirty, self.changed):
@@ -482,14 +481,17 @@ class Run:
         if real:
             self._forget(real[-1])
 
-    def _check_finite(self) -> None:
-        v = self.v
+    def _check_finite(self, positions: np.ndarray | None = None) -> None:
+        """No NaN in the valuation, and no infinity in a flowing entry (a discrete real may
+        hold inf); ``positions``: only those entries (the others were checked before)."""
+        v = self.v if positions is None else self.v[positions]
         if np.isfinite(v).all():
             return
-        bad = np.isnan(v) | (np.isinf(v) & self.flowing)
+        where = np.arange(len(self.v)) if positions is None else positions
+        bad = np.isnan(v) | (np.isinf(v) & self.flowing[where])
         if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            raise Stop("error", f"{_at(self.t)}: {self.net.names[i]} is {v[i]} in {self._where(i)}")
+            i = int(where[np.flatnonzero(bad)[0]])
+            raise Stop("error", f"{_at(self.t)}: {self.net.names[i]} is {self.v[i]} in {self._where(i)}")
 
     def _check_exits(self, exits) -> None:
         for c, atom in exits:

@@ -108,10 +108,8 @@ class _Builder:
             case E.Unary("not", operand):
                 f = self.build(operand)
                 return lambda env: _not(_truth(f(env)))
-            case E.Binary("and", left, right):
-                return _and(self.build(left), self.build(right))
-            case E.Binary("or", left, right):
-                return _or(self.build(left), self.build(right))
+            case E.Binary("and" | "or", left, right):
+                return _junction(self.build(left), self.build(right), e.op == "or")
             case E.Binary(op, left, right) if op in _ARITH or op in _COMPARE:
                 lf, rf = self.build(left), self.build(right)
                 fn = _ARITH.get(op) or _COMPARE[op]
@@ -326,29 +324,18 @@ _COMPARE = {
 }
 
 
-def _and(lf, rf):
-    """Short-circuit ``and``: the right side counts only where the left may hold."""
-    def conj(env):
+def _junction(lf, rf, stop: bool):
+    """Short-circuit ``and`` (``stop`` False) or ``or`` (``stop`` True): the right side
+    counts only where the left one does not decide."""
+    def both(env):
         a = _truth(lf(env))
-        if a is False:
-            return False
+        if a is stop:
+            return stop
         b = _truth(rf(env))
-        if a is True or b is False:
+        if a is (not stop) or b is stop:
             return b
         return None
-    return conj
-
-
-def _or(lf, rf):
-    def disj(env):
-        a = _truth(lf(env))
-        if a is True:
-            return True
-        b = _truth(rf(env))
-        if a is False or b is True:
-            return b
-        return None
-    return disj
+    return both
 
 
 def _cond(tf, af, bf):

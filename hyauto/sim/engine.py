@@ -109,9 +109,7 @@ class Engine:
         if out is None:
             out = self._reads[key] = set()
             for f, m in key:
-                for name in self.fams[f].modes[m].plan.shared_reads:
-                    slot = self.net.shared[name]
-                    out.update(range(slot.start, slot.stop))
+                out |= _entries(self.net, self.fams[f].modes[m].plan.shared_reads)
         return out
 
     def integrates(self, c: int, modes) -> bool:
@@ -167,9 +165,10 @@ class Engine:
         groups = self.groups(comps, modes)
         self.memo = {}
         split = []
+        hit = set(changed.tolist()) if entry and changed is not None else None
         for (f, m), members in groups.items():
             fam, cm = self.fams[f], self.fams[f].modes[m]
-            keep = self._kept_parts(f, m, cm, members, changed, moved) if entry and changed is not None else None
+            keep = self._kept_parts(f, m, cm, members, hit, moved) if hit is not None else None
             if keep is None:
                 split.append((fam, cm, members, None))
             else:
@@ -190,12 +189,11 @@ class Engine:
             self.fresh.update(fam.comps[members].tolist())
         self.memo = {}
 
-    def _kept_parts(self, f: int, m: int, cm: CMode, members, changed, moved):
+    def _kept_parts(self, f: int, m: int, cm: CMode, members, hit: set[int], moved):
         """For a reader's refresh: the guards (indices; -1 the invariant) that read a changed
-        entry, and which members may keep the rest (not moved, last refreshed in this mode
-        with its invariant checked); None when no member may, or the flows read one."""
+        entry (of ``hit``), and which members may keep the rest (not moved, last refreshed in
+        this mode with its invariant checked); None when no member may, or the flows read one."""
         guard_reads, invariant_reads, flow_reads = self._mode_reads(f, m)
-        hit = set(changed.tolist())
         if flow_reads & hit:
             return None
         part = np.array([c not in moved and self.parts[c] is not None and self.parts[c][0] is cm
@@ -223,7 +221,7 @@ class Engine:
                 for x in exprs:
                     if x is not None:
                         read |= A.reads(x, names, functions)
-                return frozenset(i for n in read for i in range(self.net.shared[n].start, self.net.shared[n].stop))
+                return frozenset(_entries(self.net, read))
 
             mode = a.modes[m]
             out = self._mode_read[key] = (
@@ -828,6 +826,11 @@ class Engine:
         rate = pos[self.kin.cls[pos] == RATE]
         if len(rate):
             self.kin.set(rate, RATE, t, v[rate], self.kin.dref[rate])
+
+
+def _entries(net: Network, names) -> set[int]:
+    """The valuation entries of the shared variables ``names``."""
+    return {i for name in names for i in range(net.shared[name].start, net.shared[name].stop)}
 
 
 def _definite(ca: CAtom, lhs: np.ndarray, rhs: np.ndarray, size: np.ndarray | None = None) -> np.ndarray:

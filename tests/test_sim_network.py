@@ -301,7 +301,8 @@ system { a: A() }
 def test_a_guard_with_a_closed_and_a_numeric_atom_fires_where_both_hold():
     # sin(x) > 0.5 first on (pi/6, 5pi/6), while x < 3: not there; x >= 3 from t = 3, where
     # sin(3) < 0.5; both on (2pi + pi/6, ...): the guard's closed atom was false beyond its
-    # slack at the start, so the edge is looked at only once its crossing is due
+    # slack at the start, so the edge is looked at only once its crossing is due, and the
+    # numeric atom is watched from that event on (not before: the flow's blocks are rebuilt)
     tr = simulate(hyauto.loads(MIXED, "mixed.ha"), t_end=10, max_step=0.1)  # numeric: sampled
     assert [e.edge for e in tr.events] == ["fire"]
     assert tr.events[0].t == pytest.approx(2 * np.pi + np.pi / 6, rel=1e-7)

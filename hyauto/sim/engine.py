@@ -439,7 +439,7 @@ class Engine:
                     times[i] = X.rise_time2(g0, rate, accel)
                 else:
                     times[i] = X.rise_time(g0, rate, alpha)
-                now[i] = _definite(ca, self._eval(fam, ca.lhs, members, v, cg), self._eval(fam, ca.rhs, members, v, cg))
+                now[i] = definite(ca, self._eval(fam, ca.lhs, members, v, cg), self._eval(fam, ca.rhs, members, v, cg))
             else:
                 now[i] = np.full(shape, 2, dtype=np.int8)
         for i, alive in X.open_atoms(cg.cond.cond.tree, leaf, shape).items():
@@ -474,7 +474,7 @@ class Engine:
                     times.append((i, X.rise_time2(g0, rate, accel)))
                 else:
                     times.append((i, X.rise_time(g0, rate, alpha)))
-                now = _definite(ca, self._eval(fam, ca.lhs, members, v, cg), self._eval(fam, ca.rhs, members, v, cg))
+                now = definite(ca, self._eval(fam, ca.lhs, members, v, cg), self._eval(fam, ca.rhs, members, v, cg))
             else:
                 continue
             no = now == 0
@@ -515,7 +515,7 @@ class Engine:
                                    self._poly_now(fam, ca, members, v, cg)))
 
     def _poly_now(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> np.ndarray:
-        """``_definite`` of a degree-2 atom from phi = lhs - rhs (already evaluated) and rhs."""
+        """``definite`` of a degree-2 atom from phi = lhs - rhs (already evaluated) and rhs."""
         phi = self._eval(fam, ca.phi, members, v, cg)
         if ca.rhs_shared:  # the same for every member: (B, 1), broadcast below
             memo = self._shared_memo(v)
@@ -525,10 +525,10 @@ class Engine:
                 rhs = memo[key] = self._eval(fam, ca.rhs, members[:1], v, cg)
         else:
             rhs = self._eval(fam, ca.rhs, members, v, cg)
-        return _definite(ca, phi + rhs, rhs, np.abs(phi) + np.abs(rhs))
+        return definite(ca, phi + rhs, rhs, np.abs(phi) + np.abs(rhs))
 
     def _const_atom(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> tuple[np.ndarray, np.ndarray]:
-        """A constant atom's value (0/1) and status now (``_definite``) over bindings and members.
+        """A constant atom's value (0/1) and status now (``definite``) over bindings and members.
 
         An atom that reads only shared variables (``CAtom.shared_only``: ``leader[j] == -1``)
         is the same for every member, and is remembered until a discrete shared variable
@@ -541,13 +541,13 @@ class Engine:
             if hit is None:
                 lhs = self._eval(fam, ca.lhs, members[:1], v, cg)
                 rhs = self._eval(fam, ca.rhs, members[:1], v, cg)
-                hit = memo[key] = X.compare(ca.atom.op, lhs, rhs).astype(np.int8), _definite(ca, lhs, rhs)
+                hit = memo[key] = X.compare(ca.atom.op, lhs, rhs).astype(np.int8), definite(ca, lhs, rhs)
             n = len(members)
             return hit if n == 1 else (np.broadcast_to(hit[0], (hit[0].shape[0], n)),
                                        np.broadcast_to(hit[1], (hit[1].shape[0], n)))
         lhs = self._eval(fam, ca.lhs, members, v, cg)
         rhs = self._eval(fam, ca.rhs, members, v, cg)
-        return X.compare(ca.atom.op, lhs, rhs).astype(np.int8), _definite(ca, lhs, rhs)
+        return X.compare(ca.atom.op, lhs, rhs).astype(np.int8), definite(ca, lhs, rhs)
 
     def _shared_memo(self, v: np.ndarray) -> dict:
         """The memo of shared-only atoms, emptied when a discrete shared variable differs
@@ -814,7 +814,7 @@ class Engine:
         """0 where the atom is false beyond its slack, 1 where true beyond it, else 2."""
         if ca.atom.opaque:
             return np.full(shape, 2, dtype=np.int8)
-        return _definite(ca, self._eval(fam, ca.lhs, members, v, cg), self._eval(fam, ca.rhs, members, v, cg))
+        return definite(ca, self._eval(fam, ca.lhs, members, v, cg), self._eval(fam, ca.rhs, members, v, cg))
 
     # -- shared clocks written by a reset
 
@@ -833,7 +833,7 @@ def _entries(net: Network, names) -> set[int]:
     return {i for name in names for i in range(net.shared[name].start, net.shared[name].stop)}
 
 
-def _definite(ca: CAtom, lhs: np.ndarray, rhs: np.ndarray, size: np.ndarray | None = None) -> np.ndarray:
+def definite(ca: CAtom, lhs: np.ndarray, rhs: np.ndarray, size: np.ndarray | None = None) -> np.ndarray:
     """0 where ``lhs op rhs`` is false beyond the slack, 1 where true beyond it, else 2 (and
     2 for an opaque atom).  ``size`` bounds the operands' magnitudes when ``lhs`` is
     reconstructed (as phi + rhs): the slack then grows with it, never shrinks."""
@@ -849,7 +849,7 @@ def _definite(ca: CAtom, lhs: np.ndarray, rhs: np.ndarray, size: np.ndarray | No
 
 
 def _definite1(ca: CAtom, lhs: float, rhs: float, size: float | None = None) -> int:
-    """``_definite`` for one component and one binding."""
+    """``definite`` for one component and one binding."""
     if ca.atom.opaque or lhs != lhs or rhs != rhs:
         return 2
     diff = lhs - rhs

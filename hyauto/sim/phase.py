@@ -18,7 +18,7 @@ from hyauto.errors import HyautoError
 from hyauto.network import Env
 from hyauto.sim import analysis as A
 from hyauto.sim import events as X
-from hyauto.sim.engine import INF, Engine, value
+from hyauto.sim.engine import INF, Engine, definite, value
 from hyauto.sim.family import CAtom, CGuard, Family, evaluate
 
 METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
@@ -115,19 +115,24 @@ class Phase:
                 if cg.cond is None or not cg.watch or not any(a.atom.path == A.NUMERIC for a in cg.cond.atoms):
                     continue
                 shape = (len(cg.bindings), len(members))
-                if not any(a.atom.path in (A.CONST, A.EQUALITY) for a in cg.cond.atoms):
+                if all(a.atom.path == A.NUMERIC for a in cg.cond.atoms):
                     everywhere = np.ones(shape, dtype=bool)
                     self.blocks.extend(NumBlock(fam, members, comps, cg, i, ca, everywhere, None)
-                                       for i, ca in enumerate(cg.cond.atoms) if ca.atom.path == A.NUMERIC)
+                                       for i, ca in enumerate(cg.cond.atoms))
                     continue
+                # a closed-form atom false beyond its slack now can only come to hold at its
+                # crossing, an event of its component that rebuilds the blocks (see resume)
                 leaf = {}
                 for i, ca in enumerate(cg.cond.atoms):
+                    if ca.atom.path == A.NUMERIC:
+                        leaf[i] = np.full(shape, 2, dtype=np.int8)
+                        continue
+                    lhs = evaluate(fam, ca.lhs, members, v, cg, strict=False)
+                    rhs = evaluate(fam, ca.rhs, members, v, cg, strict=False)
                     if ca.atom.path in (A.CONST, A.EQUALITY):
-                        lhs = evaluate(fam, ca.lhs, members, v, cg, strict=False)
-                        rhs = evaluate(fam, ca.rhs, members, v, cg, strict=False)
                         leaf[i] = X.compare(ca.atom.op, lhs, rhs).astype(np.int8)
                     else:
-                        leaf[i] = np.full(shape, 2, dtype=np.int8)
+                        leaf[i] = np.where(definite(ca, lhs, rhs) == 0, 0, 2).astype(np.int8)
                 for i, alive in X.open_atoms(cg.cond.cond.tree, leaf, shape).items():
                     ca = cg.cond.atoms[i]
                     if ca.atom.path == A.NUMERIC and alive.any():
@@ -498,6 +503,14 @@ class Phase:
             self.t_hi = ev.t
         self.g_lo = ev.g
         self.found = False
+        if self.groups and any(self.eng.fams[f].modes[m].numeric for f, m in self.groups):
+            # a closed-form atom that the blocks left out may hold from this event on
+            self.blocks = []
+            self._numeric_blocks(ev.v)
+            self._numeric_memo = (None, None)
+            self.g_lo = self.g_last = self._numeric(ev.v)
+            if self.t_hi > self.t_lo:
+                self.g_hi = self._numeric(self.state_at(self.t_hi))
 
 
 class SolverFailure(Exception):

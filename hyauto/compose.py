@@ -139,15 +139,21 @@ def listening(net: Network, state: State, channel: str, index: int | None, exclu
         edges = by_mode.get(modes[ci])
         if edges is None or ci == exclude:
             continue
-        for k in edges:
-            e = net.components[ci].edges[k]
-            if e.by_channel_index is not None:  # the binding is the index: no need to evaluate it
-                for n in e.by_channel_index.get(index, ()):
-                    yield Transition(ci, k, e.bindings[n])
-            else:
-                for b in e.bindings:
-                    if e.sync_index is None or channel_index(net, state, Transition(ci, k, b)) == index:
-                        yield Transition(ci, k, b)
+        yield from listening_edges(net, state, index, ci, edges)
+
+
+def listening_edges(net: Network, state: State, index: int | None, ci: int, edges):
+    """The receiving transitions of component ``ci``'s ``edges`` (receivers on one channel,
+    in its current mode) on that channel's ``index``, whether or not their guards hold."""
+    for k in edges:
+        e = net.components[ci].edges[k]
+        if e.by_channel_index is not None:  # the binding is the index: no need to evaluate it
+            for n in e.by_channel_index.get(index, ()):
+                yield Transition(ci, k, e.bindings[n])
+        else:
+            for b in e.bindings:
+                if e.sync_index is None or channel_index(net, state, Transition(ci, k, b)) == index:
+                    yield Transition(ci, k, b)
 
 
 def receivers(net: Network, state: State, channel: str, index: int | None, exclude: int):

@@ -147,5 +147,10 @@ def test_a_broadcasts_receivers_are_remembered_while_modes_and_read_entries_stay
     assert receiving.kept[("offer", None, boss)] is kept  # nothing it was found from changed
     two = at(budget=2, x=3.0)
     assert receiving(two, "offer", None, boss) == [a, w]
+    parts = receiving.kept[("offer", None, boss)][4]
     done = type(state)((state.modes[0], 1, state.modes[2], state.modes[3]), two.v)
     assert receiving(done, "offer", None, boss) == [w]  # the same values, but a is done: not listening
+    # only a's part of the list changed: b's and w's are kept as they were found
+    now = receiving.kept[("offer", None, boss)][4]
+    assert sorted(now) == [b.component, w.component]
+    assert now[b.component] is parts[b.component] and now[w.component] is parts[w.component]

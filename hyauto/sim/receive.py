@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hyauto.compose import Transition, listening
+from hyauto.compose import Transition, listening, listening_edges
 from hyauto.model import expr as E
 from hyauto.network import Env, Network, State
 from hyauto.sim.analysis import reads
@@ -109,12 +109,15 @@ class Receivers:
     While those are the same, so is the list: only the guards that must be evaluated in
     each state (an explorer's, when its bounds cannot decide it) are.  A leader offering
     every few time units asks the same robots again and again; this answers with one
-    comparison of the modes and one of the entries.  Channels whose receivers choose
+    comparison of the modes and one of the entries.  When they differ, each listener's
+    part of the list is kept the same way (its mode and its entries), and only the parts
+    of the listeners that changed are found again.  Channels whose receivers choose
     their binding by evaluating a sync index are not remembered (``compose.receivers``)."""
 
     def __init__(self, net: Network, guards: ReceiverGuards):
         self.net, self.guards = net, guards
-        self.kept: dict[tuple, tuple] = {}  # (channel, index, exclude) -> (modes, entries, bytes, [(t, value)])
+        # (channel, index, exclude) -> (modes, entries, bytes, [(t, value)], {listener: its part})
+        self.kept: dict[tuple, tuple] = {}
         self.fixed = {channel: all(net.components[ci].edges[k].by_channel_index is not None
                                    or net.components[ci].edges[k].sync_index is None
                                    for ci, by_mode in pairs for ks in by_mode.values() for k in ks)
@@ -127,17 +130,32 @@ class Receivers:
         hit = self.kept.get(key)
         v = state.v
         if hit is None or hit[0] != state.modes or v[hit[1]].tobytes() != hit[2]:
-            hit = self.kept[key] = self._build(state, channel, index, exclude)
+            hit = self.kept[key] = self._build(state, channel, index, exclude, hit[4] if hit is not None else {})
         return [t for t, value in hit[3] if value or (value is None and self.guards.exact(state, t))]
 
-    def _build(self, state: State, channel: str, index: int | None, exclude: int) -> tuple:
-        entries, reads = [], [_NONE]
-        for t in listening(self.net, state, channel, index, exclude):
-            value, pos = self.guards.status(state, t)
-            entries.append((t, value))
-            reads.append(pos)
-        pos = np.concatenate(reads)  # (repeats cost less than sorting them out)
-        return state.modes, pos, state.v[pos].tobytes(), entries
+    def _build(self, state: State, channel: str, index: int | None, exclude: int, old: dict) -> tuple:
+        """The list, from the listeners' parts (a listener's part is kept from ``old`` when
+        its mode and the entries its values were found from are the same)."""
+        v, modes = state.v, state.modes
+        entries, reads, parts = [], [_NONE], {}
+        for ci, by_mode in self.net.listeners.get(channel, ()):
+            edges = by_mode.get(modes[ci])
+            if edges is None or ci == exclude:
+                continue
+            part = old.get(ci)
+            if part is None or part[0] != modes[ci] or v[part[1]].tobytes() != part[2]:
+                found, pos = [], [_NONE]
+                for t in listening_edges(self.net, state, index, ci, edges):
+                    value, at = self.guards.status(state, t)
+                    found.append((t, value))
+                    pos.append(at)
+                at = np.concatenate(pos)  # (repeats cost less than sorting them out)
+                part = (modes[ci], at, v[at].tobytes(), found)
+            parts[ci] = part
+            entries.extend(part[3])
+            reads.append(part[1])
+        pos = np.concatenate(reads)
+        return modes, pos, v[pos].tobytes(), entries, parts
 
 
 class Reads:

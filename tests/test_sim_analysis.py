@@ -265,3 +265,55 @@ def test_one_component_path_agrees_with_the_family_arrays():
     for c in range(6):
         a, b = alone.guard_hit[c], together.guard_hit[c]
         assert (a.kind, a.atom, a.guard.edge if a.guard else None) == (b.kind, b.atom, b.guard.edge if b.guard else None)
+
+
+def test_integer_comparisons_are_marked_exact_and_others_are_not():
+    """``analysis.integral``: integers and booleans by + - *, comparisons, and/or/not and
+    conditionals; a real read, a division, a power or a library call is not exact."""
+    functions = {}
+    names = {"n", "k", "j", "done", "arr"}
+
+    def exact(text: str) -> bool:
+        return A.integral(expr(text), names, functions)
+
+    assert exact("n + 2 * k - 1") and exact("arr[j + 1] * -3") and exact("if done then n else -1")
+    assert exact("not done and n < k") and exact("n == k or arr[n] != 2")
+    assert not exact("n / 2") and not exact("n ^ 2") and not exact("abs(n)") and not exact("x + n")
+    assert not exact("arr[x]") and not exact("1.5 * n") and not exact("sum i in 0..2: arr[i]")
+
+
+SEATS = """
+shared int taken = 2
+shared int seats = 2
+automaton Guest {
+    continuous x = 0
+    initial mode Walk { flow x' = 1 invariant x <= 10 }
+    mode Seated {}
+    edge sit: Walk -> Seated when taken < seats and x >= 0 do taken := taken + 1
+    edge stop: Walk -> Walk when x >= 10 do x := 0
+}
+system { g: Guest() }
+"""
+
+
+def test_an_integer_comparison_on_its_boundary_is_definitely_false():
+    """``taken < seats`` with taken == seats is false exactly, not "within the slack": the
+    guest, past x >= 0, is not asked about its moves after a refresh (``Engine.possible``)."""
+    from hyauto.network import build_network
+    from hyauto.sim.engine import Engine, definite
+    from hyauto.sim.family import families
+
+    net = build_network(hyauto.loads(SEATS, "seats.ha"))
+    state = net.initial_state(np.random.default_rng(0))
+    fams, fam_of, local_of = families(net)
+    sit = fams[0].modes[0].guards[0]
+    taken, x_ge_0 = sit.cond.atoms
+    assert taken.exact and not x_ge_0.exact
+    assert definite(taken, np.array([[2.0, 1.0, np.nan]]), np.array([[2.0, 2.0, 2.0]])).tolist() == [[0, 1, 2]]
+    eng = Engine(net, fams, fam_of, local_of, True, state.v)
+    eng.refresh([0], 0.0, state.v, state.modes)
+    assert eng.possible([0], state.v, state.modes) == []
+    free = state.v.copy()
+    free[net.position("seats")] = 3
+    eng.refresh([0], 0.0, free, state.modes)
+    assert eng.possible([0], free, state.modes) == [0]

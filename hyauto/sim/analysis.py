@@ -185,6 +185,33 @@ def affine(e: E.Expr, moving: frozenset[str], functions: Functions) -> bool:
     return False
 
 
+def integral(e: E.Expr, names: frozenset[str] | set[str], functions: Functions) -> bool:
+    """Whether ``e`` is an integer (or a boolean) computed from integers by ``+ - *``,
+    comparisons, ``and or not`` and conditionals only: ``names`` are the integer and
+    boolean names (variables, selects, params) as ``e``'s scope resolves them.  Such a
+    value is exact however it is evaluated (array-wise or one by one), so comparing it
+    needs no slack for rounding."""
+    match e:
+        case E.Num(value):
+            return float(value).is_integer()
+        case E.BoolLit():
+            return True
+        case E.Name(ident):
+            return ident in names
+        case E.Index(E.Name(ident), index):
+            return ident in names and integral(index, names, functions)
+        case E.Unary("-" | "not", operand):
+            return integral(operand, names, functions)
+        case E.Binary("+" | "-" | "*" | "and" | "or", left, right) | E.Binary(
+                "<" | "<=" | ">" | ">=" | "==" | "!=", left, right):
+            return integral(left, names, functions) and integral(right, names, functions)
+        case E.Cond(test, then, other):
+            return all(integral(x, names, functions) for x in (test, then, other))
+        case E.Call(func) if func in functions:
+            return integral(_inline(e, functions), names, functions)
+    return False
+
+
 _ZERO = E.Num(0)
 
 

@@ -835,8 +835,15 @@ def _entries(net: Network, names) -> set[int]:
 
 def definite(ca: CAtom, lhs: np.ndarray, rhs: np.ndarray, size: np.ndarray | None = None) -> np.ndarray:
     """0 where ``lhs op rhs`` is false beyond the slack, 1 where true beyond it, else 2 (and
-    2 for an opaque atom).  ``size`` bounds the operands' magnitudes when ``lhs`` is
+    2 for an opaque atom); an exact atom (``CAtom.exact``: integers) is 0 or 1, and 2 where
+    it cannot be evaluated (NaN).  ``size`` bounds the operands' magnitudes when ``lhs`` is
     reconstructed (as phi + rhs): the slack then grows with it, never shrinks."""
+    if ca.exact:  # integers: no rounding to allow for, but NaN (not evaluable) is unknown
+        out = X.compare(ca.atom.op, lhs, rhs).astype(np.int8)
+        unknown = np.isnan(lhs) | np.isnan(rhs)
+        if unknown.any():
+            out[unknown] = 2
+        return out
     if ca.atom.opaque:
         return np.full(np.broadcast(lhs, rhs).shape, 2, dtype=np.int8)
     diff = lhs - rhs
@@ -850,7 +857,11 @@ def definite(ca: CAtom, lhs: np.ndarray, rhs: np.ndarray, size: np.ndarray | Non
 
 def _definite1(ca: CAtom, lhs: float, rhs: float, size: float | None = None) -> int:
     """``definite`` for one component and one binding."""
-    if ca.atom.opaque or lhs != lhs or rhs != rhs:
+    if lhs != lhs or rhs != rhs:
+        return 2
+    if ca.exact:
+        return 1 if X.compare(ca.atom.op, lhs, rhs) else 0
+    if ca.atom.opaque:
         return 2
     diff = lhs - rhs
     eps = X.slack1(lhs, rhs) if size is None else X.SLACK * max(1.0, size)

@@ -103,6 +103,9 @@ class CAtom:
     # side, each member at its own columns in each (Engine._poly), the shared entries being
     # the same in all of them
     stacks: bool = False
+    # reads nothing that moves, and compares integers (``analysis.integral``): its value is
+    # exact wherever it is evaluated, so it is definitely true or false (see engine.definite)
+    exact: bool = False
 
 
 @dataclass
@@ -245,15 +248,31 @@ class Family:
         functions = {f.name: f for f in self.net.model.functions}
         changing = (frozenset(self.shared_moving) | {n for n, slot in self.net.shared.items() if slot.var.kind == "clock"}) \
             - own - frozenset(selects)
+        integers = self._integer_names(selects)
         atoms = [
             CAtom(a, make(a.lhs, selects), make(a.rhs, selects), make(E.Binary("-", a.lhs, a.rhs), selects),
                   make(a.deriv, selects) if a.deriv is not None else None,
                   not A.reads(a.lhs, own, functions) and not A.reads(a.rhs, own, functions),
                   not A.reads(a.rhs, own, functions),
-                  not A.reads(a.lhs, changing, functions) and not A.reads(a.rhs, changing, functions))
+                  not A.reads(a.lhs, changing, functions) and not A.reads(a.rhs, changing, functions),
+                  a.path in (A.CONST, A.EQUALITY)
+                  and A.integral(a.lhs, integers, functions) and A.integral(a.rhs, integers, functions))
             for a in cond.atoms
         ]
         return CCondition(cond, atoms)
+
+    def _integer_names(self, selects: tuple[str, ...]) -> frozenset[str]:
+        """The names that hold integers (or booleans) in every member, resolved as a
+        component resolves them: selects, template params, local variables, shared
+        variables, then consts and params."""
+        first = self.net.components[int(self.comps[0])]
+        integer = {name: isinstance(value, (bool, int, np.integer)) for name, value in self.net.values.items()}
+        integer.update((name, slot.var.type in ("int", "bool")) for name, slot in self.net.shared.items())
+        integer.update((name, slot.var.type in ("int", "bool")) for name, slot in first.slots.items())
+        integer.update((name, all(isinstance(self.net.components[int(c)].params[name], (bool, int, np.integer))
+                                  for c in self.comps)) for name in first.params)
+        integer.update((name, True) for name in selects)
+        return frozenset(name for name, yes in integer.items() if yes)
 
     def _mode(self, plan: A.ModePlan, functions) -> CMode:
         flows = [

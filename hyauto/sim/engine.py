@@ -77,7 +77,6 @@ class Engine:
         # may hold now) and the invariant's (exit, violated); see refresh
         self.parts: list[tuple | None] = [None] * len(net.components)
         self._mode_read: dict[tuple[int, int], tuple] = {}  # see _mode_reads
-        self._stack: tuple = (None, None)  # the valuation ahead and the three side by side (_at_three)
         # see _shared_memo: the valuation positions of the shared variables that only discrete
         # steps change (no flow writes them, and they are not clocks)
         moving = A.moving_shared(net.model)
@@ -431,7 +430,8 @@ class Engine:
                 continue
             leaf[i] = np.full(shape, 2, dtype=np.int8)
             if path == A.CLOSED and ca.atom.poly:
-                times[i], now[i] = self._rise_now(fam, ca, members, v, cg)
+                times[i], false = self._rise_now(fam, ca, members, v, cg)
+                now[i] = np.where(false, 0, 2).astype(np.int8)  # only where it is 0 tells (see _rise_now)
             elif path == A.CLOSED:
                 g0, rate, alpha = self._closed(fam, ca, members, v, w, cg)
                 if ca.atom.quadratic:
@@ -464,8 +464,9 @@ class Engine:
                 leaf, now = self._const_atom(fam, ca, members, v, cg)
                 false = leaf == 0
                 blocked = false if blocked is None else blocked | false
+                no = now == 0
             elif path == A.CLOSED and ca.atom.poly:
-                tau, now = self._rise_now(fam, ca, members, v, cg)
+                tau, no = self._rise_now(fam, ca, members, v, cg)
                 times.append((i, tau))
             elif path == A.CLOSED:
                 g0, rate, alpha = self._closed(fam, ca, members, v, w, cg)
@@ -474,10 +475,9 @@ class Engine:
                     times.append((i, X.rise_time2(g0, rate, accel)))
                 else:
                     times.append((i, X.rise_time(g0, rate, alpha)))
-                now = definite(ca, self._eval(fam, ca.lhs, members, v, cg), self._eval(fam, ca.rhs, members, v, cg))
+                no = definite(ca, self._eval(fam, ca.lhs, members, v, cg), self._eval(fam, ca.rhs, members, v, cg)) == 0
             else:
                 continue
-            no = now == 0
             unable = no if unable is None else unable | no
         for i, tau in times:
             self._keep(best, "guard", cg, i, tau if blocked is None else np.where(blocked, INF, tau), t)
@@ -508,24 +508,31 @@ class Engine:
         return tuple(np.broadcast_to(x, (x.shape[0], n)) for x in hit)
 
     def _rise_now(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> tuple[np.ndarray, np.ndarray]:
-        """A degree-2 atom's rise times and its status now, computed once per refresh for
-        the guards that share it (lead and join sense with one phi getter: Family._shared)."""
+        """A degree-2 atom's rise times and where it is false beyond its slack now, computed
+        once per refresh for the guards that share it (lead and join sense with one phi
+        getter: Family._shared).  Whether a guard may hold now depends only on where its
+        atoms are definitely false (0): true and unknown count alike under and/or."""
         return self._once(("rise", ca.phi, ca.atom.side, id(cg.sel), members.tobytes()),
                           lambda: (X.rise_time2(*self._poly(fam, ca, members, v, cg)),
-                                   self._poly_now(fam, ca, members, v, cg)))
+                                   self._poly_false(fam, ca, members, v, cg)))
 
-    def _poly_now(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> np.ndarray:
-        """``definite`` of a degree-2 atom from phi = lhs - rhs (already evaluated) and rhs."""
+    def _poly_false(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> np.ndarray:
+        """Where ``definite`` of a degree-2 atom is 0, from phi = lhs - rhs (already
+        evaluated) and rhs (its magnitude remembered with it when it is shared)."""
         phi = self._eval(fam, ca.phi, members, v, cg)
         if ca.rhs_shared:  # the same for every member: (B, 1), broadcast below
             memo = self._shared_memo(v)
             key = ("rhs", id(ca), id(cg.sel))
-            rhs = memo.get(key)
-            if rhs is None:
-                rhs = memo[key] = self._eval(fam, ca.rhs, members[:1], v, cg)
+            hit = memo.get(key)
+            if hit is None:
+                rhs = self._eval(fam, ca.rhs, members[:1], v, cg)
+                hit = memo[key] = (rhs, np.abs(rhs))
+            rhs, size = hit
         else:
             rhs = self._eval(fam, ca.rhs, members, v, cg)
-        return definite(ca, phi + rhs, rhs, np.abs(phi) + np.abs(rhs))
+            size = np.abs(rhs)
+        eps = X.SLACK * np.maximum(1.0, np.abs(phi) + size)  # (a degree-2 atom is an inequality)
+        return ca.atom.side * ((phi + rhs) - rhs) < -eps
 
     def _const_atom(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> tuple[np.ndarray, np.ndarray]:
         """A constant atom's value (0/1) and status now (``definite``) over bindings and members.
@@ -662,21 +669,25 @@ class Engine:
                 best = Hit(t + times[i], "invariant", None, 0, i)
         return best, X.status1(cond.cond.tree, now) != 1
 
-    def _shifted(self) -> tuple[np.ndarray, np.ndarray]:
-        """The valuations ``POLY_STEP`` after and before the refresh time, along the flows."""
+    def _shifted(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The valuations ``POLY_STEP`` after and before the refresh time, along the flows,
+        and the refresh valuation and those two side by side (``ahead`` and ``back`` are
+        views of the last: see _at_three)."""
         t, v, shifted = self._shift
         if shifted is None:
-            ahead, back = v.copy(), v.copy()
+            n = len(v)
+            three = np.concatenate([v, v, v])
+            ahead, back = three[n:2 * n], three[2 * n:]
             self.kin.fill(t + POLY_STEP, ahead)
             self.kin.fill(t - POLY_STEP, back)
-            shifted = (ahead, back)
+            shifted = (ahead, back, three)
             self._shift = (t, v, shifted)
         return shifted
 
     def _poly(self, fam: Family, ca: CAtom, members, v, cg):
         """g, g' and g'' of a degree-2 atom, from its values at t and t ± POLY_STEP (g is a
         quadratic in time along straight legs, so the differences are exact but for rounding)."""
-        ahead, back = self._shifted()
+        ahead, back, _ = self._shifted()
         three = self._at_three(fam, ca, members, v, cg) if ca.stacks and fam.vectorised else None
         if three is not None:
             f0, fa, fb = three
@@ -695,11 +706,8 @@ class Engine:
         key = (ca.phi, id(v), None if cg is None else id(cg.sel), members.tobytes())  # as _eval's
         if key in self.memo:
             return None  # phi at t is known: the other two one by one cost as much
-        ahead, back = self._shifted()
-        if self._stack[0] is not ahead:
-            self._stack = (ahead, np.concatenate([v, ahead, back]))
         env = self._stacked_env(fam, members, cg)
-        env.v = self._stack[1]
+        env.v = self._shifted()[2]
         try:
             x = np.asarray(ca.phi(env), dtype=float)
         except HyautoError:
@@ -727,7 +735,7 @@ class Engine:
         return env
 
     def _poly1(self, ca: CAtom, env, v) -> tuple[float, float, float]:
-        ahead, back = self._shifted()
+        ahead, back, _ = self._shifted()
         f0 = value(ca.phi, env)
         env.v = ahead
         fa = value(ca.phi, env)

@@ -9,7 +9,7 @@ just handled.  It also says which components may have an enabled move
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -28,15 +28,18 @@ GROUPS_CACHE = 4096  # tuples of modes whose groups are remembered
 FEW_MEMBERS = 16
 
 
-@dataclass
-class Hit:
-    """What the closed-form table knows about one component's next crossing."""
+class Hit(NamedTuple):
+    """What the closed-form table knows about one component's next crossing (a named
+    tuple: several are made at every refresh, and none is ever changed)."""
 
     t: float = INF
     kind: str = ""  # guard | invariant
     guard: CGuard | None = None
     binding: int = 0
     atom: int = 0
+
+
+NO_HIT = Hit()
 
 
 class Engine:
@@ -52,8 +55,8 @@ class Engine:
         self.exact = exact
         n = net.size
         self.kin = Kinematics(n)
-        self.guard_hit = [Hit() for _ in net.components]
-        self.exit_hit = [Hit() for _ in net.components]
+        self.guard_hit = [NO_HIT for _ in net.components]
+        self.exit_hit = [NO_HIT for _ in net.components]
         self.next_t = np.full(len(net.components), INF)
         self.violated = np.zeros(len(net.components), dtype=bool)
         # per component refreshed in the valuation ``fresh_v`` (by identity): whether a move
@@ -302,12 +305,79 @@ class Engine:
         guards to recompute (-1: the invariant), the others' results kept from the members'
         last refresh (``parts``)."""
         comps = fam.comps[members]
+        if len(members) == 1:
+            parts, invariant = self._parts1(fam, cm, members, int(comps[0]), t, v, w, entry, only)
+            guard_parts, invariants = [parts], [invariant]
+        else:
+            guard_parts, invariants = self._parts(fam, cm, members, comps, t, v, w, entry, only)
+        limit = X.nudge_limit(t)
+        for g, c in enumerate(comps.tolist()):
+            best, crossing, open_edges, maybe = NO_HIT, {}, set(), False
+            for cg, (hit, here) in zip(cm.guards, guard_parts[g]):
+                if hit.t < INF:
+                    if not cg.receiver:
+                        crossing[cg.edge] = hit.t
+                    if hit.t < best.t:
+                        best = hit
+                if here:
+                    open_edges.add(cg.edge)
+                    maybe = True
+            if only is not None and not maybe:  # a kept guard's crossing may be due by now
+                maybe = any(when <= limit for when in crossing.values())
+            exit_hit, violated = invariants[g]
+            self.guard_hit[c], self.exit_hit[c] = best, exit_hit
+            self.next_t[c] = min(best.t, exit_hit.t)
+            self.open_edges[c], self.crossing[c] = open_edges, crossing
+            self.maybe[c] = maybe
+            if entry:
+                self.violated[c] = violated
+            # what a reader's refresh may keep: from a refresh that checked the invariant
+            self.parts[c] = (cm, guard_parts[g], (exit_hit, bool(self.violated[c]))) if entry else None
+
+    def _parts1(self, fam: Family, cm: CMode, members, c: int, t, v, w, entry: bool, only):
+        """``_parts`` of one member (``members``, component ``c``), in Python floats where
+        a guard has one binding."""
+        member = int(members[0])
+        if only is None:
+            parts = [None] * len(cm.guards)
+            invariant = (NO_HIT, False)  # no invariant, or not checked
+        else:
+            parts, invariant = list(self.parts[c][1]), self.parts[c][2]
+        for gi, cg in enumerate(cm.guards):
+            if only is not None and gi not in only:
+                continue
+            single = len(cg.bindings) == 1
+            own = [NO_HIT]
+            if cg.receiver:  # never starts a move; a binary receiver's crossing still counts
+                if cg.closed and cg.watch:
+                    self._guard1(fam, cg, member, t, v, w, own) if single else self._guard(fam, cg, members, t, v, w, own)
+                parts[gi] = (own[0], False)
+                continue
+            if cg.cond is None:
+                here = True
+            elif not cg.closed and single:
+                here = self._maybe1(fam, cg, member, v)
+            elif not cg.closed:
+                shape = (len(cg.bindings), 1)
+                leaf = {i: self._definite(fam, ca, members, v, cg, shape) for i, ca in enumerate(cg.cond.atoms)}
+                here = bool((X.status(cg.cond.cond.tree, leaf, shape) != 0).any())
+            elif single:
+                here = self._guard1(fam, cg, member, t, v, w, own)
+            else:
+                here = bool(self._guard(fam, cg, members, t, v, w, own)[0])
+            parts[gi] = (own[0], True if cg.numeric and not cg.closed else bool(here))  # see _parts
+        if cm.invariant is not None and (entry or cm.invariant.closed) and (only is None or -1 in only):
+            invariant = self._invariant1(fam, cm.invariant, member, t, v, w)
+        return parts, invariant
+
+    def _parts(self, fam: Family, cm: CMode, members, comps, t, v, w, entry: bool, only):
+        """Per member, each guard's (earliest crossing, may hold now) and the invariant's
+        (exit, violated): computed, or kept from the last refresh where ``only`` says so."""
         n = len(members)
-        one = n == 1
         each = n <= FEW_MEMBERS  # one binding: member by member in Python floats (see _each)
         if only is None:
             guard_parts = [[None] * len(cm.guards) for _ in members]
-            invariants = [(Hit(), False) for _ in members]  # no invariant, or not checked
+            invariants = [(NO_HIT, False) for _ in members]  # no invariant, or not checked
         else:
             guard_parts = [list(self.parts[c][1]) for c in comps.tolist()]
             invariants = [self.parts[c][2] for c in comps.tolist()]
@@ -315,7 +385,7 @@ class Engine:
             if only is not None and gi not in only:
                 continue
             single = len(cg.bindings) == 1
-            own = [Hit() for _ in members]
+            own = [NO_HIT for _ in members]
             if cg.receiver:  # never starts a move; a binary receiver's crossing still counts
                 if cg.closed and cg.watch:
                     self._each(fam, cg, members, t, v, w, own) if each and single \
@@ -326,14 +396,11 @@ class Engine:
             if cg.cond is None:
                 here = True
             elif not cg.closed and each and single:
-                here = self._maybe1(fam, cg, int(members[0]), v) if one else \
-                    np.array([self._maybe1(fam, cg, m, v) for m in members.tolist()], dtype=bool)
+                here = np.array([self._maybe1(fam, cg, m, v) for m in members.tolist()], dtype=bool)
             elif not cg.closed:
                 shape = (len(cg.bindings), n)
                 leaf = {i: self._definite(fam, ca, members, v, cg, shape) for i, ca in enumerate(cg.cond.atoms)}
                 here = (X.status(cg.cond.cond.tree, leaf, shape) != 0).any(axis=0)
-            elif one and single:
-                here = self._guard1(fam, cg, int(members[0]), t, v, w, own)
             elif each and single:
                 here = self._each(fam, cg, members, t, v, w, own)
             else:
@@ -357,38 +424,16 @@ class Engine:
                 for g, m in enumerate(members.tolist()):
                     invariants[g] = self._invariant1(fam, invariant, m, t, v, w)
             else:
-                best_i = [Hit() for _ in members]
+                best_i = [NO_HIT for _ in members]
                 violated = self._invariant(fam, invariant, members, t, v, w, best_i)
                 invariants = [(best_i[g], bool(violated[g])) for g in range(n)]
-        limit = X.nudge_limit(t)
-        for g, c in enumerate(comps.tolist()):
-            best, crossing, open_edges, maybe = Hit(), {}, set(), False
-            for cg, (hit, here) in zip(cm.guards, guard_parts[g]):
-                if hit.t < INF:
-                    if not cg.receiver:
-                        crossing[cg.edge] = hit.t
-                    if hit.t < best.t:
-                        best = hit
-                if here:
-                    open_edges.add(cg.edge)
-                    maybe = True
-            if only is not None and not maybe:  # a kept guard's crossing may be due by now
-                maybe = any(when <= limit for when in crossing.values())
-            exit_hit, violated = invariants[g]
-            self.guard_hit[c], self.exit_hit[c] = best, exit_hit
-            self.next_t[c] = min(best.t, exit_hit.t)
-            self.open_edges[c], self.crossing[c] = open_edges, crossing
-            self.maybe[c] = maybe
-            if entry:
-                self.violated[c] = violated
-            # what a reader's refresh may keep: from a refresh that checked the invariant
-            self.parts[c] = (cm, guard_parts[g], (exit_hit, bool(self.violated[c]))) if entry else None
+        return guard_parts, invariants
 
     @staticmethod
     def _maybe1(fam: Family, cg: CGuard, member: int, v) -> bool:
         """Whether a guard without closed-form atoms and with one binding may hold now for
         one member (no atom false beyond its slack, under the and/or structure)."""
-        env = fam.env1(member, v, tuple(int(x) for x in cg.bindings[0]))
+        env = fam.env1(member, v, cg.binding1)
         leaf = {i: _definite1(ca, value(ca.lhs, env), value(ca.rhs, env)) for i, ca in enumerate(cg.cond.atoms)}
         return X.status1(cg.cond.cond.tree, leaf) != 0
 
@@ -612,18 +657,16 @@ class Engine:
 
     def _guard1(self, fam: Family, cg: CGuard, member: int, t, v, w, best: list[Hit]) -> bool:
         """``_guard`` for one component and one binding, in Python floats."""
-        binding = tuple(int(x) for x in cg.bindings[0])
-        env = fam.env1(member, v, binding)
-        leaf, times, now = {}, {}, {}
-        for i, ca in enumerate(cg.cond.atoms):
+        env = fam.env1(member, v, cg.binding1)
+        atoms = cg.cond.atoms
+        leaf, now, times = [2] * len(atoms), [2] * len(atoms), {}
+        for i, ca in enumerate(atoms):
             path = ca.atom.path
             if path in (A.CONST, A.EQUALITY):
                 lhs, rhs = value(ca.lhs, env), value(ca.rhs, env)
                 leaf[i] = int(bool(X.compare(ca.atom.op, lhs, rhs)))
                 now[i] = _definite1(ca, lhs, rhs)
                 continue
-            leaf[i] = 2
-            now[i] = 2
             if path == A.CLOSED and ca.atom.poly:
                 g0, rate, accel = self._poly1(ca, env, v)
                 times[i] = X.rise_time2_1(g0, rate, accel)
@@ -638,6 +681,12 @@ class Engine:
                 else:
                     times[i] = X.rise_time1(g0, rate, alpha)
                 now[i] = _definite1(ca, lhs, rhs)
+        if cg.cond.conjunction:  # open where no atom is false: every closed atom then
+            if 0 not in leaf:
+                for i, when in times.items():
+                    if t + when < best[0].t:
+                        best[0] = Hit(t + when, "guard", cg, 0, i)
+            return 0 not in now
         for i in X.open_atoms1(cg.cond.cond.tree, leaf):
             if i in times and t + times[i] < best[0].t:
                 best[0] = Hit(t + times[i], "guard", cg, 0, i)
@@ -645,7 +694,7 @@ class Engine:
 
     def _invariant1(self, fam: Family, cond: CCondition, member: int, t, v, w) -> tuple[Hit, bool]:
         env = fam.env1(member, v)
-        leaf, times, now = {}, {}, {}
+        leaf, now, times = [0] * len(cond.atoms), [0] * len(cond.atoms), {}
         for i, ca in enumerate(cond.atoms):
             lhs, rhs = value(ca.lhs, env), value(ca.rhs, env)
             if ca.atom.path in (A.CONST, A.EQUALITY):
@@ -663,7 +712,13 @@ class Engine:
                     times[i] = X.fall_time2_1(h0, rate, self._accel1(ca, env, v))
                 else:
                     times[i] = X.fall_time1(h0, rate, alpha)
-        best = Hit()
+        best = NO_HIT
+        if cond.conjunction:  # as in _guard1; every atom is 0 or 1 now: violated where one is 0
+            if 0 not in leaf:
+                for i, when in times.items():
+                    if t + when < best.t:
+                        best = Hit(t + when, "invariant", None, 0, i)
+            return best, 0 in now
         for i in X.open_atoms1(cond.cond.tree, leaf):
             if i in times and t + times[i] < best.t:
                 best = Hit(t + times[i], "invariant", None, 0, i)

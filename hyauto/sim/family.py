@@ -149,6 +149,11 @@ class CGuard:
         return self.cond is not None and self.cond.closed
 
     @cached_property  # asked at every refresh
+    def binding1(self) -> tuple[int, ...]:
+        """The first binding as a tuple of ints (the binding of a one-binding guard)."""
+        return tuple(int(x) for x in self.bindings[0])
+
+    @cached_property  # asked at every refresh
     def numeric(self) -> bool:
         """Whether an atom is located numerically (it may come to hold without a closed-form crossing)."""
         return self.cond is not None and any(a.atom.path == A.NUMERIC for a in self.cond.atoms)
@@ -307,7 +312,7 @@ class Family:
         With one member and one binding it is a scalar environment (:meth:`env1`).
         """
         if len(members) == 1 and (guard is None or len(guard.bindings) == 1):
-            binding = tuple(int(x) for x in guard.bindings[0]) if guard is not None else ()
+            binding = guard.binding1 if guard is not None else ()
             return self.env1(int(members[0]), v, binding)
         sel = guard.sel if guard is not None else ()
         key = (members.tobytes(), id(sel))

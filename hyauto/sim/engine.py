@@ -52,6 +52,9 @@ class Engine:
         self.fam_of = fam_of
         self.local_of = local_of
         self._fam_list, self._local_list = fam_of.tolist(), local_of.tolist()  # for groups
+        self._alone = [np.array([m]) for m in self._local_list]  # a group of one component
+        for a in self._alone:
+            a.flags.writeable = False
         self.exact = exact
         n = net.size
         self.kin = Kinematics(n)
@@ -122,7 +125,11 @@ class Engine:
     # -- groups
 
     def groups(self, comps, modes) -> dict[tuple[int, int], np.ndarray]:
-        """``comps`` split by (family, mode): local member indices."""
+        """``comps`` split by (family, mode): local member indices (arrays shared between
+        calls: not to be written)."""
+        if len(comps) == 1:
+            c = comps[0]
+            return {(self._fam_list[c], modes[c]): self._alone[c]}
         if len(comps) <= FEW_MEMBERS:  # in Python: numpy's sorting costs more on a few
             found: dict[tuple[int, int], list[int]] = {}
             for c in comps:
@@ -195,11 +202,14 @@ class Engine:
         """For a reader's refresh: the guards (indices; -1 the invariant) that read a changed
         entry (of ``hit``), and which members may keep the rest (not moved, last refreshed in
         this mode with its invariant checked); None when no member may, or the flows read one."""
+        comps = self.fams[f].comps[members].tolist()
+        if all(c in moved for c in comps):  # the step's own components (most refreshes)
+            return None
         guard_reads, invariant_reads, flow_reads = self._mode_reads(f, m)
         if flow_reads & hit:
             return None
-        part = np.array([c not in moved and self.parts[c] is not None and self.parts[c][0] is cm
-                         for c in self.fams[f].comps[members].tolist()], dtype=bool)
+        part = np.array([c not in moved and self.parts[c] is not None and self.parts[c][0] is cm for c in comps],
+                        dtype=bool)
         if not part.any():
             return None
         only = {gi for gi, r in enumerate(guard_reads) if r & hit}

@@ -94,7 +94,8 @@ class Kinematics:
         """``v`` with every closed-form entry replaced by its rate at ``t``."""
         w = v.copy()
         r, lin, _, _ = self.index()
-        w[r] = self.dref[r] + self.aref[r] * (t - self.tref[r]) if self._quadratic else self.dref[r]
+        # (the gathered references: fill needs them next, at the latest at the next event)
+        w[r] = self.dref[r] + self.aref[r] * (t - self.tref[r]) if self._quadratic else self.gathered()[1]
         if len(lin):
             w[lin] = self.dref[lin] * np.exp(self.alpha[lin] * (t - self.tref[lin]))
         return w

@@ -336,8 +336,8 @@ class Phase:
 
     # -- stepping
 
-    def _advance(self) -> bool:
-        """Take one step; False at t_end."""
+    def _advance(self, closed: float) -> bool:
+        """Take one step (``closed``: the earliest closed-form crossing); False at t_end."""
         opts = self.opts
         if self.t_hi >= opts.t_end:
             return False
@@ -353,7 +353,6 @@ class Phase:
             if not np.all(np.isfinite(self.solver.y)):
                 raise SolverFailure(self.t_hi, "the state is not finite")
         else:
-            closed = float(self.eng.next_t.min())
             horizon = min(closed if closed > self.t_lo else INF, opts.t_end)
             self.t_hi = min(self.t_lo + (opts.max_step if self.blocks else INF), horizon)
         self.g_hi = self._numeric(self.state_at(self.t_hi)) if self.blocks else []
@@ -371,8 +370,10 @@ class Phase:
 
     def next_event(self) -> Crossing:
         eng = self.eng
+        # the earliest closed-form crossing (the table does not change while this looks)
+        first = int(np.argmin(eng.next_t)) if len(eng.next_t) else -1
+        closed = float(eng.next_t[first]) if first >= 0 else INF
         while True:
-            closed = float(eng.next_t.min()) if len(eng.next_t) else INF
             if self.t_lo < self.t_hi:
                 if closed <= self.t_hi and self.found is False:
                     # a closed-form event inside the step: look for numeric crossings before it only
@@ -380,20 +381,20 @@ class Phase:
                     g_c = self._numeric(self.state_at(t_c)) if self.blocks else []
                     found = self._numeric_crossing(t_c, g_c)
                     if found is None:
-                        return self._closed_event(closed)
+                        return self._closed_event(closed, first)
                     return self._numeric_event(found)
                 if self.found is False:
                     self.found = self._numeric_crossing(self.t_hi, self.g_hi)
                 found = self.found
                 if closed <= self.t_hi and (found is None or closed <= found[0]):
-                    return self._closed_event(closed)
+                    return self._closed_event(closed, first)
                 if found is not None:
                     return self._numeric_event(found)
                 self._sample_to(self.t_hi)
                 self.t_lo, self.g_lo, self.found = self.t_hi, self.g_hi, False
             elif closed <= self.t_lo:
-                return self._closed_event(closed)
-            if not self._advance():
+                return self._closed_event(closed, first)
+            if not self._advance(closed):
                 self._sample_to(self.opts.t_end)
                 return Crossing(self.opts.t_end, self.state_at(self.opts.t_end), None, timeout=True)
 
@@ -428,10 +429,10 @@ class Phase:
                     best = (t, k, b, g)
         return best
 
-    def _closed_event(self, t_c: float) -> Crossing:
+    def _closed_event(self, t_c: float, c: int) -> Crossing:
+        """The crossing at ``t_c`` of component ``c`` (the earliest in the table)."""
         eng = self.eng
         eng.stats["closed events"] += 1
-        c = int(np.argmin(eng.next_t))
         hit = eng.guard_hit[c] if eng.guard_hit[c].t <= eng.exit_hit[c].t else eng.exit_hit[c]
         t_n = t_c
         if hit.kind == "guard":

@@ -48,16 +48,16 @@ def test_the_guard_is_evaluated_again_only_when_what_it_reads_changes():
     a = next(c.index for c in net.components if c.name == "a")
     take = Transition(a, 0)
     assert holds(state, take) is False
-    first = holds.results[take]
+    first = holds.kept(take)
     assert first[0].tolist() == [net.position("budget")]  # what `budget >= limit` read
     other = state.v.copy()
     other[net.position("boss.c")] = 0.5  # not read by a's guard
     assert holds(type(state)(state.modes, other), take) is False
-    assert holds.results[take] is first  # remembered
+    assert holds.kept(take) is first  # remembered
     raised = state.v.copy()
     raised[net.position("budget")] = 2
     assert holds(type(state)(state.modes, raised), take) is True
-    assert holds.results[take] is not first
+    assert holds.kept(take) is not first
 
 
 def test_a_guard_that_reads_a_flowing_variable_is_kept_only_where_its_bounds_decide_it():
@@ -68,14 +68,14 @@ def test_a_guard_that_reads_a_flowing_variable_is_kept_only_where_its_bounds_dec
     budget = net.position("budget")
     # budget = 0: `x >= 2.5 and budget >= 1` is false wherever w is, kept with the budget
     assert holds(state, w) is False
-    assert holds.results[w][0].tolist() == [budget] and holds.results[w][2] is False
+    assert holds.kept(w)[0].tolist() == [budget] and holds.kept(w)[2] is False
     moved = state.v.copy()
     moved[net.position("w.x")] = 3.0
     assert holds(type(state)(state.modes, moved), w) is False  # the budget alone decides
     moved[budget] = 1
     # budget = 1: undecided by the bounds (x >= 2.5 depends on x), so evaluated in each state
     assert holds(type(state)(state.modes, moved), w) is True
-    assert holds.results[w][2] is None
+    assert holds.kept(w)[2] is None
     back = moved.copy()
     back[net.position("w.x")] = 2.0
     assert holds(type(state)(state.modes, back), w) is False
@@ -107,15 +107,15 @@ def test_the_entries_a_guard_reads_follow_its_indices_and_short_circuits():
     assert holds(state, take) is False  # every slot is free: exists ... is false
     free = [net.position(f"free[{j}]") for j in range(3)]
     # read: t.pick, free[pick] = free[1], then every free[j] of the quantifier
-    assert holds.results[take][0].tolist() == sorted([net.position("t.pick"), *free])
+    assert holds.kept(take)[0].tolist() == sorted([net.position("t.pick"), *free])
     taken = state.v.copy()
     taken[free[1]] = 0.0  # free[pick] false: the quantifier is not evaluated
     assert holds(type(state)(state.modes, taken), take) is False
-    assert holds.results[take][0].tolist() == sorted([net.position("t.pick"), free[1]])
+    assert holds.kept(take)[0].tolist() == sorted([net.position("t.pick"), free[1]])
     other = taken.copy()
     other[free[2]] = 0.0  # not read while free[1] is false: the kept value stands
-    kept = holds.results[take]
-    assert holds(type(state)(state.modes, other), take) is False and holds.results[take] is kept
+    kept = holds.kept(take)
+    assert holds(type(state)(state.modes, other), take) is False and holds.kept(take) is kept
     moved = state.v.copy()
     moved[free[0]] = 0.0  # pick = 1 is free and some slot is not
     assert holds(type(state)(state.modes, moved), take) is True
@@ -154,3 +154,44 @@ def test_a_broadcasts_receivers_are_remembered_while_modes_and_read_entries_stay
     now = receiving.kept[("offer", None, boss)][4]
     assert sorted(now) == [b.component, w.component]
     assert now[b.component] is parts[b.component] and now[w.component] is parts[w.component]
+
+
+PAIRS = """
+shared int budget = 0
+broadcast channel offer
+automaton Boss {
+    clock c = 0
+    initial mode Run { invariant c <= 1 }
+    edge give: Run -> Run when c >= 1 on offer! do c := 0, budget := budget + 1
+}
+automaton Worker(limit) {
+    initial mode Wait {}
+    mode Done {}
+    edge take: Wait -> Done when budget >= limit on offer?
+}
+automaton Walker {
+    continuous x = 0
+    initial mode Walk { flow x' = 1 }
+    mode Done {}
+    edge take: Walk -> Done when x >= 2.5 and budget >= 1 on offer?
+}
+system { boss: Boss() a: Worker(limit = 1) b: Worker(limit = 4) walkers: Walker[2] }
+"""
+
+
+def test_a_kept_value_that_reads_shared_entries_only_is_kept_once_for_the_template():
+    # the walkers' guard reads their flowing x (left open by its bounds) and the budget:
+    # one value for both; the workers' reads their own limit: one value each
+    net = build_network(hyauto.loads(PAIRS, "pairs.ha"))
+    state = net.initial_state()
+    holds = ReceiverGuards(net)
+    index = {c.name: c.index for c in net.components}
+    w0, w1 = Transition(index["walkers[0]"], 0), Transition(index["walkers[1]"], 0)
+    a, b = Transition(index["a"], 0), Transition(index["b"], 0)
+    assert holds(state, w0) is False and holds(state, w1) is False
+    assert holds.kept(w0) is holds.kept(w1) and len(holds.results) == 1
+    more = state.v.copy()
+    more[net.position("budget")] = 2
+    richer = type(state)(state.modes, more)
+    assert holds(richer, a) is True and holds(richer, b) is False
+    assert holds.kept(a) is not holds.kept(b) and holds.kept(a)[2] is True and holds.kept(b)[2] is False

@@ -14,6 +14,9 @@ mode, a clock, a continuous shared variable: an explorer's position changes betw
 offers) is kept the same way when its interval bounds (``sim/bounds.py``) decide it for
 every value of those variables, with the entries the bounds read; otherwise, and while
 those entries stay the same, it is evaluated each time without trying the bounds again.
+A value that only shared entries and the binding decide (an explorer's guard for an offer
+of object j: its position is left open by the bounds) is kept once for all the
+components of the template.
 
 ``Receivers`` keeps, per offer (channel, index, sender), the list of listeners and their
 kept values with the modes and all the entries they were found from: an offer that
@@ -40,11 +43,16 @@ class ReceiverGuards:
     def __init__(self, net: Network):
         self.net = net
         self.functions = {f.name: f for f in net.model.functions}
-        self.how: dict[tuple[int, int], object] = {}  # per (component, edge): KEEP, EXACT or its bounds
+        # per (component, edge): KEEP, EXACT or its bounds, and whether its value is the
+        # same for every component of the template (see _plan)
+        self.how: dict[tuple[int, int], tuple[object, bool]] = {}
         self.memo: dict[tuple[str, int], dict] = {}  # per (template, edge): what its bounds share (see bounds)
-        # per transition: the valuation entries its guard read (its bounds, for a guard that
-        # reads flowing variables), their values (bytes), and the value (None: undecided)
-        self.results: dict[Transition, tuple[np.ndarray, bytes, bool | None]] = {}
+        # per transition (or per template, edge and binding, for a value shared by the
+        # template's components): the valuation entries its guard read (its bounds, for a
+        # guard that reads flowing variables), their values (bytes), and the value (None:
+        # undecided)
+        self.results: dict[tuple, tuple[np.ndarray, bytes, bool | None]] = {}
+        self._varying: dict[str, frozenset[str]] = {}  # per template: its params that differ between components
 
     def __call__(self, state: State, t: Transition) -> bool:
         value, _ = self.status(state, t)
@@ -64,41 +72,64 @@ class ReceiverGuards:
         e = self.net.components[c].edges[k]
         if e.guard is None:
             return True, _NONE
-        how = self.how.get((c, k))
-        if how is None:
-            how = self.how[(c, k)] = self._plan(c, k)
+        plan = self.how.get((c, k))
+        if plan is None:
+            plan = self.how[(c, k)] = self._plan(c, k)
+        how, alike = plan
         if how is EXACT:
             return None, _NONE
         v = state.v
-        hit = self.results.get(t)
+        key = self._key(t, alike)
+        hit = self.results.get(key)
         if hit is not None and v[hit[0]].tobytes() == hit[1]:
             return hit[2], hit[0]
         seen = Reads(v)
         env = Env(seen, state.modes, t.binding, None, c)
         value = bool(e.guard(env)) if how is KEEP else how(env)
         pos = np.array(sorted(seen.positions), dtype=np.int64)
-        self.results[t] = (pos, v[pos].tobytes(), value)
+        self.results[key] = (pos, v[pos].tobytes(), value)
         return value, pos
 
-    def _plan(self, c: int, k: int):
+    def kept(self, t: Transition) -> tuple[np.ndarray, bytes, bool | None] | None:
+        """What is kept of ``t``'s guard (see ``results``), None when nothing is."""
+        plan = self.how.get((t.component, t.edge))
+        return None if plan is None else self.results.get(self._key(t, plan[1]))
+
+    def _key(self, t: Transition, alike: bool) -> tuple:
+        return (self.net.components[t.component].template.name, t.edge, t.binding) if alike else t
+
+    def _plan(self, c: int, k: int) -> tuple[object, bool]:
         """KEEP for a guard that reads nothing that changes while time passes (in the edge's
         source mode); else its ``bounds`` (decided for every value of what flows), or
-        EXACT when it has none."""
+        EXACT when it has none.  And whether its kept value is the same for every
+        component of the template: when it reads no local variable (but flowing ones, which
+        its bounds leave open) and no template param that differs between them, it is a
+        function of shared entries and the binding only (an explorer's offer of object j)."""
         net = self.net
         comp = net.components[c]
         e = comp.edges[k]
         if e.guard is None or e.edge.guard is None:
-            return EXACT
+            return EXACT, False
         template = comp.template
         moving = {_target(f.target) for f in template.modes[e.source].flows}
         moving |= {v.name for v in template.variables if v.kind == "clock"}
         local_names = frozenset(comp.slots) - set(e.select_names)
         shared_names = frozenset(net.shared) - local_names - set(e.select_names) - set(comp.params)
         flowing = frozenset(local_names & moving) | {n for n in shared_names if net.shared[n].var.kind != "discrete"}
+        own = (local_names - flowing) | (self._varying_params(template.name) - set(e.select_names))
+        alike = not reads(e.edge.guard, own, self.functions)
         if not reads(e.edge.guard, flowing, self.functions):
-            return KEEP
+            return KEEP, alike
         decide = bounds(net, c, k, flowing, self.memo.setdefault((comp.template.name, k), {}))
-        return EXACT if decide is None else decide
+        return (EXACT, False) if decide is None else (decide, alike)
+
+    def _varying_params(self, template: str) -> frozenset[str]:
+        out = self._varying.get(template)
+        if out is None:
+            comps = [c for c in self.net.components if c.template.name == template]
+            out = self._varying[template] = frozenset(
+                p for p in comps[0].params if any(c.params[p] != comps[0].params[p] for c in comps))
+        return out
 
 
 class Receivers:

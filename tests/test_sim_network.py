@@ -377,3 +377,54 @@ def test_refreshing_readers_in_part_runs_like_refreshing_them_whole(monkeypatch)
     assert [(e.component, e.edge, e.binding) for e in part.events] == [(e.component, e.edge, e.binding) for e in full.events]
     # the kept crossings were computed from the last refresh's references: equal but for rounding
     np.testing.assert_allclose([e.t for e in part.events], [e.t for e in full.events], rtol=1e-12)
+
+
+WAITING = """
+shared int gate = 0
+channel early, late
+automaton Sender(at) {
+    clock c = 0
+    initial mode Wait {}
+    mode Done {}
+    edge go: Wait -> Done when c >= at on early!
+}
+automaton Late {
+    clock c = 0
+    initial mode Wait {}
+    mode Done {}
+    edge go: Wait -> Done when c >= 1 on late!
+}
+automaton Receiver {
+    clock c = 0
+    initial mode Closed {}
+    mode Listening {}
+    mode Took {}
+    edge ready: Closed -> Listening when c >= 2
+    edge take: Listening -> Took on early?
+}
+automaton Guarded {
+    clock c = 0
+    discrete int open = 0
+    initial mode Listening {}
+    mode Took {}
+    edge unlock: Listening -> Listening when c >= 3 and open == 0 do open := 1
+    edge take: Listening -> Took when open == 1 and gate == 1 on late?
+}
+automaton Opener {
+    clock c = 0
+    initial mode Run {}
+    mode Done {}
+    edge open: Run -> Done when c >= 4 do gate := 1
+}
+system { s: Sender(at = 1) l: Late() r: Receiver() g: Guarded() o: Opener() }
+"""
+
+
+def test_a_waiting_sender_syncs_as_soon_as_its_receiver_becomes_ready():
+    # s may send from t = 1, r listens from t = 2 (a change of mode): they sync at 2;
+    # l may send from t = 1, g listens but its guard needs its own open (t = 3) and the
+    # shared gate (set by o at t = 4): they sync at 4, the step that opened the gate
+    tr = simulate(hyauto.loads(WAITING, "waiting.ha"), t_end=10, dt=0)
+    synced = {(e.component, e.edge): e.t for e in tr.events if e.edge in ("go", "take")}
+    assert synced[("s", "go")] == synced[("r", "take")] == pytest.approx(2.0)
+    assert synced[("l", "go")] == synced[("g", "take")] == pytest.approx(4.0)

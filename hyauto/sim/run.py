@@ -27,6 +27,7 @@ from hyauto.model.liveness import live_variables
 from hyauto.network import Env, Network, State, network_of
 from hyauto.progress import Bar
 from hyauto.sim import events as X
+from hyauto.sim.analysis import reads
 from hyauto.sim.engine import Engine
 from hyauto.sim.family import families, scalar
 from hyauto.sim.follow import Follower, read_witness, witness_params
@@ -98,6 +99,7 @@ class Run:
         self.urgent = [c for c in net.components if c.urgent]
         self.changed: set[int] = set()  # valuation entries written by the discrete steps at this time
         self.described: dict[compose.Transition, tuple] = {}  # see _record
+        self.receiver_reads: dict[tuple[int, int], frozenset[int]] = {}  # see _receiver_reads
         # entries that may not be infinite (a discrete real may hold inf)
         self.flowing = np.array([k in ("continuous", "clock") for k in net.kinds], dtype=bool)
 
@@ -202,7 +204,7 @@ class Run:
                 return dirty, stale
             self.recorder.row(self.t, self.j, self.modes, self.v)
             fired = compose.fire(net, State(self.modes, self.v), move, self.rng, self.receiving)
-            old = self.v
+            old, before = self.v, self.modes
             self.v, self.modes = fired.state.v, fired.state.modes
             self.j += 1
             label = self._record(fired)
@@ -222,7 +224,7 @@ class Run:
             dirty |= step
             stale -= step
             candidates = None if self.follow is not None else \
-                {m.first.component for m in moves} | step | self._senders_to(step)
+                {m.first.component for m in moves} | step | self._senders_to(step, before, changed)
             moves = None
 
     def _begin(self, previous: Phase | None, dirty: set[int]) -> Phase:
@@ -553,21 +555,49 @@ class Run:
             mask |= (self.fam_of == f) & (modes == m)
         return set(np.flatnonzero(mask).tolist())
 
-    def _senders_to(self, comps: set[int]) -> set[int]:
+    def _senders_to(self, comps: set[int], before: tuple[int, ...], changed: np.ndarray) -> set[int]:
         """The components that may now start a binary move with one of ``comps`` as its
         receiver: those whose current mode has a sender edge on a channel that a binary
-        receiver edge of ``comps``'s current modes listens to (a receiver that changed may
-        make a waiting sender's move enabled)."""
-        net, out = self.net, set()
+        receiver edge of ``comps``'s current modes listens to, for the receivers that may
+        have become ready (a receiver that changed may make a waiting sender's move
+        enabled): those that changed modes since ``before``, and those whose binary
+        receiver edges' guards or channel indices read one of the ``changed`` entries."""
+        net, out, hit = self.net, set(), None
         for c in comps:
             fam = self.fams[int(self.fam_of[c])]
             comp = net.components[c]
-            for g in fam.modes[self.modes[c]].guards:
-                if not g.binary_receiver:
+            receiving = [g for g in fam.modes[self.modes[c]].guards if g.binary_receiver]
+            if not receiving:
+                continue
+            if before[c] == self.modes[c]:
+                hit = set(changed.tolist()) if hit is None else hit
+                if not self._receiver_reads(c) & hit:
                     continue
+            for g in receiving:
                 for p, modes in self.sending.get(comp.edges[g.edge].sync_channel, ()):
                     if p != c and self.modes[p] in modes:
                         out.add(p)
+        return out
+
+    def _receiver_reads(self, c: int) -> frozenset[int]:
+        """The valuation entries that the guards and channel indices of component ``c``'s
+        binary receiver edges in its current mode read (remembered per component and mode)."""
+        key = (c, self.modes[c])
+        out = self.receiver_reads.get(key)
+        if out is None:
+            net, comp = self.net, self.net.components[c]
+            functions = {f.name: f for f in net.model.functions}
+            out = set()
+            for k in comp.edges_from[self.modes[c]]:
+                e = comp.edges[k]
+                if e.sync_dir != "?" or net.channels[e.sync_channel].broadcast:
+                    continue
+                names = (frozenset(comp.slots) | frozenset(net.shared)) - set(e.select_names) - set(comp.params)
+                exprs = [x for x in (e.edge.guard, e.edge.sync.index if e.edge.sync else None) if x is not None]
+                for name in set().union(*(reads(x, names, functions) for x in exprs)):
+                    slot = comp.slots.get(name) or net.shared[name]
+                    out.update(range(slot.start, slot.stop))
+            out = self.receiver_reads[key] = frozenset(out)
         return out
 
     # -- text

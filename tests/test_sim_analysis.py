@@ -193,6 +193,20 @@ def test_quadratic_rise_times_of_arrays_are_those_of_each_entry(rows):
     assert got[0].tolist() == [X.rise_time2_1(*row) for row in rows]
 
 
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(*[st.one_of(st.sampled_from([0.0, 1.0, -1.0]), st.floats(-1e3, 1e3))] * 3, st.booleans()),
+                min_size=1, max_size=3 * X.SPARSE_ROOTS))
+def test_quadratic_rise_times_where_asked_are_those_of_each_entry(rows):
+    # rise_time2_at solves the entries asked for (few one by one, many as arrays), inf
+    # elsewhere; an entry without a real root (real_roots) has no finite rise time
+    g0, g1, g2, asked = (np.array(col).reshape(1, -1) for col in zip(*rows))
+    real = X.real_roots(g0, g1, g2)
+    got = X.rise_time2_at(g0, g1, g2, asked & real)
+    assert got[0].tolist() == [X.rise_time2_1(*row[:3]) if row[3] and ok else math.inf
+                               for row, ok in zip(rows, real[0].tolist())]
+    assert np.isinf(X.rise_time2(g0, g1, g2)[~real]).all()
+
+
 def test_quadratic_rise_times_broadcast_scalar_operands():
     # g = -1 + t + t^2 rises through 0 at (sqrt(5) - 1) / 2; g = -4 + t^2 at 2
     got = X.rise_time2(np.array([[-1.0], [-4.0]]), np.array([[1.0], [0.0]]), 2.0)

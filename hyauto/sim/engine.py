@@ -485,8 +485,9 @@ class Engine:
                 continue
             leaf[i] = np.full(shape, 2, dtype=np.int8)
             if path == A.CLOSED and ca.atom.poly:
-                times[i], false = self._rise_now(fam, ca, members, v, cg)
-                now[i] = np.where(false, 0, 2).astype(np.int8)  # only where it is 0 tells (see _rise_now)
+                g0, rate, accel, real, false = self._poly_now(fam, ca, members, v, cg)
+                times[i] = X.rise_time2_at(g0, rate, accel, real)
+                now[i] = np.where(false, 0, 2).astype(np.int8)  # only where it is 0 tells (see _poly_now)
             elif path == A.CLOSED:
                 g0, rate, alpha = self._closed(fam, ca, members, v, w, cg)
                 if ca.atom.quadratic:
@@ -507,10 +508,12 @@ class Engine:
         no constant atom is false, and the guard may hold now where no atom is false
         beyond its slack (the general and/or evaluation gives the same, at more cost)."""
         blocked = unable = None  # where a constant atom is false; where some atom is false beyond its slack
-        times = []
+        times, polys = [], []
         shared = self._shared_consts(fam, cg, members, v)
         if shared is not None:
-            blocked, unable = shared
+            blocked, unable, never = shared
+            if never:  # false beyond its slack for every binding: no crossing matters
+                return np.zeros(len(members), dtype=bool)
         for i, ca in enumerate(cg.cond.atoms):
             path = ca.atom.path
             if path in (A.CONST, A.EQUALITY):
@@ -521,8 +524,8 @@ class Engine:
                 blocked = false if blocked is None else blocked | false
                 no = now == 0
             elif path == A.CLOSED and ca.atom.poly:
-                tau, no = self._rise_now(fam, ca, members, v, cg)
-                times.append((i, tau))
+                g0, rate, accel, real, no = self._poly_now(fam, ca, members, v, cg)
+                polys.append((i, g0, rate, accel, real))
             elif path == A.CLOSED:
                 g0, rate, alpha = self._closed(fam, ca, members, v, w, cg)
                 if ca.atom.quadratic:
@@ -536,6 +539,8 @@ class Engine:
             unable = no if unable is None else unable | no
         for i, tau in times:
             self._keep(best, "guard", cg, i, tau if blocked is None else np.where(blocked, INF, tau), t)
+        for i, g0, rate, accel, real in polys:  # solved only where no constant atom is false
+            self._keep(best, "guard", cg, i, X.rise_time2_at(g0, rate, accel, real if blocked is None else real & ~blocked), t)
         if unable is None:
             return np.ones(len(members), dtype=bool)
         return ~unable.all(axis=0)
@@ -543,7 +548,8 @@ class Engine:
     def _shared_consts(self, fam: Family, cg: CGuard, members, v):
         """For a conjunction whose constant atoms all read shared variables only: where one
         of them is false, and where one is false beyond its slack, over the bindings (the
-        same for every member; kept like the atoms, see _const_atom).  None otherwise."""
+        same for every member; kept like the atoms, see _const_atom), and whether that is
+        every binding (the guard cannot hold until a step changes them).  None otherwise."""
         if not cg.shared_consts:
             return None
         memo = self._shared_memo(v)
@@ -556,20 +562,24 @@ class Engine:
                     leaf, now = self._const_atom(fam, ca, members[:1], v, cg)
                     blocked = leaf == 0 if blocked is None else blocked | (leaf == 0)
                     unable = now == 0 if unable is None else unable | (now == 0)
-            hit = memo[key] = (blocked, unable)
+            hit = memo[key] = (blocked, unable, bool(unable.all()))
         n = len(members)
         if n == 1:
             return hit
-        return tuple(np.broadcast_to(x, (x.shape[0], n)) for x in hit)
+        return np.broadcast_to(hit[0], (hit[0].shape[0], n)), np.broadcast_to(hit[1], (hit[1].shape[0], n)), hit[2]
 
-    def _rise_now(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> tuple[np.ndarray, np.ndarray]:
-        """A degree-2 atom's rise times and where it is false beyond its slack now, computed
-        once per refresh for the guards that share it (lead and join sense with one phi
-        getter: Family._shared).  Whether a guard may hold now depends only on where its
-        atoms are definitely false (0): true and unknown count alike under and/or."""
-        return self._once(("rise", ca.phi, ca.atom.side, id(cg.sel), members.tobytes()),
-                          lambda: (X.rise_time2(*self._poly(fam, ca, members, v, cg)),
-                                   self._poly_false(fam, ca, members, v, cg)))
+    def _poly_now(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> tuple:
+        """A degree-2 atom's g, g' and g'' (``_poly``), where it has a real root
+        (``events.real_roots``), and where it is false beyond its slack now: computed once
+        per refresh for the guards that share it (lead and join sense with one phi getter:
+        Family._shared), each of which solves for the rise times it needs.  Whether a guard
+        may hold now depends only on where its atoms are definitely false (0): true and
+        unknown count alike under and/or."""
+        def compute():
+            g0, rate, accel = self._poly(fam, ca, members, v, cg)
+            return g0, rate, accel, X.real_roots(g0, rate, accel), self._poly_false(fam, ca, members, v, cg)
+
+        return self._once(("poly", ca.phi, ca.atom.side, id(cg.sel), members.tobytes()), compute)
 
     def _poly_false(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> np.ndarray:
         """Where ``definite`` of a degree-2 atom is 0, from phi = lhs - rhs (already

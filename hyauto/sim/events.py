@@ -89,6 +89,28 @@ def rise_time2(g0: np.ndarray, rate: np.ndarray, accel: np.ndarray) -> np.ndarra
     return np.where(ok, up, INF)
 
 
+def real_roots(g0: np.ndarray, rate: np.ndarray, accel: np.ndarray) -> np.ndarray:
+    """Where g(τ) = g0 + g'·τ + g''·τ²/2 has a real root (or is not quadratic): the only
+    entries where :func:`rise_time2` may be finite."""
+    a = accel / 2
+    return (rate * rate - 4 * a * g0 >= 0) | (a == 0)
+
+
+def rise_time2_at(g0: np.ndarray, rate: np.ndarray, accel: np.ndarray, where: np.ndarray) -> np.ndarray:
+    """:func:`rise_time2` where ``where`` holds, inf elsewhere (``where`` of the shape of
+    the result: the entries whose crossing matters, among the ``real_roots``)."""
+    few = np.flatnonzero(where)
+    if len(few) > SPARSE_ROOTS:
+        return np.where(where, rise_time2(g0, rate, accel), INF)
+    out = np.full(where.shape, INF)
+    if len(few):
+        flat = out.reshape(-1)
+        g0s, rates, accels = (np.broadcast_to(x, where.shape).reshape(-1)[few].tolist() for x in (g0, rate, accel))
+        for i, x, y, z in zip(few.tolist(), g0s, rates, accels):
+            flat[i] = rise_time2_1(x, y, z)
+    return out
+
+
 def fall_time2(h0: np.ndarray, rate: np.ndarray, accel: np.ndarray) -> np.ndarray:
     """The first τ where h crosses 0 downwards (h0 > 0), for a quadratic h."""
     return rise_time2(-h0, -rate, -accel)

@@ -189,8 +189,7 @@ class Run:
         steps touched or whose crossing brought the run here, and those still to refresh.
         """
         net = self.net
-        everyone = set(range(len(net.components)))
-        dirty = set(candidates) if candidates is not None else set(everyone)
+        dirty = set(candidates) if candidates is not None else set(range(len(net.components)))
         stale = set(dirty)
         while True:
             if moves is None:
@@ -309,8 +308,10 @@ class Run:
         if phase.blocks:
             return True
         ahead = np.flatnonzero(np.isfinite(eng.next_t)).tolist()  # a guard crossing or an invariant exit
+        if any(math.isfinite(eng.exit_hit[c].t) for c in ahead):
+            return True
         waiting = set(ahead)
-        return any(math.isfinite(eng.exit_hit[c].t) or self._may_move(c, waiting) for c in ahead)
+        return any(self._may_move(c, waiting) for c in ahead)
 
     def _may_move(self, c: int, waiting: set[int]) -> bool:
         comp = self.net.components[c]

@@ -428,3 +428,55 @@ def test_a_waiting_sender_syncs_as_soon_as_its_receiver_becomes_ready():
     synced = {(e.component, e.edge): e.t for e in tr.events if e.edge in ("go", "take")}
     assert synced[("s", "go")] == synced[("r", "take")] == pytest.approx(2.0)
     assert synced[("l", "go")] == synced[("g", "take")] == pytest.approx(4.0)
+
+
+TANGENT = """
+shared real lim[2] = {5.0, 7.0}
+automaton Walker {
+    continuous x = 0
+    initial mode Walk { flow x' = 1 invariant x <= 50 }
+    mode Done {}
+    edge reach: Walk -> Done select j in 0..1 when x >= lim[j] and sin(x) > 2
+}
+system { w: Walker() }
+"""
+
+
+def test_after_an_event_where_nothing_fired_a_crossing_due_by_then_is_not_found_again():
+    # at t = 100, x is 5 less 5e-15: its crossing of lim[0] is 5e-15 ahead, the same float
+    # as t.  A refresh after a step keeps it (an event now); a refresh after the event it
+    # made, where nothing fired (only time passed), does not (it would be that event
+    # again, for ever) but keeps lim[1]'s, 2 ahead.  An invariant exit due by then is
+    # looked at again at the end of the event's nudge.
+    from hyauto.sim import events as X
+    from hyauto.sim.engine import Engine
+    from hyauto.sim.family import families
+
+    net = build_network(hyauto.loads(TANGENT, "tangent.ha"))
+    state = net.initial_state(np.random.default_rng(0))
+    fams, fam_of, local_of = families(net)
+    eng = Engine(net, fams, fam_of, local_of, True, state.v)
+    v = state.v.copy()
+    v[net.position("w.x")] = 5.0 - 5e-15
+    eng.refresh([0], 100.0, v, state.modes)
+    assert eng.guard_hit[0].t == 100.0 and eng.guard_hit[0].binding == 0
+    eng.refresh([0], 100.0, v, state.modes, entry=False)
+    assert eng.guard_hit[0].t == 102.0 and eng.guard_hit[0].binding == 1
+    u = v.copy()
+    u[net.position("w.x")] = 50.0 + X.slack1(50.0, 50.0) - 1e-11  # x <= 50 left 1e-11 ahead
+    t = 1e6  # where 1e-11 is less than half a float's step
+    eng.refresh([0], t, u, state.modes)
+    assert eng.exit_hit[0].t == t
+    eng.refresh([0], t, u, state.modes, entry=False)
+    assert eng.exit_hit[0].t == X.nudge_limit(t)
+
+
+def test_a_run_that_finds_the_same_event_again_and_again_ends_in_an_error(monkeypatch):
+    # a flow that resumed without looking again would meet the same crossing for ever:
+    # the run ends `error` naming the component, instead of hanging (a sweep goes on)
+    from hyauto.sim import phase
+
+    monkeypatch.setattr(phase.Phase, "resume", lambda self, ev: None)
+    tr = simulate(hyauto.loads(TANGENT, "tangent.ha"), t_end=100, dt=0, max_zero_steps=50)
+    assert tr.status == "error" and "makes no progress" in tr.reason and "crossings of w" in tr.reason
+    assert tr.t_final == pytest.approx(5.0)

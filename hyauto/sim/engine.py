@@ -82,6 +82,7 @@ class Engine:
         # per component, from its last refresh: its mode, each guard's (earliest crossing,
         # may hold now) and the invariant's (exit, violated); see refresh
         self.parts: list[tuple | None] = [None] * len(net.components)
+        self._floor = -INF  # crossings due by this time are not kept (see refresh)
         self._mode_read: dict[tuple[int, int], tuple] = {}  # see _mode_reads
         # see _shared_memo: the valuation positions of the shared variables that only discrete
         # steps change (no flow writes them, and they are not clocks)
@@ -193,9 +194,15 @@ class Engine:
         self._shift = (t, v, None)
         if v is not self.fresh_v:
             self.fresh, self.fresh_v = set(), v
+        # after an event where nothing fired (only time passed): a guard crossing due by
+        # now is the event's own, looked at already (found again, as rounding between the
+        # array and the scalar evaluations may, it would be the same event for ever), and
+        # an invariant exit due by now is checked again at the end of the event's nudge
+        self._floor = -INF if entry else t
         for fam, cm, members, only in split:
             self._crossings(fam, cm, members, t, v, w, entry, only)
             self.fresh.update(fam.comps[members].tolist())
+        self._floor = -INF
         self.memo = {}
 
     def _kept_parts(self, f: int, m: int, cm: CMode, members, hit: set[int], moved):
@@ -268,13 +275,19 @@ class Engine:
             r, size = fam.arrays[name]
             starts = fam.starts[r, members]
             kin.set((starts[:, None] + np.arange(size)).ravel(), CONST)
+        # the clocks and the constant-rate flows, set together (the checker keeps their
+        # entries apart: no flow on a clock, no two flows on one variable)
+        at_rate: list[tuple[np.ndarray, object]] = []
         for name in fam.clocks:
             if name in fam.rows:
                 pos = cols[fam.rows[name]]
             else:
                 r, size = fam.arrays[name]
                 pos = (fam.starts[r, members][:, None] + np.arange(size)).ravel()
-            kin.set(pos, RATE if self.exact else ODE, t, v[pos], 1.0)
+            if self.exact:
+                at_rate.append((pos, np.ones(len(pos))))
+            else:
+                kin.set(pos, ODE, t, v[pos], 1.0)
         quadratic = []
         for cf in cm.flows:
             if cf.row is not None and cf.plan.kind == A.QUADRATIC and self.exact:
@@ -292,7 +305,7 @@ class Engine:
                 continue
             d = evaluate(fam, cf.rhs, members, v)[0]
             if cf.plan.kind == A.RATE:
-                kin.set(pos, RATE, t, v[pos], d)
+                at_rate.append((pos, d))
                 continue
             u = v.copy()
             u[pos] = 1.0
@@ -300,6 +313,9 @@ class Engine:
             lin = alpha != 0
             kin.set(pos[~lin], RATE, t, v[pos[~lin]], d[~lin])
             kin.set(pos[lin], LINEAR, t, v[pos[lin]], d[lin], alpha[lin])
+        if at_rate:
+            pos = np.concatenate([p for p, _ in at_rate]) if len(at_rate) > 1 else at_rate[0][0]
+            kin.set(pos, RATE, t, v[pos], np.concatenate([d for _, d in at_rate]) if len(at_rate) > 1 else at_rate[0][1])
         if quadratic:  # x' reads rate variables, set above: x'' is d(x')/dt over their rates
             w = kin.rates(t, v)
             for cf in quadratic:
@@ -701,14 +717,15 @@ class Engine:
                 else:
                     times[i] = X.rise_time1(g0, rate, alpha)
                 now[i] = _definite1(ca, lhs, rhs)
+        floor = self._floor
         if cg.cond.conjunction:  # open where no atom is false: every closed atom then
             if 0 not in leaf:
                 for i, when in times.items():
-                    if t + when < best[0].t:
+                    if floor < t + when < best[0].t:
                         best[0] = Hit(t + when, "guard", cg, 0, i)
             return 0 not in now
         for i in X.open_atoms1(cg.cond.cond.tree, leaf):
-            if i in times and t + times[i] < best[0].t:
+            if i in times and floor < t + times[i] < best[0].t:
                 best[0] = Hit(t + times[i], "guard", cg, 0, i)
         return X.status1(cg.cond.cond.tree, now) != 0
 
@@ -734,15 +751,16 @@ class Engine:
                     times[i] = X.fall_time1(h0, rate, alpha)
         best = NO_HIT
         if cond.conjunction:  # as in _guard1; every atom is 0 or 1 now: violated where one is 0
-            if 0 not in leaf:
-                for i, when in times.items():
-                    if t + when < best.t:
-                        best = Hit(t + when, "invariant", None, 0, i)
-            return best, 0 in now
-        for i in X.open_atoms1(cond.cond.tree, leaf):
-            if i in times and t + times[i] < best.t:
-                best = Hit(t + times[i], "invariant", None, 0, i)
-        return best, X.status1(cond.cond.tree, now) != 1
+            atoms = list(times) if 0 not in leaf else []
+        else:
+            atoms = [i for i in X.open_atoms1(cond.cond.tree, leaf) if i in times]
+        for i in atoms:
+            when = t + times[i]
+            if when <= self._floor:  # see refresh
+                when = X.nudge_limit(self._floor)
+            if when < best.t:
+                best = Hit(when, "invariant", None, 0, i)
+        return best, (0 in now) if cond.conjunction else X.status1(cond.cond.tree, now) != 1
 
     def _shifted(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The valuations ``POLY_STEP`` after and before the refresh time, along the flows,
@@ -832,8 +850,13 @@ class Engine:
             alpha = np.broadcast_to(self.kin.alpha[fam.cols[fam.rows[ca.atom.linear], members]], rate.shape)
         return side * phi, rate, alpha
 
-    @staticmethod
-    def _keep(best: list[Hit], kind: str, cg: CGuard | None, atom: int, tau: np.ndarray, t: float) -> None:
+    def _keep(self, best: list[Hit], kind: str, cg: CGuard | None, atom: int, tau: np.ndarray, t: float) -> None:
+        """The earliest of ``tau`` (after ``t``, over bindings) into ``best``, per member;
+        after an event where nothing fired, as ``refresh`` says."""
+        if self._floor > -INF:
+            due = t + tau <= self._floor
+            if due.any():
+                tau = np.where(due, INF if kind == "guard" else X.nudge_limit(self._floor) - t, tau)
         if tau.shape[1] == 1:
             b = int(np.argmin(tau[:, 0]))
             when = t + float(tau[b, 0])

@@ -156,8 +156,15 @@ class Run:
             if self.released is not None:
                 candidates, moves, self.released = None, self.released, None
                 continue
+            idle = 0  # events in a row at this time where nothing fired
             while True:
                 ev = phase.next_event()
+                idle = idle + 1 if ev.t == self.t else 0
+                if idle > self.opts.max_zero_steps:
+                    who = ", ".join(self.net.components[c].name for c in (ev.candidates or [])[:4]) or "every component"
+                    raise Stop("error", f"{_at(self.t)}: {idle} events in a row at this time where nothing is "
+                                        f"enabled (crossings of {who}): the simulator makes no progress "
+                                        f"(a bug: please report it); {self._where()}")
                 if self.progress is not None and self.progress.due():
                     self.progress.update(ev.t, f"t = {ev.t:.6g} / {self.opts.t_end:g}  {self.j} steps")
                 self.t, self.v = float(ev.t), ev.v

@@ -156,27 +156,8 @@ def test_a_broadcasts_receivers_are_remembered_while_modes_and_read_entries_stay
     assert now[b.component] is parts[b.component] and now[w.component] is parts[w.component]
 
 
-PAIRS = """
-shared int budget = 0
-broadcast channel offer
-automaton Boss {
-    clock c = 0
-    initial mode Run { invariant c <= 1 }
-    edge give: Run -> Run when c >= 1 on offer! do c := 0, budget := budget + 1
-}
-automaton Worker(limit) {
-    initial mode Wait {}
-    mode Done {}
-    edge take: Wait -> Done when budget >= limit on offer?
-}
-automaton Walker {
-    continuous x = 0
-    initial mode Walk { flow x' = 1 }
-    mode Done {}
-    edge take: Walk -> Done when x >= 2.5 and budget >= 1 on offer?
-}
-system { boss: Boss() a: Worker(limit = 1) b: Worker(limit = 4) walkers: Walker[2] }
-"""
+# OFFERS with two walkers
+PAIRS = OFFERS.replace("w: Walker() }", "walkers: Walker[2] }")
 
 
 def test_a_kept_value_that_reads_shared_entries_only_is_kept_once_for_the_template():

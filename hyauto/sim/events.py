@@ -19,6 +19,7 @@ reads ``quadratic`` variables (x'' constant), g(τ) = g0 + g'·τ + g''·τ²/2.
 from __future__ import annotations
 
 import math
+import operator
 from typing import Callable
 
 import numpy as np
@@ -164,10 +165,7 @@ def slack(lhs: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     return SLACK * np.maximum(1.0, np.maximum(np.abs(lhs), np.abs(rhs)))
 
 
-_COMPARE = {
-    "<": lambda a, b: a < b, "<=": lambda a, b: a <= b, ">": lambda a, b: a > b,
-    ">=": lambda a, b: a >= b, "==": lambda a, b: a == b, "!=": lambda a, b: a != b,
-}
+_COMPARE = {"<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge, "==": operator.eq, "!=": operator.ne}
 
 
 def compare(op: str, lhs, rhs):

@@ -477,6 +477,6 @@ def test_a_run_that_finds_the_same_event_again_and_again_ends_in_an_error(monkey
     from hyauto.sim import phase
 
     monkeypatch.setattr(phase.Phase, "resume", lambda self, ev: None)
-    tr = simulate(hyauto.loads(TANGENT, "tangent.ha"), t_end=100, dt=0, max_zero_steps=50)
+    tr = simulate(hyauto.loads(TANGENT, "tangent.ha"), t_end=100, dt=0)
     assert tr.status == "error" and "makes no progress" in tr.reason and "crossings of w" in tr.reason
     assert tr.t_final == pytest.approx(5.0)

@@ -42,6 +42,9 @@ ZERO_TIME = 1e-12
 CONFLUENT_LIMIT = 32
 DEAD_CACHE = 4096  # tuples of modes whose dead positions are remembered
 DIGEST_BITS = 34  # significant bits of the values compared by the livelock check
+# More events than this in a row at one instant with nothing enabled: the simulator makes
+# no progress (a fault of its own: the run ends `error` rather than hang)
+STUCK_EVENTS = 1000
 
 
 @dataclass(frozen=True)
@@ -160,7 +163,7 @@ class Run:
             while True:
                 ev = phase.next_event()
                 idle = idle + 1 if ev.t == self.t else 0
-                if idle > self.opts.max_zero_steps:
+                if idle > STUCK_EVENTS:
                     who = ", ".join(self.net.components[c].name for c in (ev.candidates or [])[:4]) or "every component"
                     raise Stop("error", f"{_at(self.t)}: {idle} events in a row at this time where nothing is "
                                         f"enabled (crossings of {who}): the simulator makes no progress "

@@ -699,7 +699,7 @@ class Engine:
         for i, ca in enumerate(atoms):
             path = ca.atom.path
             if path in (A.CONST, A.EQUALITY):
-                lhs, rhs = value(ca.lhs, env), value(ca.rhs, env)
+                lhs, rhs = sides(ca, env)
                 leaf[i] = int(bool(X.compare(ca.atom.op, lhs, rhs)))
                 now[i] = _definite1(ca, lhs, rhs)
                 continue
@@ -710,7 +710,7 @@ class Engine:
                 phi = ca.atom.side * g0
                 now[i] = _definite1(ca, phi + rhs, rhs, abs(phi) + abs(rhs))
             elif path == A.CLOSED:
-                lhs, rhs = value(ca.lhs, env), value(ca.rhs, env)
+                lhs, rhs = sides(ca, env)
                 g0, rate, alpha = self._closed1(fam, ca, env, v, w, lhs - rhs)
                 if ca.atom.quadratic:
                     times[i] = X.rise_time2_1(g0, rate, self._accel1(ca, env, v))
@@ -733,7 +733,7 @@ class Engine:
         env = fam.env1(member, v)
         leaf, now, times = [0] * len(cond.atoms), [0] * len(cond.atoms), {}
         for i, ca in enumerate(cond.atoms):
-            lhs, rhs = value(ca.lhs, env), value(ca.rhs, env)
+            lhs, rhs = sides(ca, env)
             if ca.atom.path in (A.CONST, A.EQUALITY):
                 leaf[i] = now[i] = int(bool(X.compare(ca.atom.op, lhs, rhs)))
                 continue
@@ -867,7 +867,7 @@ class Engine:
             return
         b = np.argmin(tau, axis=0)
         mins = tau[b, np.arange(tau.shape[1])]
-        for g in np.flatnonzero(mins < INF):
+        for g in (mins < INF).nonzero()[0]:
             when = t + mins[g]
             if when < best[g].t:
                 best[g] = Hit(when, kind, cg, int(b[g]), atom)
@@ -977,6 +977,14 @@ def _definite1(ca: CAtom, lhs: float, rhs: float, size: float | None = None) -> 
         return 2
     g = ca.atom.side * diff
     return 1 if g > eps else (0 if g < -eps else 2)
+
+
+def sides(ca: CAtom, env) -> tuple[float, float]:
+    """``value`` of an atom's two sides for one component (one call where neither raises)."""
+    try:
+        return float(ca.lhs(env)), float(ca.rhs(env))
+    except HyautoError:
+        return value(ca.lhs, env), value(ca.rhs, env)
 
 
 def value(getter, env) -> float:

@@ -64,7 +64,7 @@ def rise_time2(g0: np.ndarray, rate: np.ndarray, accel: np.ndarray) -> np.ndarra
     a, b, c = accel / 2, rate, g0
     disc = b * b - 4 * a * c
     if disc.ndim:  # most entries have no real root (a robot's line misses most discs)
-        few = np.flatnonzero((disc >= 0) | (a == 0))
+        few = ((disc >= 0) | (a == 0)).ravel().nonzero()[0]
         if len(few) <= SPARSE_ROOTS:
             out = np.full(disc.shape, INF)
             if len(few):
@@ -100,7 +100,7 @@ def real_roots(g0: np.ndarray, rate: np.ndarray, accel: np.ndarray) -> np.ndarra
 def rise_time2_at(g0: np.ndarray, rate: np.ndarray, accel: np.ndarray, where: np.ndarray) -> np.ndarray:
     """:func:`rise_time2` where ``where`` holds, inf elsewhere (``where`` of the shape of
     the result: the entries whose crossing matters, among the ``real_roots``)."""
-    few = np.flatnonzero(where)
+    few = where.ravel().nonzero()[0]
     if len(few) > SPARSE_ROOTS:
         return np.where(where, rise_time2(g0, rate, accel), INF)
     out = np.full(where.shape, INF)

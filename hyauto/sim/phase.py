@@ -472,7 +472,7 @@ class Phase:
         self.t_last = t_n
         self._sample_to(t_n)
         v = self.state_at(t_n)
-        cands = set(np.flatnonzero(eng.next_t <= t_n).tolist())
+        cands = set((eng.next_t <= t_n).nonzero()[0].tolist())
         exits = [(c, eng.exit_hit[c].atom) for c in cands if eng.exit_hit[c].t <= t_n]
         everyone = False
         g_n = self.g_last = self._numeric(v) if self.blocks else []
@@ -480,7 +480,7 @@ class Phase:
             for k, nb in enumerate(self.blocks):
                 lo, hi = self.g_lo[k], g_n[k]
                 hit = nb.mask & ((lo < 0) & (hi >= 0) if nb.eps is None else (lo > 0) & (hi <= 0))
-                cols = np.flatnonzero(hit.any(axis=0))
+                cols = hit.any(axis=0).nonzero()[0]
                 for g in cols:
                     c = int(nb.comps[g])
                     cands.add(c)

@@ -218,7 +218,7 @@ class Run:
             self.j += 1
             label = self._record(fired)
             self.recorder.row(self.t, self.j, self.modes, self.v)
-            changed = np.flatnonzero(old != self.v)
+            changed = (old != self.v).nonzero()[0]
             self._check_finite(changed)
             if following:
                 self.follow.followed(fired.state, self.t, self.j)
@@ -317,7 +317,7 @@ class Run:
         eng = self.eng
         if phase.blocks:
             return True
-        ahead = np.flatnonzero(np.isfinite(eng.next_t)).tolist()  # a guard crossing or an invariant exit
+        ahead = np.isfinite(eng.next_t).nonzero()[0].tolist()  # a guard crossing or an invariant exit
         if any(math.isfinite(eng.exit_hit[c].t) for c in ahead):
             return True
         waiting = set(ahead)
@@ -564,7 +564,7 @@ class Run:
         mask = np.zeros(len(modes), dtype=bool)
         for f, m in pairs:
             mask |= (self.fam_of == f) & (modes == m)
-        return set(np.flatnonzero(mask).tolist())
+        return set(mask.nonzero()[0].tolist())
 
     def _senders_to(self, comps: set[int], before: tuple[int, ...], changed: np.ndarray) -> set[int]:
         """The components that may now start a binary move with one of ``comps`` as its

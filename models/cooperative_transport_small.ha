@@ -14,6 +14,8 @@
 // reached (the paper's deadlock: "the robots keep waiting indefinitely"), which
 // `hyauto deadlock` reports as non-progress.  Sweep it:
 //     hyauto deadlock models/cooperative_transport_small.ha --param tau=0:5:0.5
+// (Nothing here takes time, so `hyauto simulate` on it may end `zeno`: leaders that
+// offer again and again at t = 0.  Simulate models/cooperative_transport.ha instead.)
 
 const N = 3
 const M = 2

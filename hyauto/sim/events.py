@@ -66,15 +66,7 @@ def rise_time2(g0: np.ndarray, rate: np.ndarray, accel: np.ndarray) -> np.ndarra
     if disc.ndim:  # most entries have no real root (a robot's line misses most discs)
         few = ((disc >= 0) | (a == 0)).ravel().nonzero()[0]
         if len(few) <= SPARSE_ROOTS:
-            out = np.full(disc.shape, INF)
-            if len(few):
-                flat = out.reshape(-1)
-                g0s, rates, accels = (np.broadcast_to(x, disc.shape).reshape(-1)[few].tolist()
-                                      if np.shape(x) != disc.shape else x.reshape(-1)[few].tolist()
-                                      for x in (g0, rate, accel))
-                for i, x, y, z in zip(few.tolist(), g0s, rates, accels):
-                    flat[i] = rise_time2_1(x, y, z)
-            return out
+            return _rise_time2_few(g0, rate, accel, disc.shape, few)
     q = -(b + np.copysign(np.sqrt(np.maximum(disc, 0.0)), b)) / 2
     if np.all(a > 0):  # convex everywhere (a robot moving towards discs): the same, in fewer steps
         r1 = q / a
@@ -103,10 +95,16 @@ def rise_time2_at(g0: np.ndarray, rate: np.ndarray, accel: np.ndarray, where: np
     few = where.ravel().nonzero()[0]
     if len(few) > SPARSE_ROOTS:
         return np.where(where, rise_time2(g0, rate, accel), INF)
-    out = np.full(where.shape, INF)
+    return _rise_time2_few(g0, rate, accel, where.shape, few)
+
+
+def _rise_time2_few(g0, rate, accel, shape, few: np.ndarray) -> np.ndarray:
+    """:func:`rise_time2_1` at the flat positions ``few`` of an array of ``shape`` (the
+    operands broadcast to it), inf elsewhere: fewer Python floats than array operations."""
+    out = np.full(shape, INF)
     if len(few):
         flat = out.reshape(-1)
-        g0s, rates, accels = (np.broadcast_to(x, where.shape).reshape(-1)[few].tolist() for x in (g0, rate, accel))
+        g0s, rates, accels = (np.broadcast_to(x, shape).reshape(-1)[few].tolist() for x in (g0, rate, accel))
         for i, x, y, z in zip(few.tolist(), g0s, rates, accels):
             flat[i] = rise_time2_1(x, y, z)
     return out

@@ -130,6 +130,16 @@ class Network:
     # its receiving edges by source mode (edge order)
     listeners: dict[str, tuple[tuple[int, dict[int, tuple[int, ...]]], ...]]
     _by_name: dict[str, int] = field(default_factory=dict, repr=False)
+    _derived: dict[object, Any] = field(default_factory=dict, repr=False)
+
+    def derived(self, key, build: Callable[[], Any]) -> Any:
+        """``build()``, remembered with the network under ``key``: the analyses the
+        simulator derives from the network alone (families, liveness, receiver plans),
+        made once for the many runs of a sweep point.  What is remembered is only read, or
+        filled lazily with more of the same (no run's state)."""
+        if key not in self._derived:
+            self._derived[key] = build()
+        return self._derived[key]
 
     @property
     def size(self) -> int:

@@ -83,7 +83,7 @@ class Engine:
         # may hold now) and the invariant's (exit, violated); see refresh
         self.parts: list[tuple | None] = [None] * len(net.components)
         self._floor = -INF  # crossings due by this time are not kept (see refresh)
-        self._mode_read: dict[tuple[int, int], tuple] = {}  # see _mode_reads
+        self._mode_read: dict[tuple[int, int], tuple] = net.derived(("mode reads", exact), dict)  # see _mode_reads
         # see _shared_memo: the valuation positions of the shared variables that only discrete
         # steps change (no flow writes them, and they are not clocks)
         moving = A.moving_shared(net.model)

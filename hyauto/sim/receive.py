@@ -45,14 +45,16 @@ class ReceiverGuards:
         self.functions = {f.name: f for f in net.model.functions}
         # per (component, edge): KEEP, EXACT or its bounds, and whether its value is the
         # same for every component of the template (see _plan)
-        self.how: dict[tuple[int, int], tuple[object, bool]] = {}
-        self.memo: dict[tuple[str, int], dict] = {}  # per (template, edge): what its bounds share (see bounds)
+        # (the plans, like the bounds' memo and the params that vary, are the network's:
+        # made once for the runs of a sweep point)
+        self.how: dict[tuple[int, int], tuple[object, bool]] = net.derived("receiver plans", dict)
+        self.memo: dict[tuple[str, int], dict] = net.derived("receiver bounds", dict)  # per (template, edge): what its bounds share (see bounds)
         # per transition (or per template, edge and binding, for a value shared by the
         # template's components): the valuation entries its guard read (its bounds, for a
         # guard that reads flowing variables), their values (bytes), and the value (None:
         # undecided)
         self.results: dict[tuple, tuple[np.ndarray, bytes, bool | None]] = {}
-        self._varying: dict[str, frozenset[str]] = {}  # per template: its params that differ between components
+        self._varying: dict[str, frozenset[str]] = net.derived("varying params", dict)  # per template: its params that differ between components
 
     def __call__(self, state: State, t: Transition) -> bool:
         value, _ = self.status(state, t)

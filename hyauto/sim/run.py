@@ -102,7 +102,7 @@ class Run:
         self.urgent = [c for c in net.components if c.urgent]
         self.changed: set[int] = set()  # valuation entries written by the discrete steps at this time
         self.described: dict[compose.Transition, tuple] = {}  # see _record
-        self.receiver_reads: dict[tuple[int, int], frozenset[int]] = {}  # see _receiver_reads
+        self.receiver_reads: dict[tuple[int, int], frozenset[int]] = net.derived("receiver reads", dict)
         # entries that may not be infinite (a discrete real may hold inf)
         self.flowing = np.array([k in ("continuous", "clock") for k in net.kinds], dtype=bool)
 
@@ -135,7 +135,8 @@ class Run:
         self._check_goal()
         if self.has_goal:
             self.seen[self._digest()] = (0, 0.0)
-        fams, fam_of, local_of = families(net, self.opts.exact)
+        exact = self.opts.exact
+        fams, fam_of, local_of = net.derived(("families", exact), lambda: families(net, exact))
         self.fams, self.fam_of = fams, fam_of
         self.readers = self._shared_readers()
         self.sync_edges = self._sync_edges()
@@ -435,7 +436,7 @@ class Run:
         bits of a float, so an exact comparison would never see the repetition.
         """
         if self.dead is None:
-            self.dead = _dead_positions(self.net)
+            self.dead = self.net.derived("dead positions", lambda: _dead_positions(self.net))
         hit = self.dead_by_modes.get(self.modes)
         if hit is None:
             if len(self.dead_by_modes) >= DEAD_CACHE:

@@ -556,7 +556,7 @@ class Engine:
         for i, tau in times:
             self._keep(best, "guard", cg, i, tau if blocked is None else np.where(blocked, INF, tau), t)
         for i, g0, rate, accel, real in polys:  # solved only where no constant atom is false
-            self._keep(best, "guard", cg, i, X.rise_time2_at(g0, rate, accel, real if blocked is None else real & ~blocked), t)
+            self._keep_rise2(best, cg, i, g0, rate, accel, real if blocked is None else real & ~blocked, t)
         if unable is None:
             return np.ones(len(members), dtype=bool)
         return ~unable.all(axis=0)
@@ -678,12 +678,31 @@ class Engine:
 
     # one component, one binding: the same in Python floats
 
-    def _closed1(self, fam: Family, ca: CAtom, env, v, w, phi: float) -> tuple[float, float, float]:
-        env.v = w
-        rate = ca.atom.side * value(ca.deriv, env)
-        env.v = v
+    def _sides1(self, ca: CAtom, env) -> tuple[float, float]:
+        """``sides`` of an atom for one component and binding (``env``), remembered during
+        a refresh for the atoms with the same sides (``CAtom.same``: a guard's ``x <= 0``
+        and the invariant's ``x >= 0``)."""
+        key = (ca.same, env)
+        hit = self.memo.get(key)
+        if hit is None:
+            hit = self.memo[key] = sides(ca, env)
+        return hit
+
+    def _closed_sides1(self, fam: Family, ca: CAtom, env, v, w) -> tuple[float, float, float, float, float]:
+        """A closed-form atom's sides, and its g, g' (sides by ``atom.side``) and alpha for one
+        component and binding; the sides and the derivative remembered as ``_sides1``."""
+        key = (ca.same, env, "d")
+        hit = self.memo.get(key)
+        if hit is None:
+            lhs, rhs = sides(ca, env)
+            env.v = w
+            d = value(ca.deriv, env)
+            env.v = v
+            hit = self.memo[key] = (lhs, rhs, d)
+        lhs, rhs, d = hit
         alpha = 0.0 if ca.atom.linear is None else float(self.kin.alpha[env.cols[fam.rows[ca.atom.linear]]])
-        return ca.atom.side * phi, rate, alpha
+        side = ca.atom.side
+        return lhs, rhs, side * (lhs - rhs), side * d, alpha
 
     def _accel1(self, ca: CAtom, env, v) -> float:
         env.v = self.kin.accels(v)
@@ -699,7 +718,7 @@ class Engine:
         for i, ca in enumerate(atoms):
             path = ca.atom.path
             if path in (A.CONST, A.EQUALITY):
-                lhs, rhs = sides(ca, env)
+                lhs, rhs = self._sides1(ca, env)
                 leaf[i] = int(bool(X.compare(ca.atom.op, lhs, rhs)))
                 now[i] = _definite1(ca, lhs, rhs)
                 continue
@@ -710,8 +729,7 @@ class Engine:
                 phi = ca.atom.side * g0
                 now[i] = _definite1(ca, phi + rhs, rhs, abs(phi) + abs(rhs))
             elif path == A.CLOSED:
-                lhs, rhs = sides(ca, env)
-                g0, rate, alpha = self._closed1(fam, ca, env, v, w, lhs - rhs)
+                lhs, rhs, g0, rate, alpha = self._closed_sides1(fam, ca, env, v, w)
                 if ca.atom.quadratic:
                     times[i] = X.rise_time2_1(g0, rate, self._accel1(ca, env, v))
                 else:
@@ -733,7 +751,10 @@ class Engine:
         env = fam.env1(member, v)
         leaf, now, times = [0] * len(cond.atoms), [0] * len(cond.atoms), {}
         for i, ca in enumerate(cond.atoms):
-            lhs, rhs = sides(ca, env)
+            if ca.atom.path == A.CLOSED and not ca.atom.poly:
+                lhs, rhs, _, rate, alpha = self._closed_sides1(fam, ca, env, v, w)
+            else:
+                lhs, rhs = self._sides1(ca, env)
             if ca.atom.path in (A.CONST, A.EQUALITY):
                 leaf[i] = now[i] = int(bool(X.compare(ca.atom.op, lhs, rhs)))
                 continue
@@ -744,7 +765,6 @@ class Engine:
                 _, rate, accel = self._poly1(ca, env, v)
                 times[i] = X.fall_time2_1(h0, rate, accel)
             elif ca.atom.path == A.CLOSED:
-                _, rate, alpha = self._closed1(fam, ca, env, v, w, lhs - rhs)
                 if ca.atom.quadratic:
                     times[i] = X.fall_time2_1(h0, rate, self._accel1(ca, env, v))
                 else:
@@ -871,6 +891,25 @@ class Engine:
             when = t + mins[g]
             if when < best[g].t:
                 best[g] = Hit(when, kind, cg, int(b[g]), atom)
+
+    def _keep_rise2(self, best: list[Hit], cg: CGuard, atom: int, g0, rate, accel, where: np.ndarray, t: float) -> None:
+        """``_keep`` of ``events.rise_time2_at``: for one member and a few entries, each
+        solved in Python floats and the earliest kept, without the array of rise times."""
+        few = where.ravel().nonzero()[0]
+        if where.shape[1] != 1 or len(few) > X.SPARSE_ROOTS:
+            self._keep(best, "guard", cg, atom, X.rise_time2_at(g0, rate, accel, where), t)
+            return
+        if not len(few):
+            return
+        shape, floor = where.shape, self._floor
+        first, soonest = -1, INF
+        g0s, rates, accels = (np.broadcast_to(x, shape).reshape(-1)[few].tolist() for x in (g0, rate, accel))
+        for b, x, y, z in zip(few.tolist(), g0s, rates, accels):
+            tau = X.rise_time2_1(x, y, z)
+            if tau < soonest and not t + tau <= floor:  # (after an event where nothing fired, see refresh)
+                first, soonest = b, tau
+        if first >= 0 and t + soonest < best[0].t:
+            best[0] = Hit(t + soonest, "guard", cg, first, atom)
 
     # -- which components may have a move
 

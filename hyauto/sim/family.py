@@ -106,6 +106,10 @@ class CAtom:
     # reads nothing that moves, and compares integers (``analysis.integral``): its value is
     # exact wherever it is evaluated, so it is definitely true or false (see engine.definite)
     exact: bool = False
+    # the same number for the atoms of a family with equal sides (and derivative) under
+    # the same selects, in guards or invariants (``x <= 0`` and ``x >= 0``): one
+    # component's values of them in one refresh are the same (Engine._sides1)
+    same: int = -1
 
 
 @dataclass
@@ -227,6 +231,7 @@ class Family:
         # bindings: an atom shared by several guards is then recognisably the same (Engine._eval)
         self._compiled: dict[tuple, Getter] = {}
         self._selections: dict[tuple, tuple[np.ndarray, tuple]] = {}
+        self._same: dict[tuple, int] = {}  # see CAtom.same
         functions = {f.name: f for f in net.model.functions}
         self.modes = [self._mode(A.plan_mode(net.model, template, m, shared_moving, exact), functions)
                       for m in range(len(template.modes))]
@@ -261,7 +266,8 @@ class Family:
                   not A.reads(a.rhs, own, functions),
                   not A.reads(a.lhs, changing, functions) and not A.reads(a.rhs, changing, functions),
                   a.path in (A.CONST, A.EQUALITY)
-                  and A.integral(a.lhs, integers, functions) and A.integral(a.rhs, integers, functions))
+                  and A.integral(a.lhs, integers, functions) and A.integral(a.rhs, integers, functions),
+                  self._same.setdefault((a.lhs, a.rhs, a.deriv, selects), len(self._same)))
             for a in cond.atoms
         ]
         return CCondition(cond, atoms)

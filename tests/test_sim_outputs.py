@@ -205,8 +205,13 @@ def test_trace_rows_across_blocks_keep_their_order():
     for j in range(n):
         rec.row(float(j), j, (j % 3,), np.array([j, -j], dtype=float))
     rec.grid(n + 700.5, n - 1.0, n, (1,), lambda ts: np.column_stack([ts, ts]))  # 701 grid rows at once
+    for j in range(n + 701, n + 711):  # rows after the grid's (times and modes wait in a list: see _Rows)
+        rec.row(float(j), j, (2,), np.array([j, -j], dtype=float))
     t, js, modes, data = rec.arrays()
-    assert len(t) == n + 701
+    assert len(t) == n + 711
+    assert t[n + 701:].tolist() == list(range(n + 701, n + 711)) and (modes[n + 701:, 0] == 2).all()
+    assert data[n + 701:, 1].tolist() == [-j for j in range(n + 701, n + 711)]
+    t, js, modes, data = t[:n + 701], js[:n + 701], modes[:n + 701], data[:n + 701]
     assert t[:n].tolist() == list(range(n)) and js[:n].tolist() == list(range(n))
     assert data[:n, 1].tolist() == [-j for j in range(n)] and modes[:n, 0].tolist() == [j % 3 for j in range(n)]
     assert t[n:].tolist() == [float(k) for k in range(n, n + 701)] and (data[n:, 0] == t[n:]).all()

@@ -269,8 +269,8 @@ class Engine:
     def _flows(self, fam: Family, cm: CMode, members, t, v, modes) -> None:
         kin = self.kin
         cols = fam.cols[:, members]
-        if cols.size:
-            kin.set(cols.ravel(), CONST)
+        if len(cm.still):  # (the other rows: discrete, always constant; clocks and flows, set below)
+            kin.set(cols[cm.still].ravel(), CONST)
         for name in fam.arrays:
             r, size = fam.arrays[name]
             starts = fam.starts[r, members]

@@ -175,6 +175,9 @@ class CMode:
     flows: list[CFlow]
     invariant: CCondition | None
     guards: list[CGuard]
+    # the rows of the continuous scalar variables that no flow of the mode writes (they
+    # stand still in it; discrete variables always do, and clocks never)
+    still: np.ndarray
 
     @cached_property
     def bindings(self) -> int:
@@ -300,7 +303,9 @@ class Family:
             bindings, sel = self._selection(ce.select_names, ce.bindings)
             guards.append(CGuard(k, not (receiver and broadcast), receiver and not broadcast, receiver, bindings, sel,
                                  self._condition(cond, ce.select_names, guard=True)))
-        return CMode(plan, flows, self._condition(plan.invariant, ()), guards)
+        flowing = {cf.row for cf in flows if cf.row is not None}
+        still = [r for name, r in self.rows.items() if first.slots[name].var.kind == "continuous" and r not in flowing]
+        return CMode(plan, flows, self._condition(plan.invariant, ()), guards, np.array(still, dtype=int))
 
     def _selection(self, names: tuple[str, ...], rows: tuple[tuple[int, ...], ...]) -> tuple[np.ndarray, tuple]:
         """An edge's bindings as an array (B, number of selects) and as (B, 1) columns."""

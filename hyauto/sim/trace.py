@@ -33,7 +33,9 @@ class Event:
 class _Rows:
     """A table that grows by rows, kept in blocks of ``BLOCK`` rows: appending copies into
     the last block, and the blocks are joined once at the end (a table that is copied into
-    a larger one as it grows touches twice the memory, and fresh memory is slow to touch)."""
+    a larger one as it grows touches twice the memory, and fresh memory is slow to touch).
+    Rows given as tuples (``append``: the time and step, the modes) wait in a list and are
+    converted a block at a time, which costs less than one conversion per row."""
 
     BLOCK = 512
 
@@ -41,6 +43,7 @@ class _Rows:
         self.width, self.dtype = width, dtype
         self.blocks: list[np.ndarray] = []
         self.k = self.BLOCK  # rows used in the last block
+        self.waiting: list[tuple] = []  # appended rows not yet in a block, in order
 
     def _room(self) -> np.ndarray:
         if self.k == self.BLOCK:
@@ -48,11 +51,30 @@ class _Rows:
             self.k = 0
         return self.blocks[-1]
 
-    def add(self, row) -> None:
+    def add(self, row: np.ndarray) -> None:
+        """Copy the row (an array, which its owner may change later)."""
+        if self.waiting:
+            self._flush()
         self._room()[self.k] = row
         self.k += 1
 
+    def append(self, row: tuple) -> None:
+        """Add a row of Python numbers."""
+        self.waiting.append(row)
+        if len(self.waiting) == self.BLOCK:
+            self._flush()
+
+    def _flush(self) -> None:
+        rows = np.array(self.waiting, dtype=self.dtype).reshape(len(self.waiting), self.width)
+        self.waiting = []
+        self._copy(rows)
+
     def extend(self, rows: np.ndarray) -> None:
+        if self.waiting:
+            self._flush()
+        self._copy(rows)
+
+    def _copy(self, rows: np.ndarray) -> None:
         done = 0
         while done < len(rows):
             block = self._room()
@@ -62,6 +84,8 @@ class _Rows:
             done += take
 
     def array(self) -> np.ndarray:
+        if self.waiting:
+            self._flush()
         if not self.blocks:
             return np.zeros((0, self.width), dtype=self.dtype)
         return np.concatenate(self.blocks[:-1] + [self.blocks[-1][:self.k]])
@@ -86,8 +110,8 @@ class Recorder:
     def row(self, t: float, j: int, modes, v: np.ndarray) -> None:
         if self.last == (t, j):
             return
-        self.tj.add((t, j))
-        self.ms.add(modes)
+        self.tj.append((t, j))
+        self.ms.append(modes)
         self.vs.add(v if self.columns is None else v[self.columns])
         self.last = (t, j)
 

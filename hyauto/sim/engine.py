@@ -84,6 +84,7 @@ class Engine:
         self.parts: list[tuple | None] = [None] * len(net.components)
         self._floor = -INF  # crossings due by this time are not kept (see refresh)
         self._mode_read: dict[tuple[int, int], tuple] = net.derived(("mode reads", exact), dict)  # see _mode_reads
+        self._flow_plans: dict[tuple[int, int], tuple] = {}  # see _flows1
         # see _shared_memo: the valuation positions of the shared variables that only discrete
         # steps change (no flow writes them, and they are not clocks)
         moving = A.moving_shared(net.model)
@@ -267,6 +268,9 @@ class Engine:
         return hit[0]
 
     def _flows(self, fam: Family, cm: CMode, members, t, v, modes) -> None:
+        if len(members) == 1 and self.exact and cm.rates_only and not fam.arrays:
+            self._flows1(fam, cm, int(members[0]), t, v)
+            return
         kin = self.kin
         cols = fam.cols[:, members]
         if len(cm.still):  # (the other rows: discrete, always constant; clocks and flows, set below)
@@ -323,6 +327,24 @@ class Engine:
                 d = evaluate(fam, cf.rhs, members, v)[0]
                 accel = evaluate(fam, cf.deriv, members, w)[0]
                 kin.set(pos, QUAD, t, v[pos], d, 0.0, accel)
+
+    def _flows1(self, fam: Family, cm: CMode, member: int, t, v) -> None:
+        """``_flows`` of one member in a mode whose flows all have constant rates (and a
+        family without array variables): the rates in Python floats, the positions
+        remembered per mode and member."""
+        key = (id(cm), member)  # (a mode lives as long as its family)
+        plan = self._flow_plans.get(key)
+        if plan is None:
+            cols = fam.cols[:, member]
+            plan = self._flow_plans[key] = (cols[cm.still], np.array(
+                [cols[fam.rows[name]] for name in fam.clocks] + [cols[cf.row] for cf in cm.flows], dtype=int))
+        still, pos = plan
+        if len(still):
+            self.kin.set(still, CONST)
+        if len(pos):
+            env = fam.env1(member, v)
+            rates = [1.0] * len(fam.clocks) + [float(cf.rhs(env)) for cf in cm.flows]
+            self.kin.set(pos, RATE, t, v[pos], np.array(rates))
 
     def _crossings(self, fam: Family, cm: CMode, members, t, v, w, entry: bool, only: set[int] | None = None) -> None:
         """Each guard's earliest crossing and whether it may hold now, per member, and the

@@ -179,6 +179,11 @@ class CMode:
     # stand still in it; discrete variables always do, and clocks never)
     still: np.ndarray
 
+    @cached_property  # asked at every refresh
+    def rates_only(self) -> bool:
+        """Whether every flow has a constant rate and a scalar local target (x' = v·cos(h))."""
+        return all(cf.row is not None and cf.plan.kind == A.RATE for cf in self.flows)
+
     @cached_property
     def bindings(self) -> int:
         """How many (edge, binding) pairs may start a move (receivers' never do)."""

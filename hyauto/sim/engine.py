@@ -173,20 +173,13 @@ class Engine:
         its last refresh in the same mode, and its flows keep their references (unless
         they read one): its own variables and its mode are as they were.
         """
-        groups = self.groups(comps, modes)
+        if len(comps) == 1 and (not entry or changed is None or comps[0] in moved):
+            c = comps[0]  # (most refreshes: a step's own component)
+            fam = self.fams[self._fam_list[c]]
+            split = [(fam, fam.modes[modes[c]], self._alone[c], None)]
+        else:
+            split = self._split(comps, modes, entry, changed, moved)
         self.memo = {}
-        split = []
-        hit = set(changed.tolist()) if entry and changed is not None else None
-        for (f, m), members in groups.items():
-            fam, cm = self.fams[f], self.fams[f].modes[m]
-            keep = self._kept_parts(f, m, cm, members, hit, moved) if hit is not None else None
-            if keep is None:
-                split.append((fam, cm, members, None))
-            else:
-                only, part = keep
-                if not part.all():
-                    split.append((fam, cm, members[~part], None))
-                split.append((fam, cm, members[part], only))
         if entry:  # after a crossing only, the flows and their references stand
             for fam, cm, members, only in split:
                 if only is None:
@@ -205,6 +198,23 @@ class Engine:
             self.fresh.update(fam.comps[members].tolist())
         self._floor = -INF
         self.memo = {}
+
+    def _split(self, comps, modes, entry: bool, changed, moved) -> list[tuple]:
+        """``comps`` as (family, mode, members, guards to recompute or None for all): by
+        family and mode, and a group's readers that keep parts apart (see refresh)."""
+        split = []
+        hit = set(changed.tolist()) if entry and changed is not None else None
+        for (f, m), members in self.groups(comps, modes).items():
+            fam, cm = self.fams[f], self.fams[f].modes[m]
+            keep = self._kept_parts(f, m, cm, members, hit, moved) if hit is not None else None
+            if keep is None:
+                split.append((fam, cm, members, None))
+            else:
+                only, part = keep
+                if not part.all():
+                    split.append((fam, cm, members[~part], None))
+                split.append((fam, cm, members[part], only))
+        return split
 
     def _kept_parts(self, f: int, m: int, cm: CMode, members, hit: set[int], moved):
         """For a reader's refresh: the guards (indices; -1 the invariant) that read a changed
@@ -352,38 +362,42 @@ class Engine:
         (see edges_now) and whether some move may start now (see possible).  ``only``: the
         guards to recompute (-1: the invariant), the others' results kept from the members'
         last refresh (``parts``)."""
-        comps = fam.comps[members]
         if len(members) == 1:
-            parts, invariant = self._parts1(fam, cm, members, int(comps[0]), t, v, w, entry, only)
-            guard_parts, invariants = [parts], [invariant]
-        else:
-            guard_parts, invariants = self._parts(fam, cm, members, comps, t, v, w, entry, only)
-        limit = X.nudge_limit(t)
+            self._crossings1(fam, cm, members, int(fam.comps[members[0]]), t, v, w, entry, only)
+            return
+        comps = fam.comps[members]
+        guard_parts, invariants = self._parts(fam, cm, members, comps, t, v, w, entry, only)
         for g, c in enumerate(comps.tolist()):
-            best, crossing, open_edges, maybe = NO_HIT, {}, set(), False
-            for cg, (hit, here) in zip(cm.guards, guard_parts[g]):
-                if hit.t < INF:
-                    if not cg.receiver:
-                        crossing[cg.edge] = hit.t
-                    if hit.t < best.t:
-                        best = hit
-                if here:
-                    open_edges.add(cg.edge)
-                    maybe = True
-            if only is not None and not maybe:  # a kept guard's crossing may be due by now
-                maybe = any(when <= limit for when in crossing.values())
-            exit_hit, violated = invariants[g]
-            self.guard_hit[c], self.exit_hit[c] = best, exit_hit
-            self.next_t[c] = min(best.t, exit_hit.t)
-            self.open_edges[c], self.crossing[c] = open_edges, crossing
-            self.maybe[c] = maybe
-            if entry:
-                self.violated[c] = violated
-            # what a reader's refresh may keep: from a refresh that checked the invariant
-            self.parts[c] = (cm, guard_parts[g], (exit_hit, bool(self.violated[c]))) if entry else None
+            self._keep_crossings(cm, c, guard_parts[g], invariants[g], t, entry, only)
 
-    def _parts1(self, fam: Family, cm: CMode, members, c: int, t, v, w, entry: bool, only):
-        """``_parts`` of one member (``members``, component ``c``), in Python floats where
+    def _keep_crossings(self, cm: CMode, c: int, parts: list, invariant: tuple, t: float, entry: bool, only) -> None:
+        """Component ``c``'s crossing table from its guards' (earliest crossing, may hold
+        now) and its invariant's (exit, violated)."""
+        best, crossing, open_edges, maybe = NO_HIT, {}, set(), False
+        for cg, (hit, here) in zip(cm.guards, parts):
+            if hit.t < INF:
+                if not cg.receiver:
+                    crossing[cg.edge] = hit.t
+                if hit.t < best.t:
+                    best = hit
+            if here:
+                open_edges.add(cg.edge)
+                maybe = True
+        if only is not None and not maybe:  # a kept guard's crossing may be due by now
+            limit = X.nudge_limit(t)
+            maybe = any(when <= limit for when in crossing.values())
+        exit_hit, violated = invariant
+        self.guard_hit[c], self.exit_hit[c] = best, exit_hit
+        self.next_t[c] = min(best.t, exit_hit.t)
+        self.open_edges[c], self.crossing[c] = open_edges, crossing
+        self.maybe[c] = maybe
+        if entry:
+            self.violated[c] = violated
+        # what a reader's refresh may keep: from a refresh that checked the invariant
+        self.parts[c] = (cm, parts, (exit_hit, bool(self.violated[c]))) if entry else None
+
+    def _crossings1(self, fam: Family, cm: CMode, members, c: int, t, v, w, entry: bool, only) -> None:
+        """``_crossings`` of one member (``members``, component ``c``), in Python floats where
         a guard has one binding."""
         member = int(members[0])
         if only is None:
@@ -394,29 +408,31 @@ class Engine:
         for gi, cg in enumerate(cm.guards):
             if only is not None and gi not in only:
                 continue
-            single = len(cg.bindings) == 1
             own = [NO_HIT]
             if cg.receiver:  # never starts a move; a binary receiver's crossing still counts
                 if cg.closed and cg.watch:
-                    self._guard1(fam, cg, member, t, v, w, own) if single else self._guard(fam, cg, members, t, v, w, own)
-                parts[gi] = (own[0], False)
-                continue
-            if cg.cond is None:
+                    self._guard1(fam, cg, member, t, v, w, own) if cg.single else self._guard(fam, cg, members, t, v, w, own)
+                here = False
+            elif cg.cond is None:
                 here = True
-            elif not cg.closed and single:
-                here = self._maybe1(fam, cg, member, v)
             elif not cg.closed:
-                shape = (len(cg.bindings), 1)
-                leaf = {i: self._definite(fam, ca, members, v, cg, shape) for i, ca in enumerate(cg.cond.atoms)}
-                here = bool((X.status(cg.cond.cond.tree, leaf, shape) != 0).any())
-            elif single:
+                # its numeric atoms may come to hold without a crossing: open (see _parts)
+                if cg.numeric:
+                    here = True
+                elif cg.single:
+                    here = self._maybe1(fam, cg, member, v)
+                else:
+                    shape = (len(cg.bindings), 1)
+                    leaf = {i: self._definite(fam, ca, members, v, cg, shape) for i, ca in enumerate(cg.cond.atoms)}
+                    here = bool((X.status(cg.cond.cond.tree, leaf, shape) != 0).any())
+            elif cg.single:
                 here = self._guard1(fam, cg, member, t, v, w, own)
             else:
                 here = bool(self._guard(fam, cg, members, t, v, w, own)[0])
-            parts[gi] = (own[0], True if cg.numeric and not cg.closed else bool(here))  # see _parts
+            parts[gi] = (own[0], here)
         if cm.invariant is not None and (entry or cm.invariant.closed) and (only is None or -1 in only):
             invariant = self._invariant1(fam, cm.invariant, member, t, v, w)
-        return parts, invariant
+        self._keep_crossings(cm, c, parts, invariant, t, entry, only)
 
     def _parts(self, fam: Family, cm: CMode, members, comps, t, v, w, entry: bool, only):
         """Per member, each guard's (earliest crossing, may hold now) and the invariant's

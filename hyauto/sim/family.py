@@ -153,6 +153,11 @@ class CGuard:
         return self.cond is not None and self.cond.closed
 
     @cached_property  # asked at every refresh
+    def single(self) -> bool:
+        """Whether the guard has one binding (no select, or a select of one value)."""
+        return len(self.bindings) == 1
+
+    @cached_property  # asked at every refresh
     def binding1(self) -> tuple[int, ...]:
         """The first binding as a tuple of ints (the binding of a one-binding guard)."""
         return tuple(int(x) for x in self.bindings[0])

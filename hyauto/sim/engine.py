@@ -941,7 +941,7 @@ class Engine:
             return
         shape, floor = where.shape, self._floor
         first, soonest = -1, INF
-        g0s, rates, accels = (np.broadcast_to(x, shape).reshape(-1)[few].tolist() for x in (g0, rate, accel))
+        g0s, rates, accels = (X.flat_at(x, shape, few) for x in (g0, rate, accel))
         for b, x, y, z in zip(few.tolist(), g0s, rates, accels):
             tau = X.rise_time2_1(x, y, z)
             if tau < soonest and not t + tau <= floor:  # (after an event where nothing fired, see refresh)

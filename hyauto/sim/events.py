@@ -104,10 +104,18 @@ def _rise_time2_few(g0, rate, accel, shape, few: np.ndarray) -> np.ndarray:
     out = np.full(shape, INF)
     if len(few):
         flat = out.reshape(-1)
-        g0s, rates, accels = (np.broadcast_to(x, shape).reshape(-1)[few].tolist() for x in (g0, rate, accel))
+        g0s, rates, accels = (flat_at(x, shape, few) for x in (g0, rate, accel))
         for i, x, y, z in zip(few.tolist(), g0s, rates, accels):
             flat[i] = rise_time2_1(x, y, z)
     return out
+
+
+def flat_at(x, shape: tuple, few: np.ndarray) -> list[float]:
+    """The entries at the flat positions ``few`` of ``x`` (an array or a number) broadcast
+    to ``shape``, as floats."""
+    if getattr(x, "shape", None) == shape:  # (most operands: no view to build)
+        return x.take(few).tolist()
+    return np.broadcast_to(x, shape).reshape(-1)[few].tolist()
 
 
 def fall_time2(h0: np.ndarray, rate: np.ndarray, accel: np.ndarray) -> np.ndarray:

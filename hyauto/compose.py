@@ -110,11 +110,12 @@ def _candidates(e: CompiledEdge, state: State, component: int, among: tuple[int,
     sel = tuple(col if among is None else col[list(among)] for col in e.columns)
     try:
         with np.errstate(all="ignore"):
-            mask = np.broadcast_to(np.asarray(e.guard(Env(state.v, state.modes, sel, None, component)), dtype=bool),
-                                   (len(positions),))
+            mask = np.asarray(e.guard(Env(state.v, state.modes, sel, None, component)), dtype=bool)
+            if mask.shape != (len(positions),):
+                mask = np.broadcast_to(mask, (len(positions),))
     except (HyautoError, TypeError, ValueError, IndexError, ArithmeticError):
         return list(positions)
-    return [p for p, keep in zip(positions, mask) if keep]
+    return [positions[i] for i in mask.nonzero()[0].tolist()]
 
 
 def local_transitions(net: Network, state: State, component: int, skip_receivers: bool = False, edges=None):

@@ -27,7 +27,7 @@ class Kinematics:
         self.aref = np.zeros(n)  # x'' of quadratic entries
         self.alpha = np.zeros(n)
         self._index = None  # entries by class (see index)
-        self._built = self.cls.copy()  # the classes _index was built from
+        self._built = self.cls.tobytes()  # the classes _index was built from
         self._checked = False  # whether _index was checked against cls since the last set
         self._quadratic = False  # whether some entry is quadratic (with index)
         self._gathered = None  # their references, gathered
@@ -49,13 +49,13 @@ class Kinematics:
         once after any number of ``set``: a refresh sets several parts of a component's
         entries, mostly to the classes they had)."""
         if not self._checked:
-            if self._index is None or not np.array_equal(self.cls, self._built):
+            if self._index is None or self.cls.tobytes() != self._built:
                 quad = self.cls == QUAD
                 r = np.flatnonzero((self.cls == RATE) | quad)
                 lin = np.flatnonzero(self.cls == LINEAR)
                 self._index = (r, lin, np.flatnonzero(self.cls == ODE), np.sort(np.concatenate([r, lin])))
                 self._quadratic = bool(quad.any())
-                self._built = self.cls.copy()
+                self._built = self.cls.tobytes()
                 self._gathered = None
             self._checked = True
         return self._index

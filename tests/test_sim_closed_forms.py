@@ -175,3 +175,57 @@ def test_sensing_a_disc_along_a_straight_leg():
     # an object 4 > r away from the line y = x / 2 (at (10, 5 + 2 sqrt 5)) is never sensed
     far = simulate(hyauto.loads(SENSE.replace("oy = 8", "oy = 5 + 2 * sqrt(5)"), "far.ha"), t_end=30)
     assert far.events == [] and far.status == "deadlock"
+
+
+SELECT_SENSE = """
+param M = 40
+param skip = 3
+automaton Walker {
+    continuous x = 0, y = 0
+    initial mode Walk {
+        flow x' = 1, y' = 0
+    }
+    mode Found {}
+    edge find: Walk -> Found
+        select j in 0..M - 1
+        when j >= skip and (x - (10 + 5 * j)) ^ 2 + y ^ 2 <= 1
+}
+system { w: Walker() }
+"""
+
+
+@pytest.mark.parametrize("skip", [3, 30, 39])
+def test_sensing_the_first_disc_left_among_many_bindings(skip):
+    # disc j (radius 1 around (10 + 5 j, 0)) is entered at t = 9 + 5 j; those below skip do
+    # not count.  37 bindings left are solved as arrays, 10 and 1 one by one (Engine._sense1)
+    tr = simulate(hyauto.loads(SELECT_SENSE.replace("skip = 3", f"skip = {skip}"), "select.ha"), t_end=1000)
+    assert tr.event_times("w") == pytest.approx([9.0 + 5 * skip], rel=1e-12)
+    assert tr.events[0].binding == f"j={skip}"
+
+
+JUMP_INTO_A_DISC = """
+param M = 40
+param skip = 30
+automaton Walker {
+    continuous x = 0, y = 0
+    clock c = 0
+    initial mode Walk {
+        flow x' = 1, y' = 0
+    }
+    mode Found {}
+    edge jump: Walk -> Walk when c >= 1 and x < 5 do x := 10 + 5 * skip
+    edge find: Walk -> Found
+        select j in 0..M - 1
+        when j >= skip and (x - (10 + 5 * j)) ^ 2 + y ^ 2 <= 1
+}
+system { w: Walker() }
+"""
+
+
+@pytest.mark.parametrize("skip", [3, 30])
+def test_a_step_into_a_disc_finds_it_at_once(skip):
+    # the jump at t = 1 lands on the centre of disc skip: the refresh after the step must say
+    # that the move may be enabled now (its crossing ahead is the way out of the disc)
+    tr = simulate(hyauto.loads(JUMP_INTO_A_DISC.replace("skip = 30", f"skip = {skip}"), "jump.ha"), t_end=100)
+    assert [e.edge for e in tr.events] == ["jump", "find"] and tr.event_times("w") == pytest.approx([1.0, 1.0])
+    assert tr.events[1].binding == f"j={skip}"

@@ -568,6 +568,10 @@ class Engine:
             blocked, unable, never = shared
             if never:  # false beyond its slack for every binding: no crossing matters
                 return np.zeros(len(members), dtype=bool)
+            if len(members) == 1 and cg.poly_atom is not None:
+                here = self._sense1(fam, cg, members, t, v, blocked, unable, best)
+                if here is not None:
+                    return here
         for i, ca in enumerate(cg.cond.atoms):
             path = ca.atom.path
             if path in (A.CONST, A.EQUALITY):
@@ -598,6 +602,37 @@ class Engine:
         if unable is None:
             return np.ones(len(members), dtype=bool)
         return ~unable.all(axis=0)
+
+    def _sense1(self, fam: Family, cg: CGuard, members, t, v, blocked, unable, best: list[Hit]):
+        """``_guard_and`` of one member for shared constant atoms and one degree-2 atom (an
+        explorer's lead and join), where few bindings are left: the rise times where no
+        constant atom is false and the "false beyond its slack" test where none is false
+        beyond its slack, binding by binding in Python floats (``rise_time2_1`` is inf where
+        there is no real root: the same as solving only there).  None where more bindings
+        are left (the arrays then cost less)."""
+        left = (~blocked).ravel().nonzero()[0].tolist()
+        open_ = (~unable).ravel().nonzero()[0].tolist()
+        if len(left) > X.SPARSE_ROOTS or len(open_) > X.SPARSE_ROOTS:
+            return None
+        i = cg.poly_atom
+        ca = cg.cond.atoms[i]
+        g0, rate, accel = self._poly_coeffs(fam, ca, members, v, cg)
+        floor, first, soonest = self._floor, -1, INF
+        for b, x, y, z in zip(left, g0.take(left).tolist(), rate.take(left).tolist(), accel.take(left).tolist()):
+            tau = X.rise_time2_1(x, y, z)
+            if tau < soonest and not t + tau <= floor:  # (after an event where nothing fired, see refresh)
+                first, soonest = b, tau
+        if first >= 0 and t + soonest < best[0].t:
+            best[0] = Hit(t + soonest, "guard", cg, first, i)
+        if not open_:
+            return np.zeros(1, dtype=bool)
+        phi = self._eval(fam, ca.phi, members, v, cg)
+        rhs, size = self._poly_rhs(fam, ca, members, v, cg)
+        side = ca.atom.side
+        for p, r, m in zip(phi.take(open_).tolist(), rhs.take(open_).tolist(), size.take(open_).tolist()):
+            if not side * ((p + r) - r) < -(X.SLACK * max(1.0, abs(p) + m)):  # (as _poly_false)
+                return np.ones(1, dtype=bool)
+        return np.zeros(1, dtype=bool)
 
     def _shared_consts(self, fam: Family, cg: CGuard, members, v):
         """For a conjunction whose constant atoms all read shared variables only: where one
@@ -630,28 +665,37 @@ class Engine:
         may hold now depends only on where its atoms are definitely false (0): true and
         unknown count alike under and/or."""
         def compute():
-            g0, rate, accel = self._poly(fam, ca, members, v, cg)
+            g0, rate, accel = self._poly_coeffs(fam, ca, members, v, cg)
             return g0, rate, accel, X.real_roots(g0, rate, accel), self._poly_false(fam, ca, members, v, cg)
 
         return self._once(("poly", ca.phi, ca.atom.side, id(cg.sel), members.tobytes()), compute)
+
+    def _poly_coeffs(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> tuple:
+        """``_poly``, once per refresh for the guards that share the atom."""
+        return self._once(("coeffs", ca.phi, ca.atom.side, id(cg.sel), members.tobytes()),
+                          lambda: self._poly(fam, ca, members, v, cg))
 
     def _poly_false(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> np.ndarray:
         """Where ``definite`` of a degree-2 atom is 0, from phi = lhs - rhs (already
         evaluated) and rhs (its magnitude remembered with it when it is shared)."""
         phi = self._eval(fam, ca.phi, members, v, cg)
-        if ca.rhs_shared:  # the same for every member: (B, 1), broadcast below
-            memo = self._shared_memo(v)
-            key = ("rhs", id(ca), id(cg.sel))
-            hit = memo.get(key)
-            if hit is None:
-                rhs = self._eval(fam, ca.rhs, members[:1], v, cg)
-                hit = memo[key] = (rhs, np.abs(rhs))
-            rhs, size = hit
-        else:
-            rhs = self._eval(fam, ca.rhs, members, v, cg)
-            size = np.abs(rhs)
+        rhs, size = self._poly_rhs(fam, ca, members, v, cg)
         eps = X.SLACK * np.maximum(1.0, np.abs(phi) + size)  # (a degree-2 atom is an inequality)
         return ca.atom.side * ((phi + rhs) - rhs) < -eps
+
+    def _poly_rhs(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> tuple[np.ndarray, np.ndarray]:
+        """A degree-2 atom's right-hand side and its magnitude: remembered with the shared
+        atoms when it is the same for every member ((B, 1), broadcast by its users)."""
+        if not ca.rhs_shared:
+            rhs = self._eval(fam, ca.rhs, members, v, cg)
+            return rhs, np.abs(rhs)
+        memo = self._shared_memo(v)
+        key = ("rhs", id(ca), id(cg.sel))
+        hit = memo.get(key)
+        if hit is None:
+            rhs = self._eval(fam, ca.rhs, members[:1], v, cg)
+            hit = memo[key] = (rhs, np.abs(rhs))
+        return hit
 
     def _const_atom(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> tuple[np.ndarray, np.ndarray]:
         """A constant atom's value (0/1) and status now (``definite``) over bindings and members.

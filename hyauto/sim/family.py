@@ -168,6 +168,17 @@ class CGuard:
         return self.cond is not None and any(a.atom.path == A.NUMERIC for a in self.cond.atoms)
 
     @cached_property  # asked at every refresh
+    def poly_atom(self) -> int | None:
+        """The index of its one degree-2 closed-form atom when its other atoms are all
+        constant (``senses(j, x, y)`` beside ``leader[j] == -1``), else None."""
+        if self.cond is None or not self.cond.conjunction:
+            return None
+        rest = [i for i, a in enumerate(self.cond.atoms) if a.atom.path not in (A.CONST, A.EQUALITY)]
+        if len(rest) == 1 and self.cond.atoms[rest[0]].atom.path == A.CLOSED and self.cond.atoms[rest[0]].atom.poly:
+            return rest[0]
+        return None
+
+    @cached_property  # asked at every refresh
     def shared_consts(self) -> bool:
         """Whether it has constant atoms and each reads shared variables only (``leader[j] == -1``)."""
         consts = [a for a in self.cond.atoms if a.atom.path in (A.CONST, A.EQUALITY)] if self.cond is not None else []

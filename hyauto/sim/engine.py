@@ -616,20 +616,20 @@ class Engine:
             return None
         i = cg.poly_atom
         ca = cg.cond.atoms[i]
-        g0, rate, accel = self._poly_coeffs(fam, ca, members, v, cg)
+        f0, fa, fb = self._phi_three(fam, ca, members, v, cg)
+        side, h = ca.atom.side, POLY_STEP
         floor, first, soonest = self._floor, -1, INF
-        for b, x, y, z in zip(left, g0.take(left).tolist(), rate.take(left).tolist(), accel.take(left).tolist()):
-            tau = X.rise_time2_1(x, y, z)
+        for b, p0, pa, pb in zip(left, f0.take(left).tolist(), fa.take(left).tolist(), fb.take(left).tolist()):
+            # g, g' and g'' as _poly computes them over the arrays
+            tau = X.rise_time2_1(side * p0, side * (pa - pb) / (2 * h), side * (pa - 2 * p0 + pb) / (h * h))
             if tau < soonest and not t + tau <= floor:  # (after an event where nothing fired, see refresh)
                 first, soonest = b, tau
         if first >= 0 and t + soonest < best[0].t:
             best[0] = Hit(t + soonest, "guard", cg, first, i)
         if not open_:
             return np.zeros(1, dtype=bool)
-        phi = self._eval(fam, ca.phi, members, v, cg)
         rhs, size = self._poly_rhs(fam, ca, members, v, cg)
-        side = ca.atom.side
-        for p, r, m in zip(phi.take(open_).tolist(), rhs.take(open_).tolist(), size.take(open_).tolist()):
+        for p, r, m in zip(f0.take(open_).tolist(), rhs.take(open_).tolist(), size.take(open_).tolist()):
             if not side * ((p + r) - r) < -(X.SLACK * max(1.0, abs(p) + m)):  # (as _poly_false)
                 return np.ones(1, dtype=bool)
         return np.zeros(1, dtype=bool)
@@ -882,16 +882,21 @@ class Engine:
     def _poly(self, fam: Family, ca: CAtom, members, v, cg):
         """g, g' and g'' of a degree-2 atom, from its values at t and t ± POLY_STEP (g is a
         quadratic in time along straight legs, so the differences are exact but for rounding)."""
-        ahead, back, _ = self._shifted()
-        three = self._at_three(fam, ca, members, v, cg) if ca.stacks and fam.vectorised else None
-        if three is not None:
-            f0, fa, fb = three
-        else:
-            f0 = self._eval(fam, ca.phi, members, v, cg)
-            fa = self._eval(fam, ca.phi, members, ahead, cg)
-            fb = self._eval(fam, ca.phi, members, back, cg)
+        f0, fa, fb = self._phi_three(fam, ca, members, v, cg)
         side, h = ca.atom.side, POLY_STEP
         return side * f0, side * (fa - fb) / (2 * h), side * (fa - 2 * f0 + fb) / (h * h)
+
+    def _phi_three(self, fam: Family, ca: CAtom, members, v, cg):
+        """A degree-2 atom's phi at t, t + POLY_STEP and t - POLY_STEP, once per refresh."""
+        def compute():
+            three = self._at_three(fam, ca, members, v, cg) if ca.stacks and fam.vectorised else None
+            if three is not None:
+                return three
+            ahead, back, _ = self._shifted()
+            return (self._eval(fam, ca.phi, members, v, cg), self._eval(fam, ca.phi, members, ahead, cg),
+                    self._eval(fam, ca.phi, members, back, cg))
+
+        return self._once(("three", ca.phi, id(cg.sel) if cg is not None else None, members.tobytes()), compute)
 
     def _at_three(self, fam: Family, ca: CAtom, members, v, cg):
         """phi at t, t + POLY_STEP and t - POLY_STEP in one evaluation, over the three

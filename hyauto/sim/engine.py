@@ -349,7 +349,8 @@ class Engine:
             plan = self._flow_plans[key] = (cols[cm.still], np.array(
                 [cols[fam.rows[name]] for name in fam.clocks] + [cols[cf.row] for cf in cm.flows], dtype=int))
         still, pos = plan
-        if len(still):
+        last = self.parts[int(fam.comps[member])]
+        if len(still) and (last is None or last[0] is not cm):  # (else constant since it entered the mode)
             self.kin.set(still, CONST)
         if len(pos):
             env = fam.env1(member, v)

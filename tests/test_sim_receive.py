@@ -176,3 +176,33 @@ def test_a_kept_value_that_reads_shared_entries_only_is_kept_once_for_the_templa
     richer = type(state)(state.modes, more)
     assert holds(richer, a) is True and holds(richer, b) is False
     assert holds.kept(a) is not holds.kept(b) and holds.kept(a)[2] is True and holds.kept(b)[2] is False
+
+
+# OFFERS where each worker's limit is a variable of its own
+OWN_LIMITS = OFFERS.replace("automaton Worker(limit) {\n    initial mode Wait {}",
+                            "automaton Worker(first) {\n    discrete int limit = first\n    initial mode Wait {}") \
+    .replace("a: Worker(limit = 2) b: Worker(limit = 4)", "a: Worker(first = 2) b: Worker(first = 4)")
+
+
+def test_a_listeners_part_is_found_again_only_when_an_entry_it_read_changed():
+    from hyauto.network import State
+    from hyauto.sim.receive import Receivers
+
+    net = build_network(hyauto.loads(OWN_LIMITS, "own.ha"))
+    state = net.initial_state()
+    receiving = Receivers(net, ReceiverGuards(net))
+    boss, a, b, w = (next(c.index for c in net.components if c.name == n) for n in ("boss", "a", "b", "w"))
+    v = state.v.copy()
+    v[net.position("budget")] = 2
+    assert receiving(State(state.modes, v), "offer", None, boss) == [Transition(a, 0)]
+    parts = receiving.kept[("offer", None, boss)][4]
+    v = v.copy()
+    v[net.position("b.limit")] = 1  # read by b's guard only
+    assert receiving(State(state.modes, v), "offer", None, boss) == [Transition(a, 0), Transition(b, 0)]
+    now = receiving.kept[("offer", None, boss)][4]
+    assert now[a] is parts[a] and now[w] is parts[w] and now[b] is not parts[b]
+    v = v.copy()
+    v[net.position("budget")] = 0  # read by all three: every part is found again
+    assert receiving(State(state.modes, v), "offer", None, boss) == []
+    again = receiving.kept[("offer", None, boss)][4]
+    assert all(again[c] is not now[c] for c in (a, b, w))

@@ -107,6 +107,9 @@ class Engine:
             slot = net.shared[name]
             if slot.var.kind != "clock":
                 self.kin.set(np.arange(slot.start, slot.stop), ODE)
+        # whether a shared variable has a closed-form rate (shared clocks, exact: the flows
+        # of shared variables are integrated), which a step writing it re-references (rebase)
+        self.shared_rates = bool((self.kin.cls[self.shared_pos] == RATE).any())
 
     def shared_reads(self, pairs) -> set[int]:
         """The valuation entries of the shared variables that the (family, mode) ``pairs``
@@ -1055,6 +1058,8 @@ class Engine:
         """Re-reference the shared variables among ``pos`` (written by a step) that have a
         closed-form rate; a component's own variables are re-referenced by its refresh,
         which follows every step that touches it."""
+        if not self.shared_rates:
+            return
         pos = pos[self.shared_pos[pos]]
         rate = pos[self.kin.cls[pos] == RATE]
         if len(rate):

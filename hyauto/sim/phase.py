@@ -359,7 +359,8 @@ class Phase:
         return True
 
     def _sample_to(self, t: float) -> None:
-        self.sample(self, t)
+        if self.opts.dt:  # (the rows of the --dt grid: none without one)
+            self.sample(self, t)
 
     def states(self, ts: np.ndarray) -> np.ndarray:
         """The valuations at the times ``ts`` (within the current step): a (len(ts), n) array."""
@@ -378,8 +379,7 @@ class Phase:
                 if closed <= self.t_hi and self.found is False:
                     # a closed-form event inside the step: look for numeric crossings before it only
                     t_c = max(closed, self.t_lo)
-                    g_c = self._numeric(self.state_at(t_c)) if self.blocks else []
-                    found = self._numeric_crossing(t_c, g_c)
+                    found = self._numeric_crossing(t_c, self._numeric(self.state_at(t_c))) if self.blocks else None
                     if found is None:
                         return self._closed_event(closed, first)
                     return self._numeric_event(found)
@@ -438,7 +438,7 @@ class Phase:
         if hit.kind == "guard":
             fam = eng.fams[int(eng.fam_of[c])]
             member = int(eng.local_of[c])
-            binding = tuple(hit.guard.bindings[hit.binding].tolist())
+            binding = hit.guard.binding1 if hit.guard.single else tuple(hit.guard.bindings[hit.binding].tolist())
             t_n = X.nudge(t_c, self.holds(fam, member, hit.guard.cond.atoms[hit.atom], binding))
             if t_n is None:
                 t_n = X.nudge_limit(t_c)

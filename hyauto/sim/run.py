@@ -447,7 +447,9 @@ class Run:
         dead, modes = hit
         u = _rounded(self.v, DIGEST_BITS)
         u[dead] = 0  # the pattern of 0.0
-        return hashlib.blake2b(modes + u.tobytes(), digest_size=16).digest()
+        h = hashlib.blake2b(modes, digest_size=16)
+        h.update(u)
+        return h.digest()
 
     def _livelock(self, fired, tie, label: str) -> None:
         """Detect a repeated state with no real choice in between.

@@ -26,6 +26,7 @@ GROUPS_CACHE = 4096  # tuples of modes whose groups are remembered
 # a group of at most this many members has its one-binding guards and its invariant
 # evaluated member by member in Python floats (numpy's cost per operation is higher)
 FEW_MEMBERS = 16
+FEW_COMPONENTS = 64  # up to this many components are split into groups in Python (Engine.groups)
 
 
 class Hit(NamedTuple):
@@ -135,7 +136,7 @@ class Engine:
         if len(comps) == 1:
             c = comps[0]
             return {(self._fam_list[c], modes[c]): self._alone[c]}
-        if len(comps) <= FEW_MEMBERS:  # in Python: numpy's sorting costs more on a few
+        if len(comps) <= FEW_COMPONENTS:  # in Python: numpy's sorting costs more on a few
             found: dict[tuple[int, int], list[int]] = {}
             for c in comps:
                 found.setdefault((self._fam_list[c], modes[c]), []).append(self._local_list[c])

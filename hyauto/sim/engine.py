@@ -985,23 +985,28 @@ class Engine:
                 best[g] = Hit(when, kind, cg, int(b[g]), atom)
 
     def _keep_rise2(self, best: list[Hit], cg: CGuard, atom: int, g0, rate, accel, where: np.ndarray, t: float) -> None:
-        """``_keep`` of ``events.rise_time2_at``: for one member and a few entries, each
-        solved in Python floats and the earliest kept, without the array of rise times."""
+        """``_keep`` of ``events.rise_time2_at``: for a few entries (bindings x members),
+        each solved in Python floats and the earliest per member kept (the first binding
+        among equal times, as ``_keep``), without the array of rise times."""
         few = where.ravel().nonzero()[0]
-        if where.shape[1] != 1 or len(few) > X.SPARSE_ROOTS:
+        if len(few) > X.SPARSE_ROOTS:
             self._keep(best, "guard", cg, atom, X.rise_time2_at(g0, rate, accel, where), t)
             return
         if not len(few):
             return
         shape, floor = where.shape, self._floor
-        first, soonest = -1, INF
+        n = shape[1]
+        soonest: dict[int, tuple[float, int]] = {}  # member -> (rise time, binding)
         g0s, rates, accels = (X.flat_at(x, shape, few) for x in (g0, rate, accel))
-        for b, x, y, z in zip(few.tolist(), g0s, rates, accels):
+        for k, x, y, z in zip(few.tolist(), g0s, rates, accels):  # (bindings in ascending order per member)
             tau = X.rise_time2_1(x, y, z)
-            if tau < soonest and not t + tau <= floor:  # (after an event where nothing fired, see refresh)
-                first, soonest = b, tau
-        if first >= 0 and t + soonest < best[0].t:
-            best[0] = Hit(t + soonest, "guard", cg, first, atom)
+            if tau < INF and not t + tau <= floor:  # (after an event where nothing fired, see refresh)
+                b, g = divmod(k, n)
+                if g not in soonest or tau < soonest[g][0]:
+                    soonest[g] = (tau, b)
+        for g, (tau, b) in soonest.items():
+            if t + tau < best[g].t:
+                best[g] = Hit(t + tau, "guard", cg, b, atom)
 
     # -- which components may have a move
 

@@ -615,26 +615,26 @@ class Engine:
         beyond its slack, binding by binding in Python floats (``rise_time2_1`` is inf where
         there is no real root: the same as solving only there).  None where more bindings
         are left (the arrays then cost less)."""
-        left = (~blocked).ravel().nonzero()[0].tolist()
-        open_ = (~unable).ravel().nonzero()[0].tolist()
-        if len(left) > X.SPARSE_ROOTS or len(open_) > X.SPARSE_ROOTS:
+        unblocked = (~blocked).ravel().nonzero()[0].tolist()
+        undecided = (~unable).ravel().nonzero()[0].tolist()
+        if len(unblocked) > X.SPARSE_ROOTS or len(undecided) > X.SPARSE_ROOTS:
             return None
         i = cg.poly_atom
         ca = cg.cond.atoms[i]
         f0, fa, fb = self._phi_three(fam, ca, members, v, cg)
         side, h = ca.atom.side, POLY_STEP
         floor, first, soonest = self._floor, -1, INF
-        for b, p0, pa, pb in zip(left, f0.take(left).tolist(), fa.take(left).tolist(), fb.take(left).tolist()):
+        for b, p0, pa, pb in zip(unblocked, *(x.take(unblocked).tolist() for x in (f0, fa, fb))):
             # g, g' and g'' as _poly computes them over the arrays
             tau = X.rise_time2_1(side * p0, side * (pa - pb) / (2 * h), side * (pa - 2 * p0 + pb) / (h * h))
             if tau < soonest and not t + tau <= floor:  # (after an event where nothing fired, see refresh)
                 first, soonest = b, tau
         if first >= 0 and t + soonest < best[0].t:
             best[0] = Hit(t + soonest, "guard", cg, first, i)
-        if not open_:
+        if not undecided:
             return np.zeros(1, dtype=bool)
         rhs, size = self._poly_rhs(fam, ca, members, v, cg)
-        for p, r, m in zip(f0.take(open_).tolist(), rhs.take(open_).tolist(), size.take(open_).tolist()):
+        for p, r, m in zip(*(x.take(undecided).tolist() for x in (f0, rhs, size))):
             if not side * ((p + r) - r) < -(X.SLACK * max(1.0, abs(p) + m)):  # (as _poly_false)
                 return np.ones(1, dtype=bool)
         return np.zeros(1, dtype=bool)

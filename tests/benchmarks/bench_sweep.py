@@ -1,7 +1,7 @@
 """The paper's whole experiment against issue 6's targets: the 11 x 100 sweep of
 ``models/cooperative_transport.ha`` within 15 minutes with ``--jobs 2``, and a median wall
 time of one run of at most 1 s (``HYAUTO_SWEEP=1 pytest -q -s -m benchmark
-tests/benchmarks/bench_sweep.py``; about 12 minutes on 2 cores).
+tests/benchmarks/bench_sweep.py``; about 10 minutes on 2 cores).
 
 The sweep runs as a user runs it, ``hyauto sweep FILE --param tau=0:10:1 --runs RUNS
 --t-end 20000 --jobs JOBS --out DIR``, in a fresh interpreter; the total is its wall time
@@ -35,7 +35,7 @@ RUN_TARGET = 1.0  # seconds, the median of one run
 
 def test_the_whole_sweep_against_the_targets():
     if not os.environ.get("HYAUTO_SWEEP"):
-        pytest.skip("set HYAUTO_SWEEP=1 to run the whole sweep (about 12 minutes on 2 cores)")
+        pytest.skip("set HYAUTO_SWEEP=1 to run the whole sweep (about 10 minutes on 2 cores)")
     runs = int(os.environ.get("HYAUTO_SWEEP_RUNS", "100"))
     jobs = int(os.environ.get("HYAUTO_SWEEP_JOBS", "2"))
     with tempfile.TemporaryDirectory() as tmp:

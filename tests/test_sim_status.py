@@ -114,6 +114,24 @@ system { a: A() }
     assert "a.x is inf" in tr.reason
 
 
+def test_an_infinite_rate_is_an_error_naming_the_flow_and_the_mode():
+    tr = run("""
+automaton A {
+    continuous x = 0
+    clock c = 0
+    discrete real k = 1
+    initial mode Go { flow x' = k }
+    mode Done {}
+    edge boost: Go -> Go when c >= 1 and k < 2 do k := inf
+    edge stop: Go -> Done when x >= 100
+}
+system { a: A() }
+""")
+    assert [e.edge for e in tr.events] == ["boost"]  # k = inf is a value; a rate of inf is not
+    assert tr.status == "error" and tr.t_final == pytest.approx(1.0, rel=1e-12)
+    assert "the flow of a.x is inf in mode a.Go" in tr.reason
+
+
 def test_nan_in_a_flow_is_an_error_naming_the_mode():
     tr = run("""
 automaton A {

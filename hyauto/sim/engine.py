@@ -845,7 +845,7 @@ class Engine:
             if ca.atom.path in (A.CONST, A.EQUALITY):
                 leaf[i] = now[i] = int(bool(X.compare(ca.atom.op, lhs, rhs)))
                 continue
-            h0 = ca.atom.side * (lhs - rhs) + X.slack1(lhs, rhs)
+            h0 = ca.atom.side * (lhs - rhs) + X.SLACK * max(1.0, abs(lhs), abs(rhs))  # (+ slack1)
             now[i] = int(h0 > 0)
             leaf[i] = 2 if h0 > 0 else 0
             if ca.atom.path == A.CLOSED and ca.atom.poly:
@@ -1108,7 +1108,7 @@ def _definite1(ca: CAtom, lhs: float, rhs: float, size: float | None = None) -> 
     if ca.atom.opaque:
         return 2
     diff = lhs - rhs
-    eps = X.slack1(lhs, rhs) if size is None else X.SLACK * max(1.0, size)
+    eps = X.SLACK * max(1.0, abs(lhs), abs(rhs)) if size is None else X.SLACK * max(1.0, size)  # (slack1)
     if ca.atom.side == 0:
         if abs(diff) > eps:
             return 0 if ca.atom.op == "==" else 1

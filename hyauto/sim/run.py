@@ -250,8 +250,8 @@ class Run:
             inv = c.template.modes[self.modes[c.index]].invariant
             raise Stop("time-lock", f"{_at(self.t)}: the invariant of {c.name} in mode {c.modes[self.modes[c.index]]} "
                                     f"does not hold ({self._text(inv)}) and no edge is enabled; {self._values(c)}")
-        rates = eng.kin.dref[eng.kin.index()[3]]
-        if not np.isfinite(rates).all():
+        if not np.isfinite(eng.kin.dref).all():  # (the entries without a closed form have rate 0, or 1: clocks)
+            rates = eng.kin.dref[eng.kin.index()[3]]
             i = int(eng.kin.index()[3][np.flatnonzero(~np.isfinite(rates))[0]])
             raise Stop("error", f"{_at(self.t)}: the flow of {net.names[i]} is {eng.kin.dref[i]} in {self._where(i)}")
         if previous is not None and previous.carry_on(self.t, self.v, self.modes, dirty, self.changed):

@@ -108,12 +108,13 @@ class Recorder:
         self.last: tuple[float, int] | None = None
 
     def row(self, t: float, j: int, modes, v: np.ndarray) -> None:
-        if self.last == (t, j):
+        at = (t, j)
+        if self.last == at:
             return
-        self.tj.append((t, j))
+        self.tj.append(at)
         self.ms.append(modes)
         self.vs.add(v if self.columns is None else v[self.columns])
-        self.last = (t, j)
+        self.last = at
 
     def grid(self, t_until: float, after: float, j: int, modes, states) -> None:
         """Rows at the grid times in (after, t_until]; ``states(ts)`` gives their valuations."""

@@ -130,7 +130,7 @@ class Network:
     # its receiving edges by source mode (edge order)
     listeners: dict[str, tuple[tuple[int, dict[int, tuple[int, ...]]], ...]]
     _by_name: dict[str, int] = field(default_factory=dict, repr=False)
-    _derived: dict[object, Any] = field(default_factory=dict, repr=False)
+    _derived: dict[object, Any] = field(default_factory=dict, repr=False, compare=False)
 
     def derived(self, key, build: Callable[[], Any]) -> Any:
         """``build()``, remembered with the network under ``key``: the analyses the

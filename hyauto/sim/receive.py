@@ -149,8 +149,7 @@ class Receivers:
 
     def __init__(self, net: Network, guards: ReceiverGuards):
         self.net, self.guards = net, guards
-        # (channel, index, exclude) -> (modes, entries, bytes, [(t, value)], {listener: its part},
-        # {listener: the span of its part's entries among them})
+        # (channel, index, exclude) -> (modes, entries, bytes, [(t, value)], {listener: its part})
         self.kept: dict[tuple, tuple] = {}
         self.fixed = {channel: all(net.components[ci].edges[k].by_channel_index is not None
                                    or net.components[ci].edges[k].sync_index is None
@@ -164,44 +163,32 @@ class Receivers:
         hit = self.kept.get(key)
         v = state.v
         if hit is None or hit[0] != state.modes or v[hit[1]].tobytes() != hit[2]:
-            hit = self.kept[key] = self._build(state, channel, index, exclude, hit)
+            hit = self.kept[key] = self._build(state, channel, index, exclude, hit[4] if hit is not None else {})
         return [t for t, value in hit[3] if value or (value is None and self.guards.exact(state, t))]
 
-    def _build(self, state: State, channel: str, index: int | None, exclude: int, old: tuple | None) -> tuple:
+    def _build(self, state: State, channel: str, index: int | None, exclude: int, old: dict) -> tuple:
         """The list, from the listeners' parts (a listener's part is kept from ``old`` when
-        its mode and the entries its values were found from are the same: the entries that
-        changed are found once for all the parts, each part being a span of them)."""
+        its mode and the entries its values were found from are the same)."""
         v, modes = state.v, state.modes
-        kept, changed = {}, None
-        if old is not None:  # (bit patterns compared, as the bytes are)
-            kept = old[4]
-            bits = v[old[1]].view(np.uint64) != np.frombuffer(old[2], dtype=np.uint64)
-            changed = np.concatenate([[0], np.cumsum(bits)]).tolist()
-        entries, reads, parts, spans, offset = [], [_NONE], {}, {}, 0
+        entries, reads, parts = [], [_NONE], {}
         for ci, by_mode in self.net.listeners.get(channel, ()):
             edges = by_mode.get(modes[ci])
             if edges is None or ci == exclude:
                 continue
-            part = kept.get(ci)
-            if part is not None:
-                a, b = old[5][ci]
-                if part[0] != modes[ci] or changed[b] != changed[a]:
-                    part = None
-            if part is None:
+            part = old.get(ci)
+            if part is None or part[0] != modes[ci] or v[part[1]].tobytes() != part[2]:
                 found, pos = [], [_NONE]
                 for t in listening_edges(self.net, state, index, ci, edges):
                     value, at = self.guards.status(state, t)
                     found.append((t, value))
                     pos.append(at)
                 at = np.concatenate(pos)  # (repeats cost less than sorting them out)
-                part = (modes[ci], at, found)
+                part = (modes[ci], at, v[at].tobytes(), found)
             parts[ci] = part
-            entries.extend(part[2])
+            entries.extend(part[3])
             reads.append(part[1])
-            spans[ci] = (offset, offset + len(part[1]))
-            offset += len(part[1])
         pos = np.concatenate(reads)
-        return modes, pos, v[pos].tobytes(), entries, parts, spans
+        return modes, pos, v[pos].tobytes(), entries, parts
 
 
 class Reads:

@@ -59,6 +59,28 @@ def test_rows_do_not_depend_on_jobs(model, tmp_path):
     assert [(r["params"]["tau"], r["run"]) for r in one] == [(t, r) for t in (0.5, 1.5) for r in range(6)]
 
 
+def test_a_worker_freezes_after_the_first_run_of_a_point_only(model, monkeypatch):
+    # in a local pool's worker (worker_started): the first run of each grid point ends
+    # with gc.freeze, and a run in any other process never freezes
+    from hyauto.experiments import runs
+
+    text = model.read_text()
+    calls = []
+    monkeypatch.setattr(runs.gc, "freeze", lambda: calls.append(1))
+    monkeypatch.setattr(runs, "_FROZEN", runs.weakref.WeakSet())
+
+    def run(tau, r):
+        return runs.execute(runs.Task(str(model), text, (("tau", tau),), r, 100 + r, 50.0))
+
+    monkeypatch.setattr(runs, "_FREEZE", False)
+    run(0.5, 0)
+    assert calls == []
+    monkeypatch.setattr(runs, "_FREEZE", True)
+    rows = [run(0.5, 0), run(0.5, 1), run(1.5, 0), run(0.5, 2), run(1.5, 1)]
+    assert calls == [1, 1]
+    assert all(r["status"] in ("completed", "timeout") for r in rows)
+
+
 def test_same_seed_at_every_point_and_seeds_differ_between_runs(model, tmp_path):
     rows = sweep(model, GRID, runs=4, t_end=200, out=tmp_path / "s")
     seeds = {(r["params"]["tau"], r["run"]): r["seed"] for r in rows}

@@ -8,8 +8,10 @@ raises is a row with status ``error`` and the message; it never stops the sweep.
 
 from __future__ import annotations
 
+import gc
 import time
 import traceback
+import weakref
 from dataclasses import dataclass
 from typing import Any
 
@@ -159,6 +161,7 @@ def execute(task: Task) -> dict:
     start = time.perf_counter()
     try:
         model = _with(_model(task), params)
+        first = _FREEZE and model not in _FROZEN
         options = dict(task.options)
         options.setdefault("record", _kept(model))
         trace = simulate(model, t_end=task.t_end, seed=task.seed, **options)
@@ -171,12 +174,33 @@ def execute(task: Task) -> dict:
             reallocations=_reallocations(model, trace),
             metrics=metric_curves(model, trace),
         )
+        if first:
+            _freeze(model)
     except HyautoError as err:
         row.update(status="error", reason=str(err).splitlines()[0], error=str(err))
     except Exception as err:  # noqa: BLE001 - a failing run is data, the sweep goes on
         row.update(status="error", reason=f"{type(err).__name__}: {err}", error=traceback.format_exc())
     row["wall_time"] = round(time.perf_counter() - start, 6)
     return row
+
+
+def worker_started() -> None:
+    """Called in each worker process of a local sweep (which runs nothing but runs): from
+    then on, see ``_freeze``."""
+    global _FREEZE
+    _FREEZE = True
+
+
+def _freeze(model) -> None:
+    """After the first run of a grid point in a worker process: what that run left alive
+    (the point's model and network, and what the simulator derived from them for its
+    runs) is moved out of the cyclic garbage collector's reach (``gc.freeze``), so that
+    its full collections do not walk it again and again (in the paper's sweep one every
+    three runs or so, 70 ms each: about 2 % of a run).  The garbage is collected first, so
+    none is kept.  Only in a pool's workers: elsewhere the process is the user's."""
+    gc.collect()
+    gc.freeze()
+    _FROZEN.add(model)
 
 
 def _kept(model) -> list[str]:
@@ -190,6 +214,8 @@ def _kept(model) -> list[str]:
 
 
 _KEPT: dict[int, tuple[Any, list[str]]] = {}
+_FREEZE = False  # see worker_started
+_FROZEN: "weakref.WeakSet[Any]" = weakref.WeakSet()  # the points' models after whose first run _freeze ran
 _POINTS: dict[tuple, Any] = {}
 POINT_CACHE = 16
 

@@ -23,7 +23,7 @@ from typing import Any, Callable, Iterable
 import numpy as np
 
 from hyauto.errors import HyautoError
-from hyauto.experiments.runs import Task, execute, run_key
+from hyauto.experiments.runs import Task, execute, run_key, worker_started
 from hyauto.progress import Bar
 
 EXECUTORS = ("local", "dask")
@@ -102,7 +102,7 @@ def _local(tasks: list[Task], jobs: int) -> Iterable[dict]:
     import multiprocessing
 
     ctx = multiprocessing.get_context("spawn" if sys.platform == "darwin" else "fork")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=worker_started) as pool:
         futures = [pool.submit(execute, t) for t in tasks]
         try:
             for f in as_completed(futures):

@@ -89,6 +89,14 @@ def test_same_seed_at_every_point_and_seeds_differ_between_runs(model, tmp_path)
     assert seeds[(0.5, 2)] == run_seed(0, 2) != run_seed(1, 2)
 
 
+def test_run_seeds_are_the_seed_sequences_first_word_halved():
+    # SeedSequence(root, spawn_key=(run,)).generate_state(1, uint64)[0] // 2, as Python ints
+    # (numpy 1.x cannot shift a uint64 by a Python int: the word is converted first)
+    assert [run_seed(0, 0), run_seed(0, 1), run_seed(7, 3)] == [4334430513956379144, 2440950710608614359,
+                                                                3411976877185804603]
+    assert all(type(run_seed(0, r)) is int for r in range(3))
+
+
 def test_direction_of_the_threshold(model, tmp_path):
     rows = sweep(model, GRID, runs=30, t_end=1000, out=tmp_path / "d", jobs=2)
     table = {t["tau"]: t for t in completion_table(rows, "tau")}

@@ -57,7 +57,7 @@ class Sweep:
 
 def run_seed(root_seed: int, run: int) -> int:
     """The seed of run ``run``: the same at every grid point, independent of everything else."""
-    return int(np.random.SeedSequence(root_seed, spawn_key=(run,)).generate_state(1, dtype=np.uint64)[0] >> 1)
+    return int(np.random.SeedSequence(root_seed, spawn_key=(run,)).generate_state(1, dtype=np.uint64)[0]) >> 1
 
 
 def _point_key(params: dict) -> str:

@@ -244,6 +244,32 @@ def test_random_draws_reset_the_livelock_search():
     assert tr.status == "timeout"
 
 
+CYCLE = """
+shared int n in 0..9 = 0
+automaton Counter {
+    clock c = 0
+    initial mode Count { invariant c <= 1 }
+    edge tick: Count -> Count when c >= 1 do n := (n + 1) % 10, c := 0
+}
+system { counter: Counter() goal: n > 9 }
+"""
+
+
+@pytest.mark.parametrize("limit", [None, 1])
+def test_a_livelock_is_found_at_the_same_step_whether_the_states_are_kept_as_they_are_or_as_digests(
+        limit, monkeypatch):
+    # the state after tick 10 is the initial one; a limit of 1 byte makes the second state
+    # seen turn every key into a digest
+    from hyauto.sim import run as R
+
+    if limit is not None:
+        monkeypatch.setattr(R, "SEEN_BYTES", limit)
+    tr = run(CYCLE, t_end=100)
+    assert tr.status == "livelock" and tr.transitions == 10
+    assert tr.t_final == pytest.approx(10.0, rel=1e-12)
+    assert "repeats the state after step 0" in tr.reason
+
+
 def test_the_livelock_digest_ignores_drift_in_the_last_bits_only():
     from hyauto.sim.run import DIGEST_BITS, _rounded
 

@@ -42,6 +42,7 @@ ZERO_TIME = 1e-12
 CONFLUENT_LIMIT = 32
 DEAD_CACHE = 4096  # tuples of modes whose dead positions are remembered
 DIGEST_BITS = 34  # significant bits of the values compared by the livelock check
+SEEN_BYTES = 1 << 25  # the memory the livelock check's states may take as they are (32 MiB; beyond: digests)
 # More events than this in a row at one instant with nothing enabled: the simulator makes
 # no progress (a fault of its own: the run ends `error` rather than hang)
 STUCK_EVENTS = 1000
@@ -91,10 +92,11 @@ class Run:
         self.has_goal = net.goal is not None
         self.goal_kept: tuple | None = None  # see _goal_holds
         self.final_goal = not self.has_goal and any(c.final for c in net.components)
-        self.seen: dict[bytes, tuple[int, float]] = {}
+        self.seen: dict[bytes, tuple[int, float]] = {}  # see _key
+        self.digests = False  # whether the keys of seen are digests
         self.ties: list[tuple[int, State, list]] = []  # ties since the last clearing, not yet known to commute
         self.dead: list[list[np.ndarray]] | None = None
-        # per tuple of modes: its dead positions, and the modes as bytes (see _digest)
+        # per tuple of modes: its dead positions, and the modes as bytes (see _state)
         self.dead_by_modes: dict[tuple[int, ...], tuple[np.ndarray, bytes]] = {}
         self.stretch: list[str] = []
         self.stretch_start = 0
@@ -134,7 +136,8 @@ class Run:
         self.recorder.row(0.0, 0, self.modes, self.v)
         self._check_goal()
         if self.has_goal:
-            self.seen[self._digest()] = (0, 0.0)
+            state = self._state()
+            self._remember(state, self._key(state))
         exact = self.opts.exact
         fams, fam_of, local_of = net.derived(("families", exact), lambda: families(net, exact))
         self.fams, self.fam_of = fams, fam_of
@@ -426,8 +429,8 @@ class Run:
         self.goal_kept = (self.modes, pos, self.v[pos].tobytes(), value)
         return value
 
-    def _digest(self) -> bytes:
-        """The state for livelock detection: the modes, and the values that still matter.
+    def _state(self) -> bytes:
+        """The state for livelock detection, as bytes: the modes, and the values that still matter.
 
         Variables that are dead in their component's mode (``hyauto.model.liveness``: no
         path reads them before writing them, like the clock of a robot that waits) are
@@ -447,9 +450,22 @@ class Run:
         dead, modes = hit
         u = _rounded(self.v, DIGEST_BITS)
         u[dead] = 0  # the pattern of 0.0
-        h = hashlib.blake2b(modes, digest_size=16)
-        h.update(u)
-        return h.digest()
+        return modes + u.tobytes()
+
+    def _key(self, state: bytes) -> bytes:
+        """A state's key among those seen: the state itself while the states seen since the
+        last real choice take less than ``SEEN_BYTES`` (most runs: random draws come often),
+        compared exactly; beyond, its blake2b digest (128 bits), which costs more to make
+        than the dictionary's own hash of the bytes (see _remember)."""
+        return hashlib.blake2b(state, digest_size=16).digest() if self.digests else state
+
+    def _remember(self, state: bytes, key: bytes) -> None:
+        """Add the state (``key``: its key) to those seen; past ``SEEN_BYTES`` of them, every
+        key becomes a digest."""
+        self.seen[key] = (self.j, self.t)
+        if not self.digests and len(self.seen) * len(state) > SEEN_BYTES:
+            self.seen = {hashlib.blake2b(k, digest_size=16).digest(): s for k, s in self.seen.items()}
+            self.digests = True
 
     def _livelock(self, fired, tie, label: str) -> None:
         """Detect a repeated state with no real choice in between.
@@ -466,9 +482,11 @@ class Run:
         elif tie is not None:
             self.ties.append((self.j, *tie))
         self.stretch.append(label)
-        key = self._digest()
+        state = self._state()
+        key = self._key(state)
         if key in self.seen and self.ties:
             self._forget_before_ties()
+            key = self._key(state)  # (forgetting them all may bring back exact keys)
         if key in self.seen:
             first, t_first = self.seen[key]
             cycle = self.stretch[max(first - self.stretch_start, 0):]
@@ -478,12 +496,13 @@ class Run:
             raise Stop("livelock", f"{_at(self.t)}: the state after step {self.j} repeats the state after step {first}, "
                                    f"with no random draw in between: the run would repeat forever without reaching "
                                    f"the goal; cycle: {_cycle(cycle, exact=True)}")
-        self.seen[key] = (self.j, self.t)
+        self._remember(state, key)
 
     def _forget(self, j: int) -> None:
         """Forget the states seen before step ``j`` (a real choice was made there)."""
         if j >= self.j:
             self.seen.clear()
+            self.digests = False
         else:
             self.seen = {k: s for k, s in self.seen.items() if s[0] >= j}
         del self.stretch[:j - self.stretch_start]

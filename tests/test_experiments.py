@@ -89,6 +89,36 @@ def test_same_seed_at_every_point_and_seeds_differ_between_runs(model, tmp_path)
     assert seeds[(0.5, 2)] == run_seed(0, 2) != run_seed(1, 2)
 
 
+def test_a_worker_frees_the_points_dropped_from_its_caches(monkeypatch):
+    # frozen objects are never collected: each freeze lets the earlier ones back first, so
+    # the networks dropped from network_of's cache (the study's hold cycles) do not pile up
+    import gc
+    import weakref
+    from pathlib import Path
+
+    from hyauto import network
+    from hyauto.experiments import runs
+
+    model = Path(__file__).resolve().parents[1] / "models" / "cooperative_transport.ha"
+    text = model.read_text()
+    monkeypatch.setattr(runs, "_FREEZE", True)
+    monkeypatch.setattr(runs, "_FROZEN", weakref.WeakSet())
+    monkeypatch.setattr(runs, "POINT_CACHE", 2)
+    monkeypatch.setattr(network, "NETWORK_CACHE", 2)
+    monkeypatch.setattr(network, "_NETWORKS", {})  # (what other tests left would take places)
+    monkeypatch.setattr(runs, "_POINTS", {})
+    nets = []
+    try:
+        for tau in (0.1, 0.2, 0.3, 0.4, 0.5):
+            assert runs.execute(runs.Task(str(model), text, (("tau", tau),), 0, 1, 5.0))["status"] == "timeout"
+            nets.append(weakref.ref(next(reversed(network._NETWORKS.values()))[1]))
+        gc.collect()
+        # the last two are in the cache; each freeze freed the one dropped for its point's
+        assert [n() is None for n in nets] == [True, True, True, False, False]
+    finally:
+        gc.unfreeze()
+
+
 def test_run_seeds_are_the_seed_sequences_first_word_halved():
     # SeedSequence(root, spawn_key=(run,)).generate_state(1, uint64)[0] // 2, as Python ints
     # (numpy 1.x cannot shift a uint64 by a Python int: the word is converted first)

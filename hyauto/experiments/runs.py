@@ -159,6 +159,7 @@ def execute(task: Task) -> dict:
     params = dict(task.point)
     row: dict[str, Any] = {"key": task.key, "params": params, "run": task.run, "seed": task.seed}
     start = time.perf_counter()
+    first = False
     try:
         model = _with(_model(task), params)
         first = _FREEZE and model not in _FROZEN
@@ -174,13 +175,13 @@ def execute(task: Task) -> dict:
             reallocations=_reallocations(model, trace),
             metrics=metric_curves(model, trace),
         )
-        if first:
-            _freeze(model)
     except HyautoError as err:
         row.update(status="error", reason=str(err).splitlines()[0], error=str(err))
     except Exception as err:  # noqa: BLE001 - a failing run is data, the sweep goes on
         row.update(status="error", reason=f"{type(err).__name__}: {err}", error=traceback.format_exc())
     row["wall_time"] = round(time.perf_counter() - start, 6)
+    if first:  # (the worker's upkeep, not the run's: the sweep's total counts it)
+        _freeze(model)
     return row
 
 
@@ -196,8 +197,12 @@ def _freeze(model) -> None:
     (the point's model and network, and what the simulator derived from them for its
     runs) is moved out of the cyclic garbage collector's reach (``gc.freeze``), so that
     its full collections do not walk it again and again (in the paper's sweep one every
-    three runs or so, 70 ms each: about 2 % of a run).  The garbage is collected first, so
-    none is kept.  Only in a pool's workers: elsewhere the process is the user's."""
+    three runs or so, 70 ms each: about 2 % of a run).  What was frozen before is let back
+    first and the garbage collected, so that the points dropped from the caches since
+    (``_POINTS``, ``network.network_of``) are freed, and no garbage is frozen: one full
+    collection per point (0.1 to 0.5 s with 8 networks cached, the paper's model).  Only in
+    a pool's workers: elsewhere the process is the user's."""
+    gc.unfreeze()
     gc.collect()
     gc.freeze()
     _FROZEN.add(model)

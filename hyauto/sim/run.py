@@ -457,14 +457,14 @@ class Run:
         last real choice take less than ``SEEN_BYTES`` (most runs: random draws come often),
         compared exactly; beyond, its blake2b digest (128 bits), which costs more to make
         than the dictionary's own hash of the bytes (see _remember)."""
-        return hashlib.blake2b(state, digest_size=16).digest() if self.digests else state
+        return _digest(state) if self.digests else state
 
     def _remember(self, state: bytes, key: bytes) -> None:
         """Add the state (``key``: its key) to those seen; past ``SEEN_BYTES`` of them, every
         key becomes a digest."""
         self.seen[key] = (self.j, self.t)
         if not self.digests and len(self.seen) * len(state) > SEEN_BYTES:
-            self.seen = {hashlib.blake2b(k, digest_size=16).digest(): s for k, s in self.seen.items()}
+            self.seen = {_digest(k): s for k, s in self.seen.items()}
             self.digests = True
 
     def _livelock(self, fired, tie, label: str) -> None:
@@ -656,6 +656,11 @@ class Run:
         from hyauto.lang.printer import format_expr
 
         return format_expr(e) if e is not None else "true"
+
+
+def _digest(state: bytes) -> bytes:
+    """A state's 128-bit blake2b digest (a key of ``Run.seen`` past ``SEEN_BYTES``)."""
+    return hashlib.blake2b(state, digest_size=16).digest()
 
 
 def _rounded(w: np.ndarray, bits: int) -> np.ndarray:

@@ -14,6 +14,7 @@ import pytest
 
 import hyauto
 from hyauto.sim import simulate
+from hyauto.sim.engine import SENSE_LIMIT
 
 MODELS = Path(__file__).resolve().parent.parent / "models"
 
@@ -194,11 +195,15 @@ system { w: Walker() }
 """
 
 
-@pytest.mark.parametrize("skip", [3, 30, 39])
+MANY = SENSE_LIMIT + 16  # bindings: more than _sense1 solves one by one
+
+
+@pytest.mark.parametrize("skip", [3, MANY - 20, MANY - 1])
 def test_sensing_the_first_disc_left_among_many_bindings(skip):
     # disc j (radius 1 around (10 + 5 j, 0)) is entered at t = 9 + 5 j; those below skip do
-    # not count.  37 bindings left are solved as arrays, 10 and 1 one by one (Engine._sense1)
-    tr = simulate(hyauto.loads(SELECT_SENSE.replace("skip = 3", f"skip = {skip}"), "select.ha"), t_end=1000)
+    # not count.  MANY - 3 bindings left are solved as arrays, 20 and 1 one by one (Engine._sense1)
+    text = SELECT_SENSE.replace("skip = 3", f"skip = {skip}").replace("M = 40", f"M = {MANY}")
+    tr = simulate(hyauto.loads(text, "select.ha"), t_end=5 * MANY + 100)
     assert tr.event_times("w") == pytest.approx([9.0 + 5 * skip], rel=1e-12)
     assert tr.events[0].binding == f"j={skip}"
 
@@ -222,10 +227,12 @@ system { w: Walker() }
 """
 
 
-@pytest.mark.parametrize("skip", [3, 30])
+@pytest.mark.parametrize("skip", [3, MANY - 10])
 def test_a_step_into_a_disc_finds_it_at_once(skip):
     # the jump at t = 1 lands on the centre of disc skip: the refresh after the step must say
-    # that the move may be enabled now (its crossing ahead is the way out of the disc)
-    tr = simulate(hyauto.loads(JUMP_INTO_A_DISC.replace("skip = 30", f"skip = {skip}"), "jump.ha"), t_end=100)
+    # that the move may be enabled now (its crossing ahead is the way out of the disc), with
+    # the bindings left as arrays and one by one
+    text = JUMP_INTO_A_DISC.replace("skip = 30", f"skip = {skip}").replace("M = 40", f"M = {MANY}")
+    tr = simulate(hyauto.loads(text, "jump.ha"), t_end=100)
     assert [e.edge for e in tr.events] == ["jump", "find"] and tr.event_times("w") == pytest.approx([1.0, 1.0])
     assert tr.events[1].binding == f"j={skip}"

@@ -22,6 +22,10 @@ from hyauto.sim.kinematics import CONST, LINEAR, ODE, QUAD, RATE, Kinematics
 
 INF = np.inf
 POLY_STEP = 1.0  # the time offset of the differences giving a degree-2 atom's coefficients
+# _sense1 solves up to this many bindings left one by one in Python floats, more as arrays
+# (an explorer's lead and join: with 30 objects the floats cost 12 % less per refresh, with
+# 80 about as much)
+SENSE_LIMIT = 64
 GROUPS_CACHE = 4096  # tuples of modes whose groups are remembered
 # a group of at most this many members has its one-binding guards and its invariant
 # evaluated member by member in Python floats (numpy's cost per operation is higher)
@@ -610,22 +614,30 @@ class Engine:
 
     def _sense1(self, fam: Family, cg: CGuard, members, t, v, blocked, unable, best: list[Hit]):
         """``_guard_and`` of one member for shared constant atoms and one degree-2 atom (an
-        explorer's lead and join), where few bindings are left: the rise times where no
+        explorer's lead and join), where at most ``SENSE_LIMIT`` bindings are left: the rise times where no
         constant atom is false and the "false beyond its slack" test where none is false
         beyond its slack, binding by binding in Python floats (``rise_time2_1`` is inf where
-        there is no real root: the same as solving only there).  None where more bindings
-        are left (the arrays then cost less)."""
-        unblocked = (~blocked).ravel().nonzero()[0].tolist()
-        undecided = (~unable).ravel().nonzero()[0].tolist()
-        if len(unblocked) > X.SPARSE_ROOTS or len(undecided) > X.SPARSE_ROOTS:
+        there is no real root: the same as solving only there).  None where more are
+        left (the arrays then cost less).  The bindings left are kept with the shared
+        atoms (they change when those do), and phi's values as Python floats once per
+        refresh for the guards that share it (lead and join)."""
+        memo = self._shared_memo(v)
+        key = ("sense", id(cg.cond), id(cg.sel))
+        left = memo.get(key)
+        if left is None:
+            left = memo[key] = ((~blocked).ravel().nonzero()[0].tolist(), (~unable).ravel().nonzero()[0].tolist())
+        unblocked, undecided = left
+        if len(unblocked) > SENSE_LIMIT or len(undecided) > SENSE_LIMIT:
             return None
         i = cg.poly_atom
         ca = cg.cond.atoms[i]
-        f0, fa, fb = self._phi_three(fam, ca, members, v, cg)
+        f0, fa, fb = self._once(("three floats", ca.phi, id(cg.sel), members.tobytes()),
+                                lambda: [x.ravel().tolist() for x in self._phi_three(fam, ca, members, v, cg)])
         side, h = ca.atom.side, POLY_STEP
         floor, first, soonest = self._floor, -1, INF
-        for b, p0, pa, pb in zip(unblocked, *(x.take(unblocked).tolist() for x in (f0, fa, fb))):
+        for b in unblocked:
             # g, g' and g'' as _poly computes them over the arrays
+            p0, pa, pb = f0[b], fa[b], fb[b]
             tau = X.rise_time2_1(side * p0, side * (pa - pb) / (2 * h), side * (pa - 2 * p0 + pb) / (h * h))
             if tau < soonest and not t + tau <= floor:  # (after an event where nothing fired, see refresh)
                 first, soonest = b, tau
@@ -633,9 +645,10 @@ class Engine:
             best[0] = Hit(t + soonest, "guard", cg, first, i)
         if not undecided:
             return np.zeros(1, dtype=bool)
-        rhs, size = self._poly_rhs(fam, ca, members, v, cg)
-        for p, r, m in zip(*(x.take(undecided).tolist() for x in (f0, rhs, size))):
-            if not side * ((p + r) - r) < -(X.SLACK * max(1.0, abs(p) + m)):  # (as _poly_false)
+        rhs, size = self._poly_rhs_floats(fam, ca, members, v, cg)
+        for b in undecided:
+            p, r = f0[b], rhs[b]
+            if not side * ((p + r) - r) < -(X.SLACK * max(1.0, abs(p) + size[b])):  # (as _poly_false)
                 return np.ones(1, dtype=bool)
         return np.zeros(1, dtype=bool)
 
@@ -700,6 +713,20 @@ class Engine:
         if hit is None:
             rhs = self._eval(fam, ca.rhs, members[:1], v, cg)
             hit = memo[key] = (rhs, np.abs(rhs))
+        return hit
+
+    def _poly_rhs_floats(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> tuple[list[float], list[float]]:
+        """``_poly_rhs`` of one member as Python floats, kept as it is."""
+        def compute():
+            return tuple(x.ravel().tolist() for x in self._poly_rhs(fam, ca, members, v, cg))
+
+        if not ca.rhs_shared:
+            return self._once(("rhs floats", id(ca), id(cg.sel), members.tobytes()), compute)
+        memo = self._shared_memo(v)
+        key = ("rhs floats", id(ca), id(cg.sel))
+        hit = memo.get(key)
+        if hit is None:
+            hit = memo[key] = compute()
         return hit
 
     def _const_atom(self, fam: Family, ca: CAtom, members, v, cg: CGuard) -> tuple[np.ndarray, np.ndarray]:

@@ -236,3 +236,61 @@ def test_a_step_into_a_disc_finds_it_at_once(skip):
     tr = simulate(hyauto.loads(text, "jump.ha"), t_end=100)
     assert [e.edge for e in tr.events] == ["jump", "find"] and tr.event_times("w") == pytest.approx([1.0, 1.0])
     assert tr.events[1].binding == f"j={skip}"
+
+
+TICKER = """
+shared real period = 2
+automaton Ticker {
+    clock c = 0
+    initial mode Wait {
+        invariant c <= period
+    }
+    edge tick: Wait -> Wait when c >= period do c := 0
+}
+automaton Changer {
+    clock c = 0
+    initial mode Idle {
+        invariant c <= 5
+    }
+    mode Done {}
+    edge change: Idle -> Done when c >= 5 do period := 3
+}
+system { a: Ticker()  b: Changer() }
+"""
+
+
+def test_a_repeated_refresh_follows_a_change_of_what_it_read():
+    # the ticker is back in the same state after every tick (its clock reset, the period
+    # as before) and its crossings are taken again (Engine._repeated); the period read by
+    # its guard and invariant changes at t = 5 (tick 4 + 3 = 7), so after the tick at 7
+    # they are computed anew: ticks at 2, 4, 7, 10, ..., exactly
+    tr = simulate(hyauto.loads(TICKER, "ticker.ha"), t_end=31)
+    assert tr.event_times("a", "tick").tolist() == [2.0, 4.0] + [7.0 + 3 * k for k in range(9)]
+    assert tr.event_times("b", "change").tolist() == [5.0]
+    assert tr.stats["repeated refreshes"] >= 8
+
+
+def test_repeated_refreshes_give_the_crossings_of_a_fresh_one(monkeypatch):
+    # the paper's leaders offer again and again from the same state: the same events at
+    # the same times, to the last bit, with the crossings computed at every refresh
+    from hyauto.sim.engine import Engine
+
+    model = hyauto.load(MODELS / "cooperative_transport.ha", params={"tau": 6.0})
+    kept = simulate(model, t_end=1500, seed=3, dt=0)
+    monkeypatch.setattr(Engine, "_repeat_reads", lambda self, fam, cm, member: None)
+    fresh = simulate(model, t_end=1500, seed=3, dt=0)
+    assert kept.stats["repeated refreshes"] > 100 and fresh.stats["repeated refreshes"] == 0
+    assert [(e.t, e.component, e.edge, e.binding) for e in kept.events] == \
+        [(e.t, e.component, e.edge, e.binding) for e in fresh.events]
+
+
+def test_replayed_crossings_keep_the_first_of_equal_times():
+    # two candidate crossings 1e-15 apart relative to the refresh fall on one float at
+    # t = 1000: the computation at t keeps the first (strictly earlier only replaces), and
+    # so does the replay of the successive earliest crossings
+    from hyauto.sim.engine import Hit, _replay
+
+    first, second = Hit(5.0, "guard", None, 0, 0), Hit(5.0 - 1e-15, "guard", None, 1, 0)
+    assert 1000.0 + second.t == 1000.0 + first.t
+    assert _replay([first, second], 1000.0) == Hit(1005.0, "guard", None, 0, 0)
+    assert _replay([first, second], 0.0) == second

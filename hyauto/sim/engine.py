@@ -90,9 +90,12 @@ class Engine:
         self._floor = -INF  # crossings due by this time are not kept (see refresh)
         self._mode_read: dict[tuple[int, int], tuple] = net.derived(("mode reads", exact), dict)  # see _mode_reads
         self._flow_plans: dict[tuple[int, int], tuple] = {}  # see _flows1
+        self._repeats: dict[int, tuple] = {}  # per component: its last own refresh's relative results (see _repeated)
+        self._repeat_plans: dict[tuple[int, int], np.ndarray | None] = {}  # see _repeat_reads
         # see _shared_memo: the valuation positions of the shared variables that only discrete
         # steps change (no flow writes them, and they are not clocks)
         moving = A.moving_shared(net.model)
+        self.moving_shared = bool(moving)
         self.discrete_shared = np.array(sorted(i for name, slot in net.shared.items()
                                                if name not in moving and slot.var.kind != "clock"
                                                for i in range(slot.start, slot.stop)), dtype=np.int64)
@@ -103,7 +106,8 @@ class Engine:
         self.shared_pos = np.zeros(n, dtype=bool)  # see rebase
         for slot in net.shared.values():
             self.shared_pos[slot.start:slot.stop] = True
-        self.stats = {"closed events": 0, "numeric events": 0, "flows": 0, "integrated flows": 0, "solver steps": 0}
+        self.stats = {"closed events": 0, "numeric events": 0, "flows": 0, "integrated flows": 0, "solver steps": 0,
+                      "repeated refreshes": 0}
         for slot in net.shared.values():
             pos = np.arange(slot.start, slot.stop)
             if slot.var.kind == "clock":
@@ -409,15 +413,31 @@ class Engine:
         """``_crossings`` of one member (``members``, component ``c``), in Python floats where
         a guard has one binding."""
         member = int(members[0])
+        if only is None and entry:
+            reads = self._repeat_reads(fam, cm, member)
+            if reads is not None:
+                parts, invariant = self._repeated(fam, cm, members, member, c, t, v, w, reads)
+                self._keep_crossings(cm, c, parts, invariant, t, entry, only)
+                return
         if only is None:
             parts = [None] * len(cm.guards)
             invariant = (NO_HIT, False)  # no invariant, or not checked
         else:
             parts, invariant = list(self.parts[c][1]), self.parts[c][2]
+        self._guards1(fam, cm, members, member, t, v, w, only, parts)
+        if cm.invariant is not None and (entry or cm.invariant.closed) and (only is None or -1 in only):
+            invariant = self._invariant1(fam, cm.invariant, member, t, v, w)
+        self._keep_crossings(cm, c, parts, invariant, t, entry, only)
+
+    def _guards1(self, fam: Family, cm: CMode, members, member: int, t, v, w, only, parts: list,
+                 chains: list | None = None) -> None:
+        """Each guard's (earliest crossing, may hold now) of one member into ``parts`` (those
+        of ``only``, or all); with ``chains``, each guard's successive earliest crossings
+        too (see _repeated)."""
         for gi, cg in enumerate(cm.guards):
             if only is not None and gi not in only:
                 continue
-            own = [NO_HIT]
+            own = [NO_HIT] if chains is None else _Chain()
             if cg.receiver:  # never starts a move; a binary receiver's crossing still counts
                 if cg.closed and cg.watch:
                     self._guard1(fam, cg, member, t, v, w, own) if cg.single else self._guard(fam, cg, members, t, v, w, own)
@@ -439,9 +459,65 @@ class Engine:
             else:
                 here = bool(self._guard(fam, cg, members, t, v, w, own)[0])
             parts[gi] = (own[0], here)
-        if cm.invariant is not None and (entry or cm.invariant.closed) and (only is None or -1 in only):
-            invariant = self._invariant1(fam, cm.invariant, member, t, v, w)
-        self._keep_crossings(cm, c, parts, invariant, t, entry, only)
+            if chains is not None:
+                chains[gi] = own.hits
+
+    # -- a component back in a state it was refreshed in
+
+    def _repeated(self, fam: Family, cm: CMode, members, member: int, c: int, t, v, w, reads: np.ndarray):
+        """``_crossings1``'s guards and invariant for an own refresh in a mode whose crossing
+        times, relative to the refresh, depend only on the valuation entries ``reads`` (see
+        _repeat_reads): when those are as at the component's last such refresh in this mode
+        (a leader's clock reset by its offer, nothing else changed), the relative results
+        are taken again, else computed and kept.
+
+        The relative results are what the computation gives at t = 0: each guard's
+        successive earliest crossings (a chain of strictly earlier times) and whether it may
+        hold now, the invariant's likewise.  ``_replay`` picks from a chain the crossing the
+        computation at ``t`` picks: t + τ is monotone in τ, so its earliest among all the
+        candidates (the first of equal ones) is in the chain; the same crossings, to the
+        last bit, as computing them again."""
+        key = v[reads].tobytes()
+        kept = self._repeats.get(c)
+        if kept is not None and kept[0] is cm and kept[1] == key:
+            self.stats["repeated refreshes"] += 1
+        else:
+            chains: list = [()] * len(cm.guards)
+            parts: list = [None] * len(cm.guards)
+            self._guards1(fam, cm, members, member, 0.0, v, w, None, parts, chains)
+            heres = [here for _, here in parts]
+            exit_chain, violated = [], False
+            if cm.invariant is not None:
+                violated = self._invariant1(fam, cm.invariant, member, 0.0, v, w, exit_chain)[1]
+            kept = self._repeats[c] = (cm, key, chains, heres, exit_chain, violated)
+        _, _, chains, heres, exit_chain, violated = kept
+        return [(_replay(chain, t), here) for chain, here in zip(chains, heres)], (_replay(exit_chain, t), violated)
+
+    def _repeat_reads(self, fam: Family, cm: CMode, member: int) -> np.ndarray | None:
+        """The valuation entries that an own refresh of ``member`` in mode ``cm`` reads: its
+        own variables and the shared entries its evaluated guards, its invariant and its
+        flows read; None when its crossing times relative to the refresh depend on more
+        (see _repeated): degree-2 atoms (found from the valuations a step before and after),
+        flows that are not constant rates, shared variables with flows (their rates are
+        other components'), and array variables.  Remembered per mode and member."""
+        key = (id(cm), member)  # (a mode lives as long as its family)
+        if key in self._repeat_plans:
+            return self._repeat_plans[key]
+        out = None
+        conds = [cg.cond for cg in cm.guards if cg.cond is not None and (not cg.receiver or (cg.closed and cg.watch))]
+        conds += [cm.invariant] if cm.invariant is not None else []
+        if (self.exact and cm.rates_only and not fam.arrays and not self.moving_shared
+                and not any(ca.atom.poly or ca.atom.quadratic for cond in conds for ca in cond.atoms)):
+            f = self.fams.index(fam)
+            m = next(i for i, x in enumerate(fam.modes) if x is cm)
+            guard_reads, invariant_reads, flow_reads = self._mode_reads(f, m)
+            shared = set(invariant_reads) | set(flow_reads)
+            for cg, r in zip(cm.guards, guard_reads):
+                if not cg.receiver or (cg.closed and cg.watch):
+                    shared |= r
+            out = np.array(sorted(set(fam.cols[:, member].tolist()) | shared), dtype=np.int64)
+        self._repeat_plans[key] = out
+        return out
 
     def _parts(self, fam: Family, cm: CMode, members, comps, t, v, w, entry: bool, only):
         """Per member, each guard's (earliest crossing, may hold now) and the invariant's
@@ -861,7 +937,10 @@ class Engine:
                 best[0] = Hit(t + times[i], "guard", cg, 0, i)
         return X.status1(cg.cond.cond.tree, now) != 0
 
-    def _invariant1(self, fam: Family, cond: CCondition, member: int, t, v, w) -> tuple[Hit, bool]:
+    def _invariant1(self, fam: Family, cond: CCondition, member: int, t, v, w,
+                    chain: list | None = None) -> tuple[Hit, bool]:
+        """The invariant's exit and whether it is violated now, for one member; with
+        ``chain``, its successive earliest exits appended to it (see _repeated)."""
         env = fam.env1(member, v)
         leaf, now, times = [0] * len(cond.atoms), [0] * len(cond.atoms), {}
         for i, ca in enumerate(cond.atoms):
@@ -894,6 +973,8 @@ class Engine:
                 when = X.nudge_limit(self._floor)
             if when < best.t:
                 best = Hit(when, "invariant", None, 0, i)
+                if chain is not None:
+                    chain.append(best)
         return best, (0 in now) if cond.conjunction else X.status1(cond.cond.tree, now) != 1
 
     def _shifted(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -1097,6 +1178,31 @@ class Engine:
         rate = pos[self.kin.cls[pos] == RATE]
         if len(rate):
             self.kin.set(rate, RATE, t, v[rate], self.kin.dref[rate])
+
+
+class _Chain(list):
+    """A guard's ``best`` ([Hit]) that keeps every Hit put in it, in order (see _repeated)."""
+
+    __slots__ = ("hits",)
+
+    def __init__(self):
+        super().__init__([NO_HIT])
+        self.hits: list[Hit] = []
+
+    def __setitem__(self, i, hit):
+        self.hits.append(hit)
+        super().__setitem__(i, hit)
+
+
+def _replay(chain, t: float) -> Hit:
+    """The crossing that the computation at ``t`` finds, from its successive earliest
+    crossings at 0 (see Engine._repeated): the first whose time at ``t`` is the earliest."""
+    best = NO_HIT
+    for hit in chain:
+        when = t + hit.t
+        if when < best.t:
+            best = Hit(when, hit.kind, hit.guard, hit.binding, hit.atom)
+    return best
 
 
 def _entries(net: Network, names) -> set[int]:

@@ -204,6 +204,9 @@ class Reads:
         return len(self.v)
 
     def __getitem__(self, i):
+        if type(i) is int:  # (most reads: a scalar's position, or an element's)
+            self.positions.add(i)
+            return self.v[i]
         if isinstance(i, slice):
             self.positions.update(range(*i.indices(len(self.v))))
         elif isinstance(i, np.ndarray):

@@ -46,6 +46,7 @@ SEEN_BYTES = 1 << 25  # the memory the livelock check's states may take as they 
 # More events than this in a row at one instant with nothing enabled: the simulator makes
 # no progress (a fault of its own: the run ends `error` rather than hang)
 STUCK_EVENTS = 1000
+FEW_CHANGED = 8  # entries a step changed up to which _check_finite looks at them as Python floats
 
 
 @dataclass(frozen=True)
@@ -96,7 +97,7 @@ class Run:
         self.digests = False  # whether the keys of seen are digests
         self.ties: list[tuple[int, State, list]] = []  # ties since the last clearing, not yet known to commute
         self.dead: list[list[np.ndarray]] | None = None
-        # per tuple of modes: its dead positions, and the modes as bytes (see _state)
+        # per tuple of modes: the bits its state keeps of each entry (0: dead), and the modes as bytes (see _state)
         self.dead_by_modes: dict[tuple[int, ...], tuple[np.ndarray, bytes]] = {}
         self.stretch: list[str] = []
         self.stretch_start = 0
@@ -444,13 +445,11 @@ class Run:
         if hit is None:
             if len(self.dead_by_modes) >= DEAD_CACHE:
                 self.dead_by_modes.clear()
-            hit = self.dead_by_modes[self.modes] = (
-                np.concatenate([self.dead[c][m] for c, m in enumerate(self.modes)] or [np.zeros(0, dtype=np.int64)]),
-                np.asarray(self.modes, dtype=np.int64).tobytes())
-        dead, modes = hit
-        u = _rounded(self.v, DIGEST_BITS)
-        u[dead] = 0  # the pattern of 0.0
-        return modes + u.tobytes()
+            keep = np.full(len(self.v), _ROUNDING[DIGEST_BITS][1])
+            keep[np.concatenate([self.dead[c][m] for c, m in enumerate(self.modes)] or [np.zeros(0, dtype=np.int64)])] = 0
+            hit = self.dead_by_modes[self.modes] = (keep, np.asarray(self.modes, dtype=np.int64).tobytes())
+        keep, modes = hit
+        return modes + _rounded(self.v, DIGEST_BITS, keep).tobytes()  # (dead entries: the pattern of 0.0)
 
     def _key(self, state: bytes) -> bytes:
         """A state's key among those seen: the state itself while the states seen since the
@@ -519,6 +518,9 @@ class Run:
     def _check_finite(self, positions: np.ndarray | None = None) -> None:
         """No NaN in the valuation, and no infinity in a flowing entry (a discrete real may
         hold inf); ``positions``: only those entries (the others were checked before)."""
+        if positions is not None and len(positions) <= FEW_CHANGED:  # (a step's few: Python floats cost less)
+            if all(math.isfinite(x) for x in self.v[positions].tolist()):
+                return
         v = self.v if positions is None else self.v[positions]
         if np.isfinite(v).all():
             return
@@ -663,13 +665,14 @@ def _digest(state: bytes) -> bytes:
     return hashlib.blake2b(state, digest_size=16).digest()
 
 
-def _rounded(w: np.ndarray, bits: int) -> np.ndarray:
+def _rounded(w: np.ndarray, bits: int, keep: np.ndarray | None = None) -> np.ndarray:
     """The bit patterns of ``w`` with the mantissas rounded to ``bits`` bits (half up),
     element-wise: the values within about 2**-bits of each other, relatively, mostly share
-    one pattern (zeros and infinities keep theirs)."""
+    one pattern (zeros and infinities keep theirs).  ``keep``: per entry, the bits kept
+    (the mask of ``bits``, or 0 to leave the entry out), instead of that mask for all."""
     half, mask = _ROUNDING[bits]
     u = w.view(np.uint64) + half
-    u &= mask
+    u &= mask if keep is None else keep
     return u
 
 

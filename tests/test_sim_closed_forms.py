@@ -270,6 +270,41 @@ def test_a_repeated_refresh_follows_a_change_of_what_it_read():
     assert tr.stats["repeated refreshes"] >= 8
 
 
+TICKER_ELEMENT = """
+shared real period[2] = 2
+automaton Ticker {
+    clock c = 0
+    discrete int which in 0..1 = 1
+    initial mode Wait {
+        invariant c <= period[which]
+    }
+    edge tick: Wait -> Wait when c >= period[which] do c := 0
+}
+automaton Changer {
+    clock c = 0
+    initial mode Idle {
+        invariant c <= 5
+    }
+    mode Done {
+        invariant c <= 1
+    }
+    mode End {}
+    edge change: Idle -> Done when c >= 5 do period[1] := 3, c := 0
+    edge other: Done -> End when c >= 1 do period[0] := 10
+}
+system { a: Ticker()  b: Changer() }
+"""
+
+
+def test_a_repeated_refresh_follows_a_change_of_the_element_it_read():
+    # as above, the period being the element of an array the ticker's own variable
+    # indexes: period[1] changes at t = 5 (ticks 7, 10, ...), period[0] at 6 (not read)
+    tr = simulate(hyauto.loads(TICKER_ELEMENT, "ticker.ha"), t_end=31)
+    assert tr.event_times("a", "tick").tolist() == [2.0, 4.0] + [7.0 + 3 * k for k in range(9)]
+    assert tr.event_times("b").tolist() == [5.0, 6.0]
+    assert tr.stats["repeated refreshes"] >= 8 and tr.stats["closed events"] == 13
+
+
 def test_repeated_refreshes_give_the_crossings_of_a_fresh_one(monkeypatch):
     # the paper's leaders offer again and again from the same state: the same events at
     # the same times, to the last bit, with the crossings computed at every refresh
@@ -280,6 +315,7 @@ def test_repeated_refreshes_give_the_crossings_of_a_fresh_one(monkeypatch):
     monkeypatch.setattr(Engine, "_repeat_reads", lambda self, fam, cm, member: None)
     fresh = simulate(model, t_end=1500, seed=3, dt=0)
     assert kept.stats["repeated refreshes"] > 100 and fresh.stats["repeated refreshes"] == 0
+    assert kept.stats["closed events"] == fresh.stats["closed events"]
     assert [(e.t, e.component, e.edge, e.binding) for e in kept.events] == \
         [(e.t, e.component, e.edge, e.binding) for e in fresh.events]
 

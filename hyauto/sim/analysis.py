@@ -119,6 +119,38 @@ def reads(e: E.Expr, names: frozenset[str] | set[str], functions: Functions) -> 
     return out
 
 
+def element_reads(e: E.Expr, names: frozenset[str], own: frozenset[str],
+                  functions: Functions) -> tuple[set[str], set[tuple[str, str]]]:
+    """What ``e`` may read of the variables ``names``: those it may read anywhere, and the
+    elements ``a[i]`` it reads with ``i`` one of the variables ``own`` (the pairs (a, i),
+    elements of the arrays not read otherwise), through called functions too."""
+    whole: set[str] = set()
+    elements: set[tuple[str, str]] = set()
+
+    def walk(x: E.Expr, names: frozenset[str], own: frozenset[str]) -> None:
+        match x:
+            case E.Index(E.Name(a), E.Name(i)) if a in names and i in own:
+                elements.add((a, i))
+                return
+            case E.Name(ident):
+                if ident in names:
+                    whole.add(ident)
+                return
+            case E.Quant(_, var, lo, hi, body):
+                walk(lo, names, own)
+                walk(hi, names, own)
+                walk(body, names - {var}, own - {var})
+                return
+            case E.Call(func) if func in functions:
+                walk(_inline(x, functions), names, own)
+                return
+        for c in E.children(x):
+            walk(c, names, own)
+
+    walk(e, names, own)
+    return whole, {(a, i) for a, i in elements if a not in whole}
+
+
 def _inline(e: E.Call, functions: Functions) -> E.Expr:
     f = functions[e.func]
     return substitute(f.body, dict(zip(f.params, e.args)))

@@ -91,7 +91,7 @@ class Engine:
         self._mode_read: dict[tuple[int, int], tuple] = net.derived(("mode reads", exact), dict)  # see _mode_reads
         self._flow_plans: dict[tuple[int, int], tuple] = {}  # see _flows1
         self._repeats: dict[int, tuple] = {}  # per component: its last own refresh's relative results (see _repeated)
-        self._repeat_plans: dict[tuple[int, int], np.ndarray | None] = {}  # see _repeat_reads
+        self._repeat_plans: dict[tuple[int, int], tuple | None] = {}  # see _repeat_reads
         # see _shared_memo: the valuation positions of the shared variables that only discrete
         # steps change (no flow writes them, and they are not clocks)
         moving = A.moving_shared(net.model)
@@ -464,12 +464,12 @@ class Engine:
 
     # -- a component back in a state it was refreshed in
 
-    def _repeated(self, fam: Family, cm: CMode, members, member: int, c: int, t, v, w, reads: np.ndarray):
+    def _repeated(self, fam: Family, cm: CMode, members, member: int, c: int, t, v, w, reads: tuple):
         """``_crossings1``'s guards and invariant for an own refresh in a mode whose crossing
-        times, relative to the refresh, depend only on the valuation entries ``reads`` (see
-        _repeat_reads): when those are as at the component's last such refresh in this mode
-        (a leader's clock reset by its offer, nothing else changed), the relative results
-        are taken again, else computed and kept.
+        times, relative to the refresh, depend only on the valuation entries ``reads`` names
+        (see _repeat_reads): when those are as at the component's last such refresh in this
+        mode (a leader's clock reset by its offer, nothing else changed), the relative
+        results are taken again, else computed and kept.
 
         The relative results are what the computation gives at t = 0: each guard's
         successive earliest crossings (a chain of strictly earlier times) and whether it may
@@ -477,9 +477,9 @@ class Engine:
         computation at ``t`` picks: t + τ is monotone in τ, so its earliest among all the
         candidates (the first of equal ones) is in the chain; the same crossings, to the
         last bit, as computing them again."""
-        key = v[reads].tobytes()
+        key = _read_key(reads, v)
         kept = self._repeats.get(c)
-        if kept is not None and kept[0] is cm and kept[1] == key:
+        if key is not None and kept is not None and kept[0] is cm and kept[1] == key:
             self.stats["repeated refreshes"] += 1
         else:
             chains: list = [()] * len(cm.guards)
@@ -489,33 +489,49 @@ class Engine:
             exit_chain, violated = [], False
             if cm.invariant is not None:
                 violated = self._invariant1(fam, cm.invariant, member, 0.0, v, w, exit_chain)[1]
-            kept = self._repeats[c] = (cm, key, chains, heres, exit_chain, violated)
+            kept = (cm, key, chains, heres, exit_chain, violated)
+            if key is not None:
+                self._repeats[c] = kept
         _, _, chains, heres, exit_chain, violated = kept
         return [(_replay(chain, t), here) for chain, here in zip(chains, heres)], (_replay(exit_chain, t), violated)
 
-    def _repeat_reads(self, fam: Family, cm: CMode, member: int) -> np.ndarray | None:
+    def _repeat_reads(self, fam: Family, cm: CMode, member: int) -> tuple | None:
         """The valuation entries that an own refresh of ``member`` in mode ``cm`` reads: its
         own variables and the shared entries its evaluated guards, its invariant and its
-        flows read; None when its crossing times relative to the refresh depend on more
-        (see _repeated): degree-2 atoms (found from the valuations a step before and after),
-        flows that are not constant rates, shared variables with flows (their rates are
-        other components'), and array variables.  Remembered per mode and member."""
+        flows read, as (positions, elements): an element ``a[i]`` of a shared array indexed
+        by an own variable (a leader's ``committed[target]``) is the triple (start of a, size
+        of a, position of i), the entry found from the valuation (see _read_key).  None
+        when its crossing times relative to the refresh depend on more (see _repeated):
+        degree-2 atoms (found from the valuations a step before and after), flows that are
+        not constant rates, shared variables with flows (their rates are other
+        components'), and array variables.  Remembered per mode and member."""
         key = (id(cm), member)  # (a mode lives as long as its family)
         if key in self._repeat_plans:
             return self._repeat_plans[key]
         out = None
-        conds = [cg.cond for cg in cm.guards if cg.cond is not None and (not cg.receiver or (cg.closed and cg.watch))]
-        conds += [cm.invariant] if cm.invariant is not None else []
+        evaluated = [cg for cg in cm.guards if cg.cond is not None and (not cg.receiver or (cg.closed and cg.watch))]
+        conds = [cg.cond for cg in evaluated] + ([cm.invariant] if cm.invariant is not None else [])
         if (self.exact and cm.rates_only and not fam.arrays and not self.moving_shared
                 and not any(ca.atom.poly or ca.atom.quadratic for cond in conds for ca in cond.atoms)):
-            f = self.fams.index(fam)
-            m = next(i for i, x in enumerate(fam.modes) if x is cm)
-            guard_reads, invariant_reads, flow_reads = self._mode_reads(f, m)
-            shared = set(invariant_reads) | set(flow_reads)
-            for cg, r in zip(cm.guards, guard_reads):
-                if not cg.receiver or (cg.closed and cg.watch):
-                    shared |= r
-            out = np.array(sorted(set(fam.cols[:, member].tolist()) | shared), dtype=np.int64)
+            a = fam.template
+            mode = a.modes[next(i for i, x in enumerate(fam.modes) if x is cm)]
+            functions = {fn.name: fn for fn in self.net.model.functions}
+            own = frozenset(v.name for v in a.variables)
+            names = frozenset(self.net.shared) - own
+            exprs = [(a.edges[cg.edge].guard, {s.var for s in a.edges[cg.edge].selects}) for cg in evaluated]
+            exprs += [(mode.invariant, set())] if mode.invariant is not None else []
+            exprs += [(fl.rhs, set()) for fl in mode.flows]
+            whole, elements = set(), set()
+            for e, selects in exprs:
+                w_names, w_elements = A.element_reads(e, names - selects, own - selects, functions)
+                whole |= w_names
+                elements |= w_elements
+            whole |= {name for name, _ in elements if self.net.shared[name].size is None}
+            cols = fam.cols[:, member]
+            positions = set(cols.tolist()) | _entries(self.net, whole)
+            triples = tuple(sorted((self.net.shared[name].start, self.net.shared[name].size, int(cols[fam.rows[i]]))
+                                   for name, i in elements if name not in whole))
+            out = (np.array(sorted(positions), dtype=np.int64), triples)
         self._repeat_plans[key] = out
         return out
 
@@ -1192,6 +1208,22 @@ class _Chain(list):
     def __setitem__(self, i, hit):
         self.hits.append(hit)
         super().__setitem__(i, hit)
+
+
+def _read_key(reads: tuple, v: np.ndarray) -> bytes | None:
+    """The values of the entries ``reads`` names (see Engine._repeat_reads) in ``v``, as
+    bytes; None when an element's index is not one of its array's."""
+    positions, elements = reads
+    key = v[positions].tobytes()
+    if not elements:
+        return key
+    at = []
+    for start, size, i in elements:
+        k = float(v[i])
+        if not (k.is_integer() and 0 <= k < size):
+            return None
+        at.append(start + int(k))
+    return key + v[at].tobytes()
 
 
 def _replay(chain, t: float) -> Hit:

@@ -330,3 +330,26 @@ def test_replayed_crossings_keep_the_first_of_equal_times():
     assert 1000.0 + second.t == 1000.0 + first.t
     assert _replay([first, second], 1000.0) == Hit(1005.0, "guard", None, 0, 0)
     assert _replay([first, second], 0.0) == second
+
+
+def test_variable_atoms_read_their_sides_directly(monkeypatch):
+    # "x op what does not move" (x <= W, c >= trip) reads x and x's rate from the valuations
+    # (CAtom.row); the getters give the same sides, gap, rate and alpha in every state of a run
+    from dataclasses import replace
+
+    from hyauto.sim.engine import Engine
+
+    model = hyauto.load(MODELS / "cooperative_transport.ha", params={"tau": 2.0})
+    seen = []
+    original = Engine._closed_sides1
+
+    def both(self, fam, ca, env, v, w):
+        out = original(self, fam, ca, env, v, w)
+        if ca.row is not None:
+            seen.append((ca.atom.text, out, original(self, fam, replace(ca, row=None), env, v, w)))
+        return out
+
+    monkeypatch.setattr(Engine, "_closed_sides1", both)
+    simulate(model, t_end=300, seed=1, dt=0)
+    assert {"x <= 0", "y >= W", "c >= turn_period", "c <= offer_period", "c >= trip"} <= {text for text, _, _ in seen}
+    assert all(fast == slow for _, fast, slow in seen)

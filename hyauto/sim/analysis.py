@@ -244,7 +244,7 @@ def integral(e: E.Expr, names: frozenset[str] | set[str], functions: Functions) 
     return False
 
 
-_ZERO = E.Num(0)
+ZERO = E.Num(0)  # one object: the derivative of what does not move is it (see family._variable_row)
 
 
 def derivative(e: E.Expr, moving: frozenset[str], functions: Functions) -> E.Expr:
@@ -254,7 +254,7 @@ def derivative(e: E.Expr, moving: frozenset[str], functions: Functions) -> E.Exp
     other entries hold their values, it gives the rate of ``e``.
     """
     if not reads(e, moving, functions):
-        return _ZERO
+        return ZERO
     match e:
         case E.Name() | E.Index():
             return e
@@ -304,7 +304,7 @@ def _leaves(e: E.Expr, negate: bool, out: list[Leaf], functions: Functions) -> T
             return ("atom", len(out) - 1)
     # any other boolean (a bool variable, a quantifier, a function): +1 when true, -1 when false
     text = f"not {format_expr(e)}" if negate else format_expr(e)
-    out.append((E.Cond(e, E.Num(1), E.Num(-1)), "<" if negate else ">", _ZERO, text))
+    out.append((E.Cond(e, E.Num(1), E.Num(-1)), "<" if negate else ">", ZERO, text))
     return ("atom", len(out) - 1)
 
 
@@ -322,7 +322,7 @@ def _atom(leaf: Leaf, moving: frozenset[str], classes: dict, functions: Function
     read = frozenset(reads(phi, moving, functions))
     side = _SIDE[op]
 
-    opaque = isinstance(lhs, E.Cond) and rhs is _ZERO
+    opaque = isinstance(lhs, E.Cond) and rhs is ZERO
 
     def make(path, linear=None, deriv=None):
         quadratic = path == CLOSED and any(classes[n] == QUADRATIC for n in read)

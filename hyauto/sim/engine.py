@@ -897,6 +897,10 @@ class Engine:
     def _closed_sides1(self, fam: Family, ca: CAtom, env, v, w) -> tuple[float, float, float, float, float]:
         """A closed-form atom's sides, and its g, g' (sides by ``atom.side``) and alpha for one
         component and binding; the sides and the derivative remembered as ``_sides1``."""
+        if ca.row is not None:  # x op constant: x, the constant, x's rate
+            col = env.cols[ca.row]
+            lhs, rhs, side = float(v[col]), value(ca.rhs, env), ca.atom.side
+            return lhs, rhs, side * (lhs - rhs), side * float(w[col]), 0.0
         key = (ca.same, env, "d")
         hit = self.memo.get(key)
         if hit is None:

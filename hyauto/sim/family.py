@@ -110,6 +110,10 @@ class CAtom:
     # the same selects, in guards or invariants (``x <= 0`` and ``x >= 0``): one
     # component's values of them in one refresh are the same (Engine._sides1)
     same: int = -1
+    # for a closed atom "local variable op what does not move" (``x <= W``, ``c >= trip``):
+    # the variable's row; its left-hand side is then the variable's value, and its
+    # derivative the variable's rate (Engine._closed_sides1)
+    row: int | None = None
 
 
 @dataclass
@@ -291,10 +295,22 @@ class Family:
                   not A.reads(a.lhs, changing, functions) and not A.reads(a.rhs, changing, functions),
                   a.path in (A.CONST, A.EQUALITY)
                   and A.integral(a.lhs, integers, functions) and A.integral(a.rhs, integers, functions),
-                  self._same.setdefault((a.lhs, a.rhs, a.deriv, selects), len(self._same)))
+                  self._same.setdefault((a.lhs, a.rhs, a.deriv, selects), len(self._same)),
+                  self._variable_row(a, selects))
             for a in cond.atoms
         ]
         return CCondition(cond, atoms)
+
+    def _variable_row(self, a: A.Atom, selects: tuple[str, ...]) -> int | None:
+        """``CAtom.row``: the row of the local variable that is the left-hand side of ``a``,
+        when ``a`` is closed with that variable's rate as its derivative (d(x - rhs)/dt
+        written x - 0: the right-hand side does not move), else None."""
+        d = a.deriv
+        if (a.path != A.CLOSED or a.poly or a.quadratic or a.linear is not None or not isinstance(a.lhs, E.Name)
+                or a.lhs.id not in self.rows or a.lhs.id in selects
+                or not (isinstance(d, E.Binary) and d.op == "-" and d.left is a.lhs and d.right is A.ZERO)):
+            return None
+        return self.rows[a.lhs.id]
 
     def _integer_names(self, selects: tuple[str, ...]) -> frozenset[str]:
         """The names that hold integers (or booleans) in every member, resolved as a

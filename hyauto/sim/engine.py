@@ -45,6 +45,7 @@ class Hit(NamedTuple):
 
 
 NO_HIT = Hit()
+_UNPLANNED = object()  # see Engine._repeat_reads
 
 
 class Engine:
@@ -506,8 +507,9 @@ class Engine:
         not constant rates, shared variables with flows (their rates are other
         components'), and array variables.  Remembered per mode and member."""
         key = (id(cm), member)  # (a mode lives as long as its family)
-        if key in self._repeat_plans:
-            return self._repeat_plans[key]
+        out = self._repeat_plans.get(key, _UNPLANNED)
+        if out is not _UNPLANNED:
+            return out
         out = None
         evaluated = [cg for cg in cm.guards if cg.cond is not None and (not cg.receiver or (cg.closed and cg.watch))]
         conds = [cg.cond for cg in evaluated] + ([cm.invariant] if cm.invariant is not None else [])
@@ -706,13 +708,13 @@ class Engine:
 
     def _sense1(self, fam: Family, cg: CGuard, members, t, v, blocked, unable, best: list[Hit]):
         """``_guard_and`` of one member for shared constant atoms and one degree-2 atom (an
-        explorer's lead and join), where at most ``SENSE_LIMIT`` bindings are left: the rise times where no
-        constant atom is false and the "false beyond its slack" test where none is false
-        beyond its slack, binding by binding in Python floats (``rise_time2_1`` is inf where
-        there is no real root: the same as solving only there).  None where more are
-        left (the arrays then cost less).  The bindings left are kept with the shared
-        atoms (they change when those do), and phi's values as Python floats once per
-        refresh for the guards that share it (lead and join)."""
+        explorer's lead and join), where at most ``SENSE_LIMIT`` bindings are left: the
+        rise times where no constant atom is false and the "false beyond its slack" test
+        where none is false beyond its slack, binding by binding in Python floats
+        (``rise_time2_1`` is inf where there is no real root: the same as solving only
+        there).  None where more are left (the arrays then cost less).  The bindings left
+        are kept with the shared atoms (they change when those do), and phi's values as
+        Python floats once per refresh for the guards that share it (lead and join)."""
         memo = self._shared_memo(v)
         key = ("sense", id(cg.cond), id(cg.sel))
         left = memo.get(key)
@@ -897,7 +899,7 @@ class Engine:
     def _closed_sides1(self, fam: Family, ca: CAtom, env, v, w) -> tuple[float, float, float, float, float]:
         """A closed-form atom's sides, and its g, g' (sides by ``atom.side``) and alpha for one
         component and binding; the sides and the derivative remembered as ``_sides1``."""
-        if ca.row is not None:  # x op constant: x, the constant, x's rate
+        if ca.row is not None:  # x op what does not move: x, the right-hand side, x's rate
             col = env.cols[ca.row]
             lhs, rhs, side = float(v[col]), value(ca.rhs, env), ca.atom.side
             return lhs, rhs, side * (lhs - rhs), side * float(w[col]), 0.0

@@ -93,6 +93,8 @@ class Engine:
         self._flow_plans: dict[tuple[int, int], tuple] = {}  # see _flows1
         self._repeats: dict[int, tuple] = {}  # per component: its last own refresh's relative results (see _repeated)
         self._repeat_plans: dict[tuple[int, int], tuple | None] = {}  # see _repeat_reads
+        # per (family, mode): what its own refreshes read of the shared variables (see _repeat_names)
+        self._repeat_name: dict[tuple[int, int], tuple | None] = net.derived(("repeat reads", exact), dict)
         # see _shared_memo: the valuation positions of the shared variables that only discrete
         # steps change (no flow writes them, and they are not clocks)
         moving = A.moving_shared(net.model)
@@ -499,24 +501,47 @@ class Engine:
     def _repeat_reads(self, fam: Family, cm: CMode, member: int) -> tuple | None:
         """The valuation entries that an own refresh of ``member`` in mode ``cm`` reads: its
         own variables and the shared entries its evaluated guards, its invariant and its
-        flows read, as (positions, elements): an element ``a[i]`` of a shared array indexed
-        by an own variable (a leader's ``committed[target]``) is the triple (start of a, size
-        of a, position of i), the entry found from the valuation (see _read_key).  None
-        when its crossing times relative to the refresh depend on more (see _repeated):
-        degree-2 atoms (found from the valuations a step before and after), flows that are
-        not constant rates, shared variables with flows (their rates are other
-        components'), and array variables.  Remembered per mode and member."""
+        flows read (``_repeat_names``), as (positions, elements): an element ``a[i]`` of a
+        shared array indexed by an own variable (a leader's ``committed[target]``) is the
+        triple (start of a, size of a, position of i), the entry found from the valuation
+        (see _read_key).  None when the mode's crossing times depend on more.  Remembered
+        per mode and member."""
         key = (id(cm), member)  # (a mode lives as long as its family)
         out = self._repeat_plans.get(key, _UNPLANNED)
         if out is not _UNPLANNED:
             return out
+        f = self._fam_list[int(fam.comps[member])]
+        names = self._repeat_names(f, next(i for i, x in enumerate(fam.modes) if x is cm))
         out = None
+        if names is not None:
+            whole, elements = names
+            cols = fam.cols[:, member]
+            positions = set(cols.tolist()) | _entries(self.net, whole)
+            triples = tuple(sorted((self.net.shared[name].start, self.net.shared[name].size, int(cols[fam.rows[i]]))
+                                   for name, i in elements))
+            out = (np.array(sorted(positions), dtype=np.int64), triples)
+        self._repeat_plans[key] = out
+        return out
+
+    def _repeat_names(self, f: int, m: int) -> tuple | None:
+        """What an own refresh in mode ``m`` of family ``f`` reads of the shared variables:
+        (those read as a whole, the (array, own index variable) pairs read as one element);
+        None when its crossing times relative to the refresh depend on more than the
+        valuation (see _repeated): degree-2 atoms (found from the valuations a step before
+        and after), flows that are not constant rates, shared variables with flows (their
+        rates are other components'), and array variables.  Remembered with the network."""
+        key = (f, m)
+        if key in self._repeat_name:
+            return self._repeat_name[key]
+        fam = self.fams[f]
+        cm = fam.modes[m]
         evaluated = [cg for cg in cm.guards if cg.cond is not None and (not cg.receiver or (cg.closed and cg.watch))]
         conds = [cg.cond for cg in evaluated] + ([cm.invariant] if cm.invariant is not None else [])
+        out = None
         if (self.exact and cm.rates_only and not fam.arrays and not self.moving_shared
                 and not any(ca.atom.poly or ca.atom.quadratic for cond in conds for ca in cond.atoms)):
             a = fam.template
-            mode = a.modes[next(i for i, x in enumerate(fam.modes) if x is cm)]
+            mode = a.modes[m]
             functions = {fn.name: fn for fn in self.net.model.functions}
             own = frozenset(v.name for v in a.variables)
             names = frozenset(self.net.shared) - own
@@ -529,12 +554,8 @@ class Engine:
                 whole |= w_names
                 elements |= w_elements
             whole |= {name for name, _ in elements if self.net.shared[name].size is None}
-            cols = fam.cols[:, member]
-            positions = set(cols.tolist()) | _entries(self.net, whole)
-            triples = tuple(sorted((self.net.shared[name].start, self.net.shared[name].size, int(cols[fam.rows[i]]))
-                                   for name, i in elements if name not in whole))
-            out = (np.array(sorted(positions), dtype=np.int64), triples)
-        self._repeat_plans[key] = out
+            out = (frozenset(whole), frozenset((name, i) for name, i in elements if name not in whole))
+        self._repeat_name[key] = out
         return out
 
     def _parts(self, fam: Family, cm: CMode, members, comps, t, v, w, entry: bool, only):

@@ -206,3 +206,70 @@ def test_a_listeners_part_is_found_again_only_when_an_entry_it_read_changed():
     assert receiving(State(state.modes, v), "offer", None, boss) == []
     again = receiving.kept[("offer", None, boss)][4]
     assert all(again[c] is not now[c] for c in (a, b, w))
+
+
+# A taker listens for offers of three objects; `busy == 0` reads no select variable
+CHOOSER = """
+shared int need[3] = 0
+shared real value[3] = 1
+broadcast channel offer[3]
+automaton Sender(j) {
+    clock c = 0
+    initial mode Run { invariant c <= 1 }
+    edge give: Run -> Run when c >= 1 on offer[j]! do c := 0
+}
+automaton Taker {
+    discrete int mine = 0
+    discrete int busy = 1
+    initial mode Wait {}
+    mode Done {}
+    edge take: Wait -> Done
+        select j in 0..2
+        when j != mine and busy == 0 and value[j] / need[j] > 0.5
+        on offer[j]?
+    edge late: Wait -> Done
+        select j in 0..2
+        when value[j] / need[j] > 0.5 and busy == 0
+        on offer[j]?
+}
+system { s: Sender(j = 0) t: Taker() }
+"""
+
+
+def test_the_conjuncts_that_read_no_select_variable_are_kept_once_for_every_binding():
+    from hyauto.errors import HyautoError
+    from hyauto.network import State
+
+    net = build_network(hyauto.loads(CHOOSER, "chooser.ha"))
+    state = net.initial_state()
+    holds = ReceiverGuards(net)
+    t = next(c.index for c in net.components if c.name == "t")
+    take = [Transition(t, 0, (j,)) for j in range(3)]
+    busy, need = net.position("t.busy"), [net.position(f"need[{j}]") for j in range(3)]
+    # busy: false for every j, from t.busy alone (need[j] = 0 is never divided by)
+    assert [holds(state, x) for x in take] == [False, False, False]
+    kept = holds.shared[(t, 0)]
+    assert kept[0].tolist() == [busy] and not holds.results
+    v = state.v.copy()
+    v[need] = 1.0
+    assert [holds(State(state.modes, v), x) for x in take] == [False, False, False]
+    assert holds.shared[(t, 0)] is kept  # what it read did not change
+    v[busy] = 0  # no longer busy: each binding's own value (j = 0 is its own object)
+    assert [holds(State(state.modes, v), x) for x in take] == [False, True, True]
+    v[need] = 0.0  # the guard's own error: what comes first still decides, then it raises
+    assert holds(State(state.modes, v), take[0]) is False
+    try:
+        holds(State(state.modes, v), take[1])
+    except HyautoError as err:
+        assert "division by zero" in str(err)
+    else:
+        raise AssertionError("the division by zero was not raised")
+    # late: a conjunct that may raise comes first, so nothing is kept for every binding
+    assert holds._plan(t, 1)[2] is None and holds._plan(t, 0)[2] is not None
+    v[busy] = 1
+    try:
+        holds(State(state.modes, v), Transition(t, 1, (0,)))
+    except HyautoError as err:
+        assert "division by zero" in str(err)
+    else:
+        raise AssertionError("the division by zero was not raised")

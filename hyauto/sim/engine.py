@@ -749,11 +749,16 @@ class Engine:
         f0, fa, fb = self._once(("three floats", ca.phi, id(cg.sel), members.tobytes()),
                                 lambda: [x.ravel().tolist() for x in self._phi_three(fam, ca, members, v, cg)])
         side, h = ca.atom.side, POLY_STEP
+        h2, hh = 2 * h, h * h
         floor, first, soonest = self._floor, -1, INF
         for b in unblocked:
             # g, g' and g'' as _poly computes them over the arrays
             p0, pa, pb = f0[b], fa[b], fb[b]
-            tau = X.rise_time2_1(side * p0, side * (pa - pb) / (2 * h), side * (pa - 2 * p0 + pb) / (h * h))
+            g0, rate, accel = side * p0, side * (pa - pb) / h2, side * (pa - 2 * p0 + pb) / hh
+            half = accel / 2
+            if half != 0 and rate * rate - 4 * half * g0 < 0:  # no real root: rise_time2_1's first test
+                continue
+            tau = X.rise_time2_1(g0, rate, accel)
             if tau < soonest and not t + tau <= floor:  # (after an event where nothing fired, see refresh)
                 first, soonest = b, tau
         if first >= 0 and t + soonest < best[0].t:

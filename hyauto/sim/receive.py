@@ -16,7 +16,10 @@ every value of those variables, with the entries the bounds read; otherwise, and
 those entries stay the same, it is evaluated each time without trying the bounds again.
 A value that only shared entries and the binding decide (an explorer's guard for an offer
 of object j: its position is left open by the bounds) is kept once for all the
-components of the template.
+components of the template.  And the conjuncts of a guard that read no select variable
+(nor a flowing one) are kept once for all its bindings: a leader's guard for an offer of
+object j, ``j != target and committed[target] == 1 and ...``, is false for every j while
+its own object has other robots, found from two entries rather than once per j.
 
 ``Receivers`` keeps, per offer (channel, index, sender), the list of listeners and their
 kept values with the modes and all the entries they were found from: an offer that
@@ -28,8 +31,9 @@ from __future__ import annotations
 import numpy as np
 
 from hyauto.compose import Transition, listening, listening_edges
+from hyauto.errors import HyautoError
 from hyauto.model import expr as E
-from hyauto.network import Env, Network, State
+from hyauto.network import Env, Network, State, compile_in
 from hyauto.sim.analysis import reads
 from hyauto.sim.bounds import bounds
 
@@ -43,17 +47,19 @@ class ReceiverGuards:
     def __init__(self, net: Network):
         self.net = net
         self.functions = {f.name: f for f in net.model.functions}
-        # per (component, edge): KEEP, EXACT or its bounds, and whether its value is the
-        # same for every component of the template (see _plan)
+        # per (component, edge): KEEP, EXACT or its bounds, whether its value is the same
+        # for every component of the template, and its part for every binding (see _plan)
         # (the plans, like the bounds' memo and the params that vary, are the network's:
         # made once for the runs of a sweep point)
-        self.how: dict[tuple[int, int], tuple[object, bool]] = net.derived("receiver plans", dict)
+        self.how: dict[tuple[int, int], tuple[object, bool, object]] = net.derived("receiver plans", dict)
         self.memo: dict[tuple[str, int], dict] = net.derived("receiver bounds", dict)  # per (template, edge): what its bounds share (see bounds)
         # per transition (or per template, edge and binding, for a value shared by the
         # template's components): the valuation entries its guard read (its bounds, for a
         # guard that reads flowing variables), their values (bytes), and the value (None:
         # undecided)
         self.results: dict[tuple, tuple[np.ndarray, bytes, bool | None]] = {}
+        # per (component, edge): the same for its part for every binding (None: it raised)
+        self.shared: dict[tuple[int, int], tuple[np.ndarray, bytes, bool | None]] = {}
         self._varying: dict[str, frozenset[str]] = net.derived("varying params", dict)  # per template: its params that differ between components
 
     def __call__(self, state: State, t: Transition) -> bool:
@@ -77,10 +83,16 @@ class ReceiverGuards:
         plan = self.how.get((c, k))
         if plan is None:
             plan = self.how[(c, k)] = self._plan(c, k)
-        how, alike = plan
+        how, alike, every = plan
         if how is EXACT:
             return None, _NONE
         v = state.v
+        if every is not None:
+            kept = self.shared.get((c, k))
+            if kept is None or v[kept[0]].tobytes() != kept[1]:
+                kept = self.shared[(c, k)] = _found(v, every, state.modes, t.binding, c)
+            if kept[2] is False:
+                return False, kept[0]
         key = self._key(t, alike)
         hit = self.results.get(key)
         if hit is not None and v[hit[0]].tobytes() == hit[1]:
@@ -92,6 +104,30 @@ class ReceiverGuards:
         self.results[key] = (pos, v[pos].tobytes(), value)
         return value, pos
 
+    def _every(self, c: int, k: int, flowing: frozenset[str]):
+        """The conjuncts of the guard (a chain of ``and``) that read no select variable and
+        nothing of ``flowing``, as one getter, for an edge with select variables; None when
+        there are none.  Where it is false, so is the guard, for every binding: a conjunct
+        left out before one taken cannot raise (only names, literals, comparisons and
+        + - *; from the first that might, the rest are left out), so the guard's own
+        evaluation, left to right, is false at the latest where this one is."""
+        e = self.net.components[c].edges[k]
+        if not e.select_names:
+            return None
+        left_out = frozenset(e.select_names) | flowing
+        taken: list[E.Expr] = []
+        for x in _conjuncts(e.edge.guard):
+            if not reads(x, left_out, self.functions):
+                taken.append(x)
+            elif not _cannot_raise(x):
+                break
+        if not taken:
+            return None
+        joined = taken[0]
+        for x in taken[1:]:
+            joined = E.Binary("and", joined, x, x.span)
+        return compile_in(self.net, joined, c, e.select_names)
+
     def kept(self, t: Transition) -> tuple[np.ndarray, bytes, bool | None] | None:
         """What is kept of ``t``'s guard (see ``results``), None when nothing is."""
         plan = self.how.get((t.component, t.edge))
@@ -100,18 +136,19 @@ class ReceiverGuards:
     def _key(self, t: Transition, alike: bool) -> tuple:
         return (self.net.components[t.component].template.name, t.edge, t.binding) if alike else t
 
-    def _plan(self, c: int, k: int) -> tuple[object, bool]:
+    def _plan(self, c: int, k: int) -> tuple[object, bool, object]:
         """KEEP for a guard that reads nothing that changes while time passes (in the edge's
         source mode); else its ``bounds`` (decided for every value of what flows), or
         EXACT when it has none.  And whether its kept value is the same for every
         component of the template: when it reads no local variable (but flowing ones, which
         its bounds leave open) and no template param that differs between them, it is a
-        function of shared entries and the binding only (an explorer's offer of object j)."""
+        function of shared entries and the binding only (an explorer's offer of object j).
+        And its part for every binding (``_every``), or None."""
         net = self.net
         comp = net.components[c]
         e = comp.edges[k]
         if e.guard is None or e.edge.guard is None:
-            return EXACT, False
+            return EXACT, False, None
         template = comp.template
         moving = {_target(f.target) for f in template.modes[e.source].flows}
         moving |= {v.name for v in template.variables if v.kind == "clock"}
@@ -120,10 +157,11 @@ class ReceiverGuards:
         flowing = frozenset(local_names & moving) | {n for n in shared_names if net.shared[n].var.kind != "discrete"}
         own = (local_names - flowing) | (self._varying_params(template.name) - set(e.select_names))
         alike = not reads(e.edge.guard, own, self.functions)
+        every = self._every(c, k, flowing)
         if not reads(e.edge.guard, flowing, self.functions):
-            return KEEP, alike
+            return KEEP, alike, every
         decide = bounds(net, c, k, flowing, self.memo.setdefault((comp.template.name, k), {}))
-        return (EXACT, False) if decide is None else (decide, alike)
+        return (EXACT, False, None) if decide is None else (decide, alike, every)
 
     def _varying_params(self, template: str) -> frozenset[str]:
         out = self._varying.get(template)
@@ -214,6 +252,36 @@ class Reads:
         else:
             self.positions.add(int(i))
         return self.v[i]
+
+
+def _found(v: np.ndarray, f, modes, binding, c: int) -> tuple[np.ndarray, bytes, bool | None]:
+    """``f`` (a condition) in ``v``, with the entries it read and their values (None: it raised)."""
+    seen = Reads(v)
+    try:
+        value = bool(f(Env(seen, modes, binding, None, c)))
+    except (HyautoError, ArithmeticError, TypeError, ValueError, IndexError):
+        value = None
+    pos = np.array(sorted(seen.positions), dtype=np.int64)
+    return pos, v[pos].tobytes(), value
+
+
+def _conjuncts(e: E.Expr) -> list[E.Expr]:
+    """``a and b and c`` as [a, b, c], in the order they are evaluated."""
+    if isinstance(e, E.Binary) and e.op == "and":
+        return _conjuncts(e.left) + _conjuncts(e.right)
+    return [e]
+
+
+def _cannot_raise(e: E.Expr) -> bool:
+    """Whether evaluating ``e`` cannot raise: names, literals, comparisons, and/or/not and + - *."""
+    match e:
+        case E.Name() | E.Num() | E.BoolLit():
+            return True
+        case E.Unary("not" | "-", operand):
+            return _cannot_raise(operand)
+        case E.Binary("and" | "or" | "<" | "<=" | ">" | ">=" | "==" | "!=" | "+" | "-" | "*", left, right):
+            return _cannot_raise(left) and _cannot_raise(right)
+    return False
 
 
 def _target(target) -> str:

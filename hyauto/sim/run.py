@@ -95,6 +95,7 @@ class Run:
         self.final_goal = not self.has_goal and any(c.final for c in net.components)
         self.seen: dict[bytes, tuple[int, float]] = {}  # see _key
         self.digests = False  # whether the keys of seen are digests
+        self.pending: tuple | None = None  # a state not yet added to seen (see _livelock)
         self.ties: list[tuple[int, State, list]] = []  # ties since the last clearing, not yet known to commute
         self.dead: list[list[np.ndarray]] | None = None
         # per tuple of modes: the bits its state keeps of each entry (0: dead), and the modes as bytes (see _state)
@@ -137,8 +138,8 @@ class Run:
         self.recorder.row(0.0, 0, self.modes, self.v)
         self._check_goal()
         if self.has_goal:
-            state = self._state()
-            self._remember(state, self._key(state))
+            state = self._state(self.v, self.modes)
+            self._remember(state, self._key(state), self.j, self.t)
         exact = self.opts.exact
         fams, fam_of, local_of = net.derived(("families", exact), lambda: families(net, exact))
         self.fams, self.fam_of = fams, fam_of
@@ -430,8 +431,9 @@ class Run:
         self.goal_kept = (self.modes, pos, self.v[pos].tobytes(), value)
         return value
 
-    def _state(self) -> bytes:
-        """The state for livelock detection, as bytes: the modes, and the values that still matter.
+    def _state(self, v: np.ndarray, modes: tuple[int, ...]) -> bytes:
+        """The state (``v``, ``modes``) for livelock detection, as bytes: the modes, and the
+        values that still matter.
 
         Variables that are dead in their component's mode (``hyauto.model.liveness``: no
         path reads them before writing them, like the clock of a robot that waits) are
@@ -441,15 +443,15 @@ class Run:
         """
         if self.dead is None:
             self.dead = self.net.derived("dead positions", lambda: _dead_positions(self.net))
-        hit = self.dead_by_modes.get(self.modes)
+        hit = self.dead_by_modes.get(modes)
         if hit is None:
             if len(self.dead_by_modes) >= DEAD_CACHE:
                 self.dead_by_modes.clear()
-            keep = np.full(len(self.v), _ROUNDING[DIGEST_BITS][1])
-            keep[np.concatenate([self.dead[c][m] for c, m in enumerate(self.modes)] or [np.zeros(0, dtype=np.int64)])] = 0
-            hit = self.dead_by_modes[self.modes] = (keep, np.asarray(self.modes, dtype=np.int64).tobytes())
-        keep, modes = hit
-        return modes + _rounded(self.v, DIGEST_BITS, keep).tobytes()  # (dead entries: the pattern of 0.0)
+            keep = np.full(len(v), _ROUNDING[DIGEST_BITS][1])
+            keep[np.concatenate([self.dead[c][m] for c, m in enumerate(modes)] or [np.zeros(0, dtype=np.int64)])] = 0
+            hit = self.dead_by_modes[modes] = (keep, np.asarray(modes, dtype=np.int64).tobytes())
+        keep, head = hit
+        return head + _rounded(v, DIGEST_BITS, keep).tobytes()  # (dead entries: the pattern of 0.0)
 
     def _key(self, state: bytes) -> bytes:
         """A state's key among those seen: the state itself while the states seen since the
@@ -458,10 +460,10 @@ class Run:
         than the dictionary's own hash of the bytes (see _remember)."""
         return _digest(state) if self.digests else state
 
-    def _remember(self, state: bytes, key: bytes) -> None:
-        """Add the state (``key``: its key) to those seen; past ``SEEN_BYTES`` of them, every
-        key becomes a digest."""
-        self.seen[key] = (self.j, self.t)
+    def _remember(self, state: bytes, key: bytes, j: int, t: float) -> None:
+        """Add the state after step ``j``, at time ``t`` (``key``: its key), to those seen;
+        past ``SEEN_BYTES`` of them, every key becomes a digest."""
+        self.seen[key] = (j, t)
         if not self.digests and len(self.seen) * len(state) > SEEN_BYTES:
             self.seen = {_digest(k): s for k, s in self.seen.items()}
             self.digests = True
@@ -473,15 +475,26 @@ class Run:
         tie broken by the generator, unless the tied moves commute (``_confluent``); that
         costs several firings, so it is only decided when a repetition is found
         (``_forget_before_ties``), with the same outcome as deciding it at every tie.
+        The state after a real choice has nothing to be compared with: it is made into
+        bytes only when a step without one follows (about half the steps of a transport
+        run draw a new heading, and the state before them is forgotten unmade).
         """
         if not self.has_goal:
             return
         if fired.random_draws or (tie is not None and len(tie[1]) > CONFLUENT_LIMIT):
             self._forget(self.j)
-        elif tie is not None:
+            self.stretch.append(label)
+            self.pending = (self.v, self.modes, self.j, self.t)
+            return
+        if tie is not None:
             self.ties.append((self.j, *tie))
         self.stretch.append(label)
-        state = self._state()
+        if self.pending is not None:
+            v, modes, j, t = self.pending
+            self.pending = None
+            state = self._state(v, modes)
+            self._remember(state, self._key(state), j, t)
+        state = self._state(self.v, self.modes)
         key = self._key(state)
         if key in self.seen and self.ties:
             self._forget_before_ties()
@@ -495,7 +508,7 @@ class Run:
             raise Stop("livelock", f"{_at(self.t)}: the state after step {self.j} repeats the state after step {first}, "
                                    f"with no random draw in between: the run would repeat forever without reaching "
                                    f"the goal; cycle: {_cycle(cycle, exact=True)}")
-        self._remember(state, key)
+        self._remember(state, key, self.j, self.t)
 
     def _forget(self, j: int) -> None:
         """Forget the states seen before step ``j`` (a real choice was made there)."""

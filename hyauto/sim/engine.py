@@ -89,6 +89,7 @@ class Engine:
         # may hold now) and the invariant's (exit, violated); see refresh
         self.parts: list[tuple | None] = [None] * len(net.components)
         self._floor = -INF  # crossings due by this time are not kept (see refresh)
+        self._w: np.ndarray | None = None  # the current refresh's rates (see _rates)
         self._mode_read: dict[tuple[int, int], tuple] = net.derived(("mode reads", exact), dict)  # see _mode_reads
         self._flow_plans: dict[tuple[int, int], tuple] = {}  # see _flows1
         self._repeats: dict[int, tuple] = {}  # per component: its last own refresh's relative results (see _repeated)
@@ -199,7 +200,7 @@ class Engine:
             for fam, cm, members, only in split:
                 if only is None:
                     self._flows(fam, cm, members, t, v, modes)
-        w = self.kin.rates(t, v)
+        self._w = None  # the rates, once asked (see _rates): a repeated refresh needs none
         self._shift = (t, v, None)
         if v is not self.fresh_v:
             self.fresh, self.fresh_v = set(), v
@@ -209,10 +210,10 @@ class Engine:
         # an invariant exit due by now is checked again at the end of the event's nudge
         self._floor = -INF if entry else t
         for fam, cm, members, only in split:
-            self._crossings(fam, cm, members, t, v, w, entry, only)
+            self._crossings(fam, cm, members, t, v, entry, only)
             self.fresh.update(fam.comps[members].tolist())
         self._floor = -INF
-        self.memo = {}
+        self.memo, self._w = {}, None
 
     def _split(self, comps, modes, entry: bool, changed, moved) -> list[tuple]:
         """``comps`` as (family, mode, members, guards to recompute or None for all): by
@@ -372,17 +373,24 @@ class Engine:
             rates = [1.0] * len(fam.clocks) + [float(cf.rhs(env)) for cf in cm.flows]
             self.kin.set(pos, RATE, t, v[pos], np.array(rates))
 
-    def _crossings(self, fam: Family, cm: CMode, members, t, v, w, entry: bool, only: set[int] | None = None) -> None:
+    def _rates(self, t: float, v: np.ndarray) -> np.ndarray:
+        """``kin.rates(t, v)`` of the current refresh, made once when first asked (its flows
+        are set by then)."""
+        if self._w is None:
+            self._w = self.kin.rates(t, v)
+        return self._w
+
+    def _crossings(self, fam: Family, cm: CMode, members, t, v, entry: bool, only: set[int] | None = None) -> None:
         """Each guard's earliest crossing and whether it may hold now, per member, and the
         invariant's exit; then per component the earliest of them, the edges that may hold
         (see edges_now) and whether some move may start now (see possible).  ``only``: the
         guards to recompute (-1: the invariant), the others' results kept from the members'
         last refresh (``parts``)."""
         if len(members) == 1:
-            self._crossings1(fam, cm, members, int(fam.comps[members[0]]), t, v, w, entry, only)
+            self._crossings1(fam, cm, members, int(fam.comps[members[0]]), t, v, entry, only)
             return
         comps = fam.comps[members]
-        guard_parts, invariants = self._parts(fam, cm, members, comps, t, v, w, entry, only)
+        guard_parts, invariants = self._parts(fam, cm, members, comps, t, v, self._rates(t, v), entry, only)
         for g, c in enumerate(comps.tolist()):
             self._keep_crossings(cm, c, guard_parts[g], invariants[g], t, entry, only)
 
@@ -412,14 +420,14 @@ class Engine:
         # what a reader's refresh may keep: from a refresh that checked the invariant
         self.parts[c] = (cm, parts, (exit_hit, bool(self.violated[c]))) if entry else None
 
-    def _crossings1(self, fam: Family, cm: CMode, members, c: int, t, v, w, entry: bool, only) -> None:
+    def _crossings1(self, fam: Family, cm: CMode, members, c: int, t, v, entry: bool, only) -> None:
         """``_crossings`` of one member (``members``, component ``c``), in Python floats where
         a guard has one binding."""
         member = int(members[0])
         if only is None and entry:
             reads = self._repeat_reads(fam, cm, member)
             if reads is not None:
-                parts, invariant = self._repeated(fam, cm, members, member, c, t, v, w, reads)
+                parts, invariant = self._repeated(fam, cm, members, member, c, t, v, reads)
                 self._keep_crossings(cm, c, parts, invariant, t, entry, only)
                 return
         if only is None:
@@ -427,6 +435,7 @@ class Engine:
             invariant = (NO_HIT, False)  # no invariant, or not checked
         else:
             parts, invariant = list(self.parts[c][1]), self.parts[c][2]
+        w = self._rates(t, v)
         self._guards1(fam, cm, members, member, t, v, w, only, parts)
         if cm.invariant is not None and (entry or cm.invariant.closed) and (only is None or -1 in only):
             invariant = self._invariant1(fam, cm.invariant, member, t, v, w)
@@ -467,7 +476,7 @@ class Engine:
 
     # -- a component back in a state it was refreshed in
 
-    def _repeated(self, fam: Family, cm: CMode, members, member: int, c: int, t, v, w, reads: tuple):
+    def _repeated(self, fam: Family, cm: CMode, members, member: int, c: int, t, v, reads: tuple):
         """``_crossings1``'s guards and invariant for an own refresh in a mode whose crossing
         times, relative to the refresh, depend only on the valuation entries ``reads`` names
         (see _repeat_reads): when those are as at the component's last such refresh in this
@@ -487,6 +496,7 @@ class Engine:
         else:
             chains: list = [()] * len(cm.guards)
             parts: list = [None] * len(cm.guards)
+            w = self._rates(t, v)
             self._guards1(fam, cm, members, member, 0.0, v, w, None, parts, chains)
             heres = [here for _, here in parts]
             exit_chain, violated = [], False

@@ -366,12 +366,16 @@ class Engine:
                 [cols[fam.rows[name]] for name in fam.clocks] + [cols[cf.row] for cf in cm.flows], dtype=int))
         still, pos = plan
         last = self.parts[int(fam.comps[member])]
-        if len(still) and (last is None or last[0] is not cm):  # (else constant since it entered the mode)
+        entered = last is None or last[0] is not cm
+        if len(still) and entered:  # (else constant since it entered the mode)
             self.kin.set(still, CONST)
         if len(pos):
             env = fam.env1(member, v)
-            rates = [1.0] * len(fam.clocks) + [float(cf.rhs(env)) for cf in cm.flows]
-            self.kin.set(pos, RATE, t, v[pos], np.array(rates))
+            rates = np.array([1.0] * len(fam.clocks) + [float(cf.rhs(env)) for cf in cm.flows])
+            if not entered and self.kin.dref[pos].tobytes() == rates.tobytes():  # (rate entries since it entered)
+                self.kin.rebase(pos, t, v[pos])
+            else:
+                self.kin.set(pos, RATE, t, v[pos], rates)
 
     def _rates(self, t: float, v: np.ndarray) -> np.ndarray:
         """``kin.rates(t, v)`` of the current refresh, made once when first asked (its flows

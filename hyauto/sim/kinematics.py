@@ -31,6 +31,7 @@ class Kinematics:
         self._checked = False  # whether _index was checked against cls since the last set
         self._quadratic = False  # whether some entry is quadratic (with index)
         self._gathered = None  # their references, gathered
+        self._place = np.full(n, -1)  # each rate and quadratic entry's place in index order (see rebase)
 
     def set(self, pos: np.ndarray, cls, t: float = 0.0, x=0.0, d=0.0, alpha=0.0, accel=0.0) -> None:
         self.cls[pos] = cls
@@ -41,6 +42,16 @@ class Kinematics:
         self.aref[pos] = accel
         self._gathered = None
         self._checked = False  # see index
+
+    def rebase(self, pos: np.ndarray, t: float, x: np.ndarray) -> None:
+        """``set`` of rate entries whose class and rates stay (a leader's clock reset by its
+        offer): only their reference point moves to (t, x), in the gathered references too."""
+        self.xref[pos] = x
+        self.tref[pos] = t
+        if self._gathered is not None:  # (then the index is the one they were gathered by)
+            at = self._place[pos]
+            self._gathered[0][at] = x
+            self._gathered[2][at] = t
 
     def index(self):
         """Entries by class: (rate and quadratic, linear, ode, every closed-form one).
@@ -54,6 +65,8 @@ class Kinematics:
                 r = np.flatnonzero((self.cls == RATE) | quad)
                 lin = np.flatnonzero(self.cls == LINEAR)
                 self._index = (r, lin, np.flatnonzero(self.cls == ODE), np.sort(np.concatenate([r, lin])))
+                self._place[:] = -1
+                self._place[r] = np.arange(len(r))
                 self._quadratic = bool(quad.any())
                 self._built = self.cls.tobytes()
                 self._gathered = None

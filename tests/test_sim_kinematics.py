@@ -35,7 +35,7 @@ def test_the_index_is_rebuilt_only_when_a_class_changes():
     assert kin.index()[0].tolist() == [0] and kin.index()[3].tolist() == [0]
 
 
-def test_rebasing_rate_entries_moves_their_reference_as_setting_them_again_would():
+def test_rebasing_rate_entries_gives_what_setting_them_again_would():
     for gathered_first in (False, True):
         kin, fresh = Kinematics(4), Kinematics(4)
         for k in (kin, fresh):
@@ -43,12 +43,12 @@ def test_rebasing_rate_entries_moves_their_reference_as_setting_them_again_would
             k.set(np.array([1]), QUAD, 0.0, 0.0, 1.0, 0.0, -2.0)
         if gathered_first:  # the gathered references are updated in place
             kin.fill(1.0, np.zeros(4))
-        kin.rebase(np.array([2]), 3.0, np.array([7.25]))
-        fresh.set(np.array([2]), RATE, 3.0, 7.25, 0.5)
+        kin.rebase(np.array([2]), 3.0, np.array([7.25]), np.array([-1.5]))
+        fresh.set(np.array([2]), RATE, 3.0, 7.25, -1.5)
         for t in (3.0, 4.5, 10.0):
             a, b = np.zeros(4), np.zeros(4)
             kin.fill(t, a)
             fresh.fill(t, b)
             assert a.tobytes() == b.tobytes()
             assert kin.rates(t, a).tobytes() == fresh.rates(t, b).tobytes()
-        assert a[2] == 7.25 + 0.5 * 7.0
+        assert a[2] == 7.25 - 1.5 * 7.0

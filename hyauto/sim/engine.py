@@ -372,10 +372,10 @@ class Engine:
         if len(pos):
             env = fam.env1(member, v)
             rates = np.array([1.0] * len(fam.clocks) + [float(cf.rhs(env)) for cf in cm.flows])
-            if not entered and self.kin.dref[pos].tobytes() == rates.tobytes():  # (rate entries since it entered)
-                self.kin.rebase(pos, t, v[pos])
-            else:
+            if entered:
                 self.kin.set(pos, RATE, t, v[pos], rates)
+            else:  # (rate entries since it entered the mode)
+                self.kin.rebase(pos, t, v[pos], rates)
 
     def _rates(self, t: float, v: np.ndarray) -> np.ndarray:
         """``kin.rates(t, v)`` of the current refresh, made once when first asked (its flows

@@ -43,14 +43,16 @@ class Kinematics:
         self._gathered = None
         self._checked = False  # see index
 
-    def rebase(self, pos: np.ndarray, t: float, x: np.ndarray) -> None:
-        """``set`` of rate entries whose class and rates stay (a leader's clock reset by its
-        offer): only their reference point moves to (t, x), in the gathered references too."""
+    def rebase(self, pos: np.ndarray, t: float, x: np.ndarray, d: np.ndarray) -> None:
+        """``set`` of entries that are rate entries and stay so (a component refreshed again
+        in its mode): their reference (t, x) and rate d, in the gathered references too."""
         self.xref[pos] = x
         self.tref[pos] = t
+        self.dref[pos] = d
         if self._gathered is not None:  # (then the index is the one they were gathered by)
             at = self._place[pos]
             self._gathered[0][at] = x
+            self._gathered[1][at] = d
             self._gathered[2][at] = t
 
     def index(self):

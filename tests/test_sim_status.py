@@ -270,6 +270,29 @@ def test_a_livelock_is_found_at_the_same_step_whether_the_states_are_kept_as_the
     assert "repeats the state after step 0" in tr.reason
 
 
+# CYCLE after one random draw: the state after the draw (step 1) comes back at step 11
+DRAWN_CYCLE = """
+shared int n in 0..9 = 0
+shared real r = 0
+automaton Counter {
+    clock c = 0
+    initial mode Start { invariant c <= 1 }
+    mode Count { invariant c <= 1 }
+    edge draw: Start -> Count when c >= 1 do r := uniform(0, 1), c := 0
+    edge tick: Count -> Count when c >= 1 do n := (n + 1) % 10, c := 0
+}
+system { counter: Counter() goal: n > 9 + r }
+"""
+
+
+def test_the_state_right_after_a_random_draw_counts_for_the_livelock_check():
+    # (that state is only made into bytes when the next step draws nothing: see Run._livelock)
+    tr = run(DRAWN_CYCLE, t_end=100)
+    assert tr.status == "livelock" and tr.transitions == 11
+    assert tr.t_final == pytest.approx(11.0, rel=1e-12)
+    assert "repeats the state after step 1" in tr.reason
+
+
 def test_the_livelock_digest_ignores_drift_in_the_last_bits_only():
     from hyauto.sim.run import DIGEST_BITS, _rounded
 

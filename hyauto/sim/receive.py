@@ -28,6 +28,8 @@ finds them unchanged costs two comparisons and the guards that must be evaluated
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
 from hyauto.compose import Transition, listening, listening_edges
@@ -90,19 +92,16 @@ class ReceiverGuards:
         if every is not None:
             kept = self.shared.get((c, k))
             if kept is None or v[kept[0]].tobytes() != kept[1]:
-                kept = self.shared[(c, k)] = _found(v, every, state.modes, t.binding, c)
+                kept = self.shared[(c, k)] = _found(v, partial(_or_none, every), state.modes, t.binding, c)
             if kept[2] is False:
                 return False, kept[0]
         key = self._key(t, alike)
         hit = self.results.get(key)
         if hit is not None and v[hit[0]].tobytes() == hit[1]:
             return hit[2], hit[0]
-        seen = Reads(v)
-        env = Env(seen, state.modes, t.binding, None, c)
-        value = bool(e.guard(env)) if how is KEEP else how(env)
-        pos = np.array(sorted(seen.positions), dtype=np.int64)
-        self.results[key] = (pos, v[pos].tobytes(), value)
-        return value, pos
+        hit = self.results[key] = _found(v, (lambda env: bool(e.guard(env))) if how is KEEP else how,
+                                         state.modes, t.binding, c)
+        return hit[2], hit[0]
 
     def _every(self, c: int, k: int, flowing: frozenset[str]):
         """The conjuncts of the guard (a chain of ``and``) that read no select variable and
@@ -255,14 +254,19 @@ class Reads:
 
 
 def _found(v: np.ndarray, f, modes, binding, c: int) -> tuple[np.ndarray, bytes, bool | None]:
-    """``f`` (a condition) in ``v``, with the entries it read and their values (None: it raised)."""
+    """``f(env)`` in ``v``, with the entries it read and their values."""
     seen = Reads(v)
-    try:
-        value = bool(f(Env(seen, modes, binding, None, c)))
-    except (HyautoError, ArithmeticError, TypeError, ValueError, IndexError):
-        value = None
+    value = f(Env(seen, modes, binding, None, c))
     pos = np.array(sorted(seen.positions), dtype=np.int64)
     return pos, v[pos].tobytes(), value
+
+
+def _or_none(condition, env) -> bool | None:
+    """``condition`` in ``env``, None where it raises."""
+    try:
+        return bool(condition(env))
+    except (HyautoError, ArithmeticError, TypeError, ValueError, IndexError):
+        return None
 
 
 def _conjuncts(e: E.Expr) -> list[E.Expr]:

@@ -3,6 +3,8 @@ a remembered value is used only while nothing the guard reads has changed."""
 
 from __future__ import annotations
 
+import pytest
+
 import hyauto
 from hyauto.compose import Transition
 from hyauto.network import build_network
@@ -258,18 +260,10 @@ def test_the_conjuncts_that_read_no_select_variable_are_kept_once_for_every_bind
     assert [holds(State(state.modes, v), x) for x in take] == [False, True, True]
     v[need] = 0.0  # the guard's own error: what comes first still decides, then it raises
     assert holds(State(state.modes, v), take[0]) is False
-    try:
+    with pytest.raises(HyautoError, match="division by zero"):
         holds(State(state.modes, v), take[1])
-    except HyautoError as err:
-        assert "division by zero" in str(err)
-    else:
-        raise AssertionError("the division by zero was not raised")
     # late: a conjunct that may raise comes first, so nothing is kept for every binding
     assert holds._plan(t, 1)[2] is None and holds._plan(t, 0)[2] is not None
     v[busy] = 1
-    try:
+    with pytest.raises(HyautoError, match="division by zero"):
         holds(State(state.modes, v), Transition(t, 1, (0,)))
-    except HyautoError as err:
-        assert "division by zero" in str(err)
-    else:
-        raise AssertionError("the division by zero was not raised")

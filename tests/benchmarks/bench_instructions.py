@@ -4,7 +4,7 @@ tests/benchmarks/bench_instructions.py``, with ``HYAUTO_BASELINE=DIR``: a direct
 holding the baseline's ``hyauto`` package, ``git archive REV hyauto | tar -x -C DIR``).
 
 Wall times on a shared 2-core machine drift by 10-25 % from one ten-minute stretch to the
-next, so a change worth 1 % cannot be seen in them; the number of instructions the
+next (by up to half within minutes at times), so a change worth 1 % cannot be seen in them; the number of instructions the
 interpreter executes repeats to about 0.05 % (``PYTHONHASHSEED=0``; valgrind's
 ``cachegrind --cache-sim=no``, about 40 times slower than a plain run).  It is not the
 wall time (cache misses and branches are not counted), but what a change removes from the

@@ -304,6 +304,61 @@ def test_the_livelock_digest_ignores_drift_in_the_last_bits_only():
     assert _rounded(w, DIGEST_BITS).view(float)[3:5].tolist() == [0.0, np.inf]
 
 
+# an int beyond 2**34 that a tick moves by 1: 34 significant bits cannot tell 10**11 from
+# 10**11 + 1, but the livelock check compares ints exactly
+BIG_COUNTER = """
+automaton A { clock c = 0  discrete int n in 0..1000000000000 = 100000000000
+  initial mode M { invariant c <= 1 }
+  edge tick: M -> M when c >= 1 do c := 0, n := n + 1 }
+system { a: A()  goal: a.n >= 100000000005 }
+"""
+
+
+def test_the_livelock_check_compares_ints_exactly():
+    # by hand: ticks at t = 1, 2, 3, 4, 5 take n from 10**11 to 10**11 + 5, the goal
+    tr = run(BIG_COUNTER, t_end=100)
+    assert tr.status == "completed", tr.reason
+    assert tr.transitions == 5
+    assert tr.t_final == pytest.approx(5.0, rel=1e-12)
+    assert "the goal holds after 5 discrete steps" in tr.reason
+
+
+def test_an_int_beyond_2_34_that_comes_back_is_still_a_livelock():
+    # n alternates between 10**11 and 10**11 + 1: the state after tick 2 (t = 2) is the initial one
+    tr = run(BIG_COUNTER.replace("n := n + 1", "n := 200000000001 - n"), t_end=100)
+    assert tr.status == "livelock" and tr.transitions == 2
+    assert tr.t_final == pytest.approx(2.0, rel=1e-12)
+    assert "the state after step 2 repeats the state after step 0" in tr.reason
+
+
+def test_the_livelock_masks_keep_every_bit_of_ints_and_bools_only():
+    from hyauto.network import network_of
+    from hyauto.sim.run import _ROUNDING, DIGEST_BITS, _livelock_masks, _rounded
+
+    text = """
+    shared bool b = false
+    automaton A { clock c = 0  continuous x = 0  discrete real r = 0  discrete int n in 0..10 = 0
+      initial mode M { flow x' = 1 } }
+    system { a: A() }
+    """
+    net = network_of(hyauto.loads(text, "test.ha"))
+    masks = _livelock_masks(net)
+    exact = [t in ("int", "bool") for t in net.types]
+    assert sorted(zip(net.types, exact)) == [("bool", True), ("int", True), ("real", False), ("real", False),
+                                             ("real", False)]
+    assert masks[exact].tolist() == [(1 << 64) - 1] * 2
+    assert (masks[~np.array(exact)] == _ROUNDING[DIGEST_BITS][1]).all()
+    # an int entry's mask tells apart the ints that 34 bits merge; a real entry's still merges drift
+    i, k = net.types.index("int"), net.types.index("real")
+
+    def pattern(x: float, at: int) -> bytes:
+        return _rounded(np.array([x]), DIGEST_BITS, masks[[at]]).tobytes()
+
+    assert pattern(1e11, k) == pattern(1e11 + 1, k)
+    assert pattern(1e11, i) != pattern(1e11 + 1, i)
+    assert pattern(1.0, k) == pattern(1.0 * (1 + 4e-16), k)
+
+
 PING = """
 automaton P {
     initial mode A {}

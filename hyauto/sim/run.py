@@ -41,7 +41,7 @@ ZERO_TIME = 1e-12
 # (the check fires k^2 moves, and only runs when a state repeats: see Run._livelock).
 CONFLUENT_LIMIT = 32
 DEAD_CACHE = 4096  # tuples of modes whose dead positions are remembered
-DIGEST_BITS = 34  # significant bits of the values compared by the livelock check
+DIGEST_BITS = 34  # significant bits of the real values compared by the livelock check (ints and bools: all)
 SEEN_BYTES = 1 << 25  # the memory the livelock check's states may take as they are (32 MiB; beyond: digests)
 # More events than this in a row at one instant with nothing enabled: the simulator makes
 # no progress (a fault of its own: the run ends `error` rather than hang)
@@ -98,6 +98,7 @@ class Run:
         self.pending: tuple | None = None  # a state not yet added to seen (see _livelock)
         self.ties: list[tuple[int, State, list]] = []  # ties since the last clearing, not yet known to commute
         self.dead: list[list[np.ndarray]] | None = None
+        self.masks: np.ndarray | None = None  # per entry, the bits the livelock check compares (see _state)
         # per tuple of modes: the bits its state keeps of each entry (0: dead), and the modes as bytes (see _state)
         self.dead_by_modes: dict[tuple[int, ...], tuple[np.ndarray, bytes]] = {}
         self.stretch: list[str] = []
@@ -437,17 +438,20 @@ class Run:
 
         Variables that are dead in their component's mode (``hyauto.model.liveness``: no
         path reads them before writing them, like the clock of a robot that waits) are
-        left out, and the others are compared to ``DIGEST_BITS`` significant bits (about
-        10 digits): clocks that the same period resets again and again drift in the last
-        bits of a float, so an exact comparison would never see the repetition.
+        left out.  Int and bool entries are compared exactly (their whole float64 pattern);
+        real ones (continuous variables, clocks, discrete reals) to ``DIGEST_BITS``
+        significant bits (about 10 digits): clocks that the same period resets again and
+        again drift in the last bits of a float, so an exact comparison would never see the
+        repetition.  (The mask per entry, ``_livelock_masks``, is made once per network.)
         """
         if self.dead is None:
             self.dead = self.net.derived("dead positions", lambda: _dead_positions(self.net))
+            self.masks = self.net.derived("livelock masks", lambda: _livelock_masks(self.net))
         hit = self.dead_by_modes.get(modes)
         if hit is None:
             if len(self.dead_by_modes) >= DEAD_CACHE:
                 self.dead_by_modes.clear()
-            keep = np.full(len(v), _ROUNDING[DIGEST_BITS][1])
+            keep = self.masks.copy()
             keep[np.concatenate([self.dead[c][m] for c, m in enumerate(modes)] or [np.zeros(0, dtype=np.int64)])] = 0
             hit = self.dead_by_modes[modes] = (keep, np.asarray(modes, dtype=np.int64).tobytes())
         keep, head = hit
@@ -738,6 +742,15 @@ def _dead_positions(net: Network) -> list[list[np.ndarray]]:
             for mode in comp.modes
         ])
     return out
+
+
+def _livelock_masks(net: Network) -> np.ndarray:
+    """Per valuation entry, the bits of its (half-up shifted) pattern that the livelock
+    check compares (see ``Run._state`` and ``_rounded``): all 64 for ints and bools, whose
+    stored values are exact (adding the half unit to every pattern is one-to-one, so all
+    bits kept is an exact comparison), the mask of ``DIGEST_BITS`` for reals."""
+    exact = np.array([t in ("int", "bool") for t in net.types], dtype=bool)
+    return np.where(exact, np.uint64((1 << 64) - 1), _ROUNDING[DIGEST_BITS][1]).astype(np.uint64)
 
 
 def _cycle(labels: list[str], exact: bool = False) -> str:

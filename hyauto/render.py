@@ -177,13 +177,20 @@ def to_svg(item: Model | Automaton, detail: bool = False) -> str:
     return _pipe(source, "svg").decode("utf-8")
 
 
-def write_dot(source: str, out_path: str | Path) -> Path:
-    """Write DOT ``source`` to ``out_path`` in the format its extension names."""
+def output_format(out_path: str | Path) -> str:
+    """The format (a suffix of FORMATS) that ``out_path``'s extension names, or an error."""
     path = Path(out_path)
     suffix = path.suffix.lower()
     if suffix not in FORMATS:
         problem = f"unknown output format '{path.suffix}'" if path.suffix else "no extension to name the output format"
         raise HyautoError(f"{path}: {problem}; use one of {', '.join(FORMATS)}")
+    return suffix
+
+
+def write_dot(source: str, out_path: str | Path) -> Path:
+    """Write DOT ``source`` to ``out_path`` in the format its extension names."""
+    path = Path(out_path)
+    suffix = output_format(path)
     data = source.encode("utf-8") if suffix == ".dot" else _pipe(source, suffix[1:])
     try:
         path.write_bytes(data)

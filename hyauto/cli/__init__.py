@@ -5,7 +5,8 @@ imports (scipy, matplotlib, graphviz) happen inside the command's ``run``, so
 start-up stays fast.
 
 Exit codes: 0 ok, 1 property violated / deadlock found / ``fmt --check`` would change,
-2 usage or model error, 3 inconclusive.
+2 usage or model error (a file that cannot be read or written included), 3 inconclusive.
+A closed standard output (``hyauto deadlock M | head -1``) does not change the exit code.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import argparse
 import importlib
 import sys
 
-from hyauto.cli.common import EXIT_ERROR, EXIT_OK, print_finding
+from hyauto.cli.common import EXIT_ERROR, PipeSafe, os_error_message, print_finding
 from hyauto.errors import HyautoError
 
 # Subcommand modules, in the order --help lists them.
@@ -39,6 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    stdout = sys.stdout = PipeSafe(sys.stdout)
     try:
         return args.func(args)
     except HyautoError as err:
@@ -47,5 +49,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    except BrokenPipeError:
-        return EXIT_OK
+    except OSError as err:  # a file named on the command line that cannot be read or written
+        print(os_error_message(err), file=sys.stderr)
+        return EXIT_ERROR
+    finally:
+        stdout.flush()
+        sys.stdout = stdout.stream

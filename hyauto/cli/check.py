@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import json
 import sys
 
+from hyauto import jsontext
 from hyauto.cli.common import EXIT_ERROR, EXIT_OK, add_param_option, param_pairs, print_finding
 from hyauto.errors import HyautoError
 
@@ -40,7 +40,7 @@ def run(args) -> int:
         findings_all.extend(findings)
     errors = [f for f in findings_all if f.severity == "error"]
     if args.json:
-        print(json.dumps([f.to_dict() for f in findings_all], indent=2))
+        print(jsontext.dumps([f.to_dict() for f in findings_all]))
     else:
         for f in findings_all:
             print_finding(f, sys.stderr)

@@ -1,6 +1,11 @@
-"""Helpers shared by the command modules: exit codes, printing findings, --param."""
+"""Helpers shared by the command modules: exit codes, printing findings, --param, output
+directories, standard output into a pipe."""
 
 from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
 
 from hyauto.errors import HyautoError
 
@@ -31,3 +36,62 @@ def param_pairs(items: list[str] | None) -> dict[str, str]:
 def add_param_option(parser) -> None:
     parser.add_argument("--param", action="append", metavar="NAME=VALUE",
                         help="override a param of the model (repeatable)")
+
+
+def output_dir(path: str, option: str) -> Path:
+    """Create the directory ``path`` (and its parents) and make sure a file can be written
+    in it, before any work: a path that cannot hold the outputs fails at once (exit 2)."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise HyautoError(f"{option} {path}: is a file, not a directory")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=p):
+            pass
+    except OSError as err:
+        raise HyautoError(f"{option} {path}: cannot write there ({err.strerror or err})") from None
+    return p
+
+
+def os_error_message(err: OSError) -> str:
+    """``error: PATH: what went wrong`` for a file the command could not read or write."""
+    where = f"{err.filename}: " if err.filename else ""
+    return f"error: {where}{err.strerror or err}"
+
+
+class PipeSafe:
+    """Standard output that outlives its reader: once the pipe is closed (``hyauto deadlock
+    M | head -1``) further output is dropped, so the command still ends with its own exit
+    code rather than a broken-pipe one."""
+
+    def __init__(self, stream):
+        self.stream = stream
+        self.broken = False
+
+    def write(self, text: str) -> int:
+        if not self.broken:
+            try:
+                return self.stream.write(text)
+            except BrokenPipeError:
+                self._drop()
+        return len(text)
+
+    def flush(self) -> None:
+        if not self.broken:
+            try:
+                self.stream.flush()
+            except BrokenPipeError:
+                self._drop()
+
+    def _drop(self) -> None:
+        """Point the file descriptor at /dev/null, so the interpreter's last flush succeeds."""
+        self.broken = True
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, self.stream.fileno())
+            os.close(devnull)
+        except (OSError, ValueError, AttributeError):
+            pass
+
+    def __getattr__(self, name):
+        return getattr(self.stream, name)

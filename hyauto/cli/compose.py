@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
+from hyauto import jsontext
 from hyauto.cli.common import EXIT_INCONCLUSIVE, EXIT_OK, add_param_option, param_pairs
 from hyauto.errors import HyautoError
 
@@ -37,7 +37,8 @@ def run(args) -> int:
     from hyauto.product import DEFAULT_MAX_EDGES, DEFAULT_MAX_MODES, mode_names, product, to_model
 
     net = build_network(load(args.file, params=param_pairs(args.param)))
-    p = product(net, max_modes=args.max_modes or DEFAULT_MAX_MODES, max_edges=args.max_edges or DEFAULT_MAX_EDGES)
+    p = product(net, max_modes=DEFAULT_MAX_MODES if args.max_modes is None else args.max_modes,
+                max_edges=DEFAULT_MAX_EDGES if args.max_edges is None else args.max_edges)
     names = mode_names(p)
     pairs = {(e.source, e.target) for e in p.edges}
     summary = {
@@ -61,7 +62,7 @@ def run(args) -> int:
             raise HyautoError(f"{args.output}: cannot write ({err.strerror})") from None
         summary["output"] = str(args.output)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(jsontext.dumps(summary))
     else:
         _print(summary, args)
     return EXIT_INCONCLUSIVE if p.truncated else EXIT_OK

@@ -3,9 +3,9 @@ non-progress; print the verdict, the shortest witness and why nothing can move."
 
 from __future__ import annotations
 
-import json
 import sys
 
+from hyauto import jsontext
 from hyauto.cli.common import EXIT_FOUND, EXIT_INCONCLUSIVE, EXIT_OK, param_pairs
 from hyauto.errors import HyautoError
 from hyauto.verify import DEFAULT_MAX_STATES
@@ -75,6 +75,10 @@ def run_search(args, search) -> int:
         raise HyautoError("--witness-out and -o write one witness: give every --param a single value")
     if args.max_states < 1:
         raise HyautoError(f"--max-states must be at least 1, not {args.max_states}")
+    if args.output:
+        from hyauto.render import output_format
+
+        output_format(args.output)  # before the search, not after it
     outcomes = []
     for params in grid:
         model, net = load_network(args.file, params)
@@ -83,7 +87,7 @@ def run_search(args, search) -> int:
     reports = [o.report for o in outcomes]
     if args.json:
         data = reports[0].to_json() if len(grid) == 1 else [r.to_json() for r in reports]
-        print(json.dumps(data, indent=2))
+        print(jsontext.dumps(data))
     else:
         print(format_text(reports[0]) if len(grid) == 1 else format_sweep(reports))
     if len(grid) == 1:

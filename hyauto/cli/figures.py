@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from hyauto.cli.common import EXIT_OK
+from hyauto.cli.common import EXIT_OK, output_dir
 
 
 def register(sub) -> None:
@@ -21,17 +21,17 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    import json
     from pathlib import Path
 
     from hyauto.experiments.figures import figures
-    from hyauto.experiments.sweep import load_results
+    from hyauto.experiments.sweep import load_results, read_spec
     from hyauto.lang.params import parse_value
 
     rows = load_results(args.results)
-    values = [parse_value(v, "--values") for v in args.values.split(",")] if args.values else None
-    spec = Path(args.results) / "sweep.json"
-    name = Path(json.loads(spec.read_text(encoding="utf-8"))["model"]).name if spec.exists() else ""
-    for path in figures(rows, args.out, metric=args.metric, values=values, model_name=name):
+    values = [parse_value(v, where="--values") for v in args.values.split(",")] if args.values else None
+    model = read_spec(args.results).get("model")
+    output_dir(args.out, "-o")
+    for path in figures(rows, args.out, metric=args.metric, values=values,
+                        model_name=Path(model).name if isinstance(model, str) else ""):
         print(path)
     return EXIT_OK

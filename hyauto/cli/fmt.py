@@ -5,14 +5,15 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from hyauto.cli.common import EXIT_FOUND, EXIT_OK
+from hyauto.cli.common import EXIT_ERROR, EXIT_FOUND, EXIT_OK, print_finding
 
 
 def register(sub) -> None:
     p = sub.add_parser("fmt", help="print models in canonical form",
                        description="Print the canonical form of .ha files, comments kept. "
                                    "Only the syntax must be right: a model with semantic errors "
-                                   "can be formatted.")
+                                   "can be formatted. A file that cannot be read or parsed is reported "
+                                   "and the others are still done; the exit code is then 2.")
     p.add_argument("files", nargs="+", metavar="FILE")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--write", action="store_true", help="rewrite the files in place")
@@ -21,22 +22,35 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from hyauto.errors import HyautoError
     from hyauto.lang.load import read_source
     from hyauto.lang.printer import format_source
 
-    changed = []
+    changed, failed = [], []
     for path in args.files:
-        text = read_source(path)
-        out = format_source(text, filename=str(path))
+        try:
+            text = read_source(path)
+            out = format_source(text, filename=str(path))
+        except HyautoError as err:  # report it, and go on with the other files
+            print_finding(err, sys.stderr)
+            failed.append(path)
+            continue
         if args.check:
             if out != text:
                 changed.append(path)
                 print(f"{path}: would be reformatted", file=sys.stderr)
         elif args.write:
             if out != text:
-                Path(path).write_text(out, encoding="utf-8")
+                try:
+                    Path(path).write_text(out, encoding="utf-8")
+                except OSError as err:
+                    print(f"{path}: error: cannot write ({err.strerror or err})", file=sys.stderr)
+                    failed.append(path)
+                    continue
                 changed.append(path)
                 print(f"{path}: reformatted", file=sys.stderr)
         else:
             sys.stdout.write(out)
+    if failed:
+        return EXIT_ERROR
     return EXIT_FOUND if (args.check and changed) else EXIT_OK

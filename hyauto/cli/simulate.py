@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 
-from hyauto.cli.common import EXIT_ERROR, EXIT_FOUND, EXIT_OK, add_param_option, param_pairs
+from hyauto import jsontext
+from hyauto.cli.common import EXIT_ERROR, EXIT_FOUND, EXIT_OK, add_param_option, output_dir, param_pairs
 
 # Exit codes by run status: the run found a problem (1) or could not run (2).
 EXIT_BY_STATUS = {
@@ -43,7 +43,8 @@ def register(sub) -> None:
                    help="integrate and locate everything numerically (to cross-check the closed forms)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--explain", action="store_true",
-                   help="print the path (closed form or numeric) of every flow, guard and invariant")
+                   help="print the path (closed form or numeric) of every flow, guard and invariant "
+                        "(with --json: the text under the key \"explain\")")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on standard error")
     p.add_argument("--snapshot-at", metavar="T1,T2,...",
                    help="write snapshot_<t>.png into DIR at these times: the components with x and y as dots "
@@ -80,6 +81,13 @@ def run(args) -> int:
     witness = None if args.replay is None else read_witness(args.replay)
     params = {**(witness_params(witness) if witness is not None else {}), **param_pairs(args.param)}
     model = load(args.file, params=params)
+    if args.out:
+        output_dir(args.out, "--out")
+    if times is not None:
+        from hyauto.sim.snapshot import check_options
+
+        check_options(build_network(model), radius=args.snapshot_radius, points=args.snapshot_points,
+                      box=args.snapshot_box)
     trace = simulate(model, t_end=args.t_end, seed=args.seed, rtol=args.rtol, atol=args.atol,
                      max_step=args.max_step, method=args.method, dt=args.dt,
                      max_zero_steps=args.max_zero_steps, closed_forms=not args.no_closed_forms, progress=not args.no_progress,
@@ -97,13 +105,16 @@ def run(args) -> int:
 
             written += snapshots(trace, build_network(model), times, args.out, radius=args.snapshot_radius,
                                  points=args.snapshot_points, box=args.snapshot_box)
-    if args.explain:
-        print(explain(build_network(model), exact=not args.no_closed_forms, stats=trace.stats))
+    explained = explain(build_network(model), exact=not args.no_closed_forms, stats=trace.stats) if args.explain else None
     if args.json:
         summary = trace.summary()
         summary["files"] = [str(p) for p in written]
-        print(json.dumps(summary, indent=2))
+        if explained is not None:
+            summary["explain"] = explained
+        print(jsontext.dumps(summary))
     else:
+        if explained is not None:
+            print(explained)
         print(f"{trace.status}: {trace.reason}")
         print(f"{trace.transitions} discrete steps, t = {trace.t_final:.10g}, seed {trace.seed}, "
               f"{trace.wall_time:.3g} s")

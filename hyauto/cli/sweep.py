@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from hyauto.cli.common import EXIT_OK, param_pairs
+from hyauto.cli.common import EXIT_OK, output_dir, param_pairs
 
 
 def register(sub) -> None:
@@ -32,27 +32,30 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    import json
+    from hyauto import jsontext
 
     from hyauto.experiments.figures import completion_table, varying_params
     from hyauto.experiments.sweep import sweep
     from hyauto.grid import points
 
+    grid = points(param_pairs(args.param))
+    output_dir(args.out, "--out")
     options = {"max_step": args.max_step} if args.max_step is not None else {}
-    rows = sweep(args.file, points(param_pairs(args.param)), runs=args.runs, t_end=args.t_end, out=args.out,
+    rows = sweep(args.file, grid, runs=args.runs, t_end=args.t_end, out=args.out,
                  root_seed=args.seed, jobs=args.jobs, executor=args.executor, scheduler=args.scheduler,
                  resume=args.resume, options=options, progress=False if args.no_progress else None)
-    varying = varying_params(rows)
-    param = varying[0] if len(varying) == 1 else None
-    table = completion_table(rows, param)
+    names = varying_params(rows)
+    table = completion_table(rows, names)
     if args.json:
-        print(json.dumps(table, indent=2))
+        print(jsontext.dumps(table))
         return EXIT_OK
-    name = param or "all"
     print(f"{len(rows)} runs in {args.out}/runs.jsonl")
-    print(f"{name:>10} {'runs':>5} {'done':>5} {'stuck':>6} {'timeout':>8} {'error':>6} {'mean time':>10} {'std':>8}")
+    keys = names or ["all"]
+    print(" ".join(f"{k:>10}" for k in keys) + f" {'runs':>5} {'done':>5} {'stuck':>6} {'zeno':>5} {'t-lock':>6} "
+          f"{'timeout':>8} {'error':>6} {'mean time':>10} {'std':>8}")
     for t in table:
         mean = f"{t['mean_completion']:.4g}" if t["mean_completion"] is not None else "-"
         std = f"{t['std_completion']:.3g}" if t["std_completion"] is not None else "-"
-        print(f"{t[name]!s:>10} {t['runs']:>5} {t['completed']:>5} {t['stuck']:>6} {t['timeout']:>8} {t['error']:>6} {mean:>10} {std:>8}")
+        print(" ".join(f"{t[k]!s:>10}" for k in keys) + f" {t['runs']:>5} {t['completed']:>5} {t['stuck']:>6} "
+              f"{t['zeno']:>5} {t['time-lock']:>6} {t['timeout']:>8} {t['error']:>6} {mean:>10} {std:>8}")
     return EXIT_OK

@@ -3,7 +3,8 @@
 * ``completion``: mean completion time (runs that completed) vs the swept param, with the
   standard deviation as error bars and the count of completed runs annotated;
 * ``stuck``: runs that ended ``deadlock`` or ``livelock`` (the paper's "deadlocks") out of
-  all runs, vs the swept param, with ``timeout`` and ``error`` runs drawn separately;
+  all runs, vs the swept param, with ``timeout``, ``error`` (and ``zeno`` or ``time-lock``)
+  runs drawn separately;
 * ``metric``: a declared metric (by default the first one the model declares, e.g. % of
   the total value delivered) vs time, averaged over the runs of each value of the swept
   param (step curves held at their last value).
@@ -13,10 +14,12 @@ from __future__ import annotations
 
 from collections import defaultdict
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
 from hyauto.errors import HyautoError
+from hyauto.sim.trace import STATUSES
 
 STUCK = ("deadlock", "livelock")
 
@@ -45,25 +48,32 @@ def by_value(rows: list[dict], param: str | None) -> dict:
     return dict(sorted(groups.items(), key=lambda kv: repr(kv[0]) if param is None else kv[0]))
 
 
-def completion_table(rows: list[dict], param: str | None) -> list[dict]:
-    """Per value of ``param`` (or over all rows): runs, completed, stuck, timeouts, errors,
+def completion_table(rows: list[dict], param: str | Sequence[str] | None) -> list[dict]:
+    """Per value of ``param`` (per combination of values of several params; over all rows
+    when None): runs, completed, stuck (deadlock or livelock), the count of every status,
     mean and standard deviation of the completion time."""
+    names = [param] if isinstance(param, str) else list(param or ())
+    groups: dict[tuple, list[dict]] = defaultdict(list)
+    for r in rows:
+        groups[tuple(r["params"].get(n) for n in names)].append(r)
     table = []
-    for value, group in by_value(rows, param).items():
+    for values in sorted(groups, key=lambda vs: tuple(_order(v) for v in vs)):
+        group = groups[values]
         times = np.array([r["completion_time"] for r in group if r["status"] == "completed"], dtype=float)
-        table.append({
-            param or "all": value,
-            "runs": len(group),
-            "completed": int(len(times)),
-            "stuck": sum(r["status"] in STUCK for r in group),
-            "deadlock": sum(r["status"] == "deadlock" for r in group),
-            "livelock": sum(r["status"] == "livelock" for r in group),
-            "timeout": sum(r["status"] == "timeout" for r in group),
-            "error": sum(r["status"] == "error" for r in group),
-            "mean_completion": float(times.mean()) if len(times) else None,
-            "std_completion": float(times.std(ddof=1)) if len(times) > 1 else None,
-        })
+        entry = dict(zip(names, values)) if names else {"all": "all"}
+        entry.update(runs=len(group), completed=int(len(times)), stuck=sum(r["status"] in STUCK for r in group))
+        entry.update({s: sum(r["status"] == s for r in group) for s in STATUSES if s != "completed"})
+        entry.update(mean_completion=float(times.mean()) if len(times) else None,
+                     std_completion=float(times.std(ddof=1)) if len(times) > 1 else None)
+        table.append(entry)
     return table
+
+
+def _order(value) -> tuple:
+    """A sort key for param values of any type: numbers by value, then the rest by text."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return (0, value, "")
+    return (1, 0, repr(value))
 
 
 def mean_curve(curves: list[list[list[float]]], grid: np.ndarray) -> np.ndarray:
@@ -106,6 +116,15 @@ def figures(rows: list[dict], out: str | Path, metric: str | None = None, values
     out.mkdir(parents=True, exist_ok=True)
     param = swept_param(rows)
     table = completion_table(rows, param)
+    groups = by_value(rows, param)
+    names = list(dict.fromkeys(name for r in rows for name in (r.get("metrics") or {})))  # declaration order
+    name = metric or (names[0] if names else None)
+    if metric is not None and metric not in names:
+        raise HyautoError(f"no metric '{metric}' in the results (metrics: {', '.join(names) or 'none'})")
+    chosen = values if values is not None else _spread(list(groups), 4)
+    for value in chosen:
+        if value not in groups:
+            raise HyautoError(f"{param} = {value} is not in the sweep (values: {', '.join(map(str, groups))})")
     xs = np.array([t[param] for t in table], dtype=float)
     written: list[Path] = []
     title = f" ({model_name})" if model_name else ""
@@ -130,9 +149,12 @@ def figures(rows: list[dict], out: str | Path, metric: str | None = None, values
     stuck = np.array([t["stuck"] for t in table])
     timeouts = np.array([t["timeout"] for t in table])
     errors = np.array([t["error"] for t in table])
+    blocked = np.array([t["zeno"] + t["time-lock"] for t in table])
     ax.bar(xs, stuck, width=width, label="deadlock or livelock")
     ax.bar(xs, timeouts, width=width, bottom=stuck, label="timeout", alpha=0.6)
     ax.bar(xs, errors, width=width, bottom=stuck + timeouts, label="error", alpha=0.6)
+    if blocked.any():
+        ax.bar(xs, blocked, width=width, bottom=stuck + timeouts + errors, label="zeno or time-lock", alpha=0.6)
     runs = max(t["runs"] for t in table)
     ax.set_ylim(0, runs)
     ax.set_xlabel(param)
@@ -143,19 +165,11 @@ def figures(rows: list[dict], out: str | Path, metric: str | None = None, values
     written += _save(fig, out, "deadlocks")
     plt.close(fig)
 
-    names = list(dict.fromkeys(name for r in rows for name in (r.get("metrics") or {})))  # declaration order
-    if names:
-        name = metric or names[0]
-        if name not in names:
-            raise HyautoError(f"no metric '{name}' in the results (metrics: {', '.join(names)})")
-        groups = by_value(rows, param)
-        chosen = values if values is not None else _spread(list(groups), 4)
+    if name is not None:
         horizon = max(r.get("t_end") or 0 for r in rows)
         grid = np.linspace(0, horizon, 400)
         fig, ax = plt.subplots(figsize=(6, 4))
         for value in chosen:
-            if value not in groups:
-                raise HyautoError(f"{param} = {value} is not in the sweep (values: {', '.join(map(str, groups))})")
             curves = [r["metrics"][name] for r in groups[value] if r.get("metrics") and r["metrics"].get(name)]
             ax.plot(grid, mean_curve(curves, grid), label=f"{param} = {value}")
         ax.set_xlabel("time")

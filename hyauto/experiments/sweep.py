@@ -14,6 +14,8 @@ the executor or the interruptions.
 
 from __future__ import annotations
 
+import hashlib
+import inspect
 import json
 import sys
 from dataclasses import dataclass, field
@@ -39,6 +41,7 @@ class Sweep:
     t_end: float
     root_seed: int = 0
     options: dict = field(default_factory=dict)
+    model_digest: str = ""  # SHA-256 of the model's text: what --resume compares, not the path
 
     def seeds(self) -> list[int]:
         return [run_seed(self.root_seed, r) for r in range(self.runs)]
@@ -51,8 +54,8 @@ class Sweep:
         ]
 
     def to_json(self) -> dict:
-        return {"model": self.model, "grid": list(self.grid), "runs": self.runs, "t_end": self.t_end,
-                "root_seed": self.root_seed, "options": self.options}
+        return {"model": self.model, "model_digest": self.model_digest, "grid": list(self.grid), "runs": self.runs,
+                "t_end": self.t_end, "root_seed": self.root_seed, "options": self.options}
 
 
 def run_seed(root_seed: int, run: int) -> int:
@@ -76,21 +79,61 @@ def load_results(out: str | Path) -> list[dict]:
             line = line.strip()
             if not line:
                 continue
-            try:
-                row = json.loads(line)
-            except json.JSONDecodeError:
-                # A line cut short by an interruption: the run is done again on resume.
-                continue
-            rows[row["key"]] = row
-    position = {_point_key(p): n for n, p in enumerate(_spec(out).get("grid", []))}
+            row = _row(line, path, n)
+            if row is not None:
+                rows[row["key"]] = row
+    position = {_point_key(p): n for n, p in enumerate(read_spec(out).get("grid", []))}
     return sorted(rows.values(), key=lambda r: (position.get(_point_key(r["params"]), len(position)), r["run"]))
 
 
-def _spec(out: Path) -> dict:
-    path = out / "sweep.json"
+def read_spec(out: str | Path) -> dict:
+    """What a sweep directory's ``sweep.json`` asked for ({} when there is none)."""
+    path = Path(out) / "sweep.json"
     if not path.exists():
         return {}
-    return json.loads(path.read_text(encoding="utf-8"))
+    try:
+        spec = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as err:
+        raise HyautoError(f"{path}:{err.lineno}:{err.colno}: not the JSON that hyauto sweep writes ({err.msg})") from None
+    if not isinstance(spec, dict):
+        raise HyautoError(f"{path}: not the JSON object that hyauto sweep writes")
+    return spec
+
+
+def _row(line: str, path: Path, n: int) -> dict | None:
+    """One line of runs.jsonl as a row; None for a line cut short by an interruption (the
+    run is done again on resume)."""
+    try:
+        row = json.loads(line)
+    except json.JSONDecodeError:
+        return None
+    if not (isinstance(row, dict) and isinstance(row.get("key"), str) and isinstance(row.get("params"), dict)
+            and isinstance(row.get("run"), int) and isinstance(row.get("status"), str)):
+        raise HyautoError(f"{path}:{n}: not a row of hyauto sweep (a JSON object with key, params, run and status)")
+    return row
+
+
+def _differences(old: dict, new: dict) -> list[str]:
+    """The fields of two sweep specs that differ (the model's path aside: its text counts)."""
+    fields = [k for k in dict.fromkeys([*old, *new]) if k != "model" and old.get(k) != new.get(k)]
+    return ["model (its text)" if k == "model_digest" else k for k in fields]
+
+
+def _check_run(t_end, options: dict, root_seed, executor: str, scheduler) -> None:
+    """What every run will be given, checked before any runs (rather than every run failing)."""
+    from hyauto.sim.run import run_options
+
+    allowed = [n for n in inspect.signature(run_options).parameters if n != "t_end"]
+    unknown = [n for n in options if n not in allowed]
+    if unknown:
+        raise HyautoError(f"unknown simulation option '{unknown[0]}' (options: {', '.join(allowed)})")
+    run_options(t_end, **options)
+    if isinstance(root_seed, bool) or not isinstance(root_seed, (int, np.integer)) or root_seed < 0:
+        raise HyautoError(f"the root seed must be a non-negative integer, not {root_seed!r}")
+    if executor == "dask" and scheduler is None:
+        raise HyautoError("the Dask executor needs a scheduler address (--scheduler tcp://host:8786)")
+    if executor != "dask" and scheduler is not None:
+        raise HyautoError("a scheduler is for the Dask executor: add --executor dask")
 
 
 def _local(tasks: list[Task], jobs: int) -> Iterable[dict]:
@@ -121,7 +164,7 @@ def _dask(tasks: list[Task], scheduler: str | Any) -> Iterable[dict]:
     if isinstance(scheduler, str):
         try:
             client = Client(scheduler, timeout=10)
-        except OSError as err:
+        except (OSError, ValueError, TimeoutError) as err:
             raise HyautoError(f"cannot reach the Dask scheduler at {scheduler}: {err}") from None
         close = True
     else:
@@ -151,8 +194,7 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
         raise HyautoError(f"jobs must be at least 1, not {jobs}")
     if executor not in EXECUTORS:
         raise HyautoError(f"unknown executor '{executor}': use {' or '.join(EXECUTORS)}")
-    if executor == "dask" and scheduler is None:
-        raise HyautoError("the Dask executor needs a scheduler address (--scheduler tcp://host:8786)")
+    _check_run(t_end, dict(options or {}), root_seed, executor, scheduler)
     from hyauto.lang.load import loads, read_source
     from hyauto.lang.params import override_params
 
@@ -161,16 +203,17 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
     for point in grid:
         if point:
             override_params(base, point)  # every grid point must be a valid model before anything runs
-    spec = Sweep(str(model), tuple(dict(p) for p in grid), runs, float(t_end), root_seed, dict(options or {}))
+    spec = Sweep(str(model), tuple(dict(p) for p in grid), runs, float(t_end), root_seed, dict(options or {}),
+                 hashlib.sha256(text.encode("utf-8")).hexdigest())
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     spec_path = out / "sweep.json"
     if spec_path.exists() and resume:
-        old = json.loads(spec_path.read_text(encoding="utf-8"))
-        if old != json.loads(json.dumps(spec.to_json())):
-            raise HyautoError(f"{out}: --resume needs the same sweep as before (model, grid, runs, t_end, seed, options)"
-                              f"; it was {json.dumps(old)}")
-    elif (out / "runs.jsonl").exists() and not resume:
+        changed = _differences(read_spec(out), json.loads(json.dumps(spec.to_json())))
+        if changed:
+            raise HyautoError(f"{out}: --resume needs the same sweep as before; not the same: {', '.join(changed)} "
+                              f"(see {spec_path})")
+    elif (out / "runs.jsonl").exists() and (out / "runs.jsonl").stat().st_size and not resume:
         raise HyautoError(f"{out} already holds sweep results: pass --resume to continue them, or choose another --out")
     spec_path.write_text(json.dumps(spec.to_json(), indent=2) + "\n", encoding="utf-8")
     done = {r["key"] for r in load_results(out)} if (out / "runs.jsonl").exists() else set()
@@ -194,4 +237,4 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
     return load_results(out)
 
 
-__all__ = ["Sweep", "sweep", "load_results", "run_seed", "EXECUTORS"]
+__all__ = ["Sweep", "sweep", "load_results", "read_spec", "run_seed", "EXECUTORS"]

@@ -475,10 +475,12 @@ class Checker:
 
     # ---- system
     def check_system(self) -> None:
-        system = self.model.system
+        system, m = self.model.system, self.model
         if system is None:
             if self.model.automata:
                 self.warn("the model has no 'system' block: nothing is instantiated", _name_span(self.model.automata[0]))
+            elif not (m.consts or m.params or m.shared or m.channels or m.functions):
+                self.warn("the file declares nothing", Span(m.filename, 1, 1, 1, 1))
             return
         table = dict(self.globals)
         for inst in system.instances:

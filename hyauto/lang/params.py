@@ -14,8 +14,10 @@ from hyauto.model import expr as E
 from hyauto.model.ir import Model
 
 
-def parse_value(text: str, name: str = "value") -> int | float | bool:
-    """A parameter value written on a command line: an int, a real, true or false."""
+def parse_value(text: str, name: str = "value", where: str | None = None) -> int | float | bool:
+    """A parameter value written on a command line: an int, a real, true or false (errors
+    say ``--param NAME``, or ``where`` when given)."""
+    where = where or f"--param {name}"
     t = text.strip()
     if t in ("true", "false"):
         return t == "true"
@@ -26,9 +28,9 @@ def parse_value(text: str, name: str = "value") -> int | float | bool:
     try:
         value = float(t)
     except ValueError:
-        raise HyautoError(f"--param {name}: '{text}' is not a number (nor true/false)") from None
+        raise HyautoError(f"{where}: '{text}' is not a number (nor true/false)") from None
     if math.isnan(value):
-        raise HyautoError(f"--param {name}: NaN is not a valid value")
+        raise HyautoError(f"{where}: NaN is not a valid value")
     return value
 
 
@@ -42,6 +44,24 @@ def literal(value: object, name: str) -> E.Expr:
             raise HyautoError(f"parameter '{name}': NaN is not a valid value")
         raise HyautoError(f"parameter '{name}': {value!r} is not a number or bool")
     return e
+
+
+def _kind(e: E.Expr) -> str | None:
+    """``bool`` or ``number`` for a literal (a negated number included), else None."""
+    if isinstance(e, E.BoolLit):
+        return "bool"
+    if isinstance(e, E.Num) or (isinstance(e, E.Unary) and e.op == "-" and isinstance(e.operand, E.Num)):
+        return "number"
+    return None
+
+
+def _same_kind(param, value: E.Expr) -> E.Expr:
+    """``value`` for ``param``, which must not turn a number into a bool or a bool into a number."""
+    declared, given = _kind(param.value), _kind(value)
+    if declared is not None and given is not None and declared != given:
+        raise HyautoError(f"parameter '{param.name}' is a {declared} in the model: it cannot be set to a {given}",
+                          param.span)
+    return value
 
 
 def override_params(model: Model, params: Mapping[str, object]) -> Model:
@@ -60,7 +80,8 @@ def override_params(model: Model, params: Mapping[str, object]) -> Model:
             known = f"; the model's params are {', '.join(sorted(declared))}" if declared else "; the model declares no params"
             raise HyautoError(f"unknown parameter '{name}'{hint}{known}")
     new_params = tuple(
-        replace(p, value=literal(params[p.name], p.name)) if p.name in params else p for p in model.params
+        replace(p, value=_same_kind(p, literal(params[p.name], p.name))) if p.name in params else p
+        for p in model.params
     )
     updated = replace(model, params=new_params)
     errors = [f for f in check_model(updated) if not isinstance(f, HyautoWarning)]

@@ -792,6 +792,21 @@ def _positive(name: str, value, allow_inf: bool = False, allow_zero: bool = Fals
     return x
 
 
+def run_options(t_end: float, rtol: float = 1e-8, atol: float = 1e-10, max_step: float = math.inf,
+                method: str = "RK45", dt: float | None = None, max_zero_steps: int = 1000,
+                closed_forms: bool = True) -> Options:
+    """``simulate``'s options checked (an error names the one at fault), with their defaults."""
+    t_end = _positive("t_end", t_end)
+    rtol = _positive("rtol", rtol)
+    atol = _positive("atol", atol)
+    max_step = _positive("max_step", max_step, allow_inf=True)
+    dt = t_end / 1000 if dt is None else _positive("dt", dt, allow_zero=True)
+    if isinstance(max_zero_steps, bool) or not isinstance(max_zero_steps, (int, np.integer)) or max_zero_steps < 1:
+        raise HyautoError(f"max_zero_steps must be a positive integer, not {max_zero_steps!r}")
+    return Options(t_end, rtol, atol, max_step, method, solver_class(method), dt, int(max_zero_steps),
+                   bool(closed_forms))
+
+
 def record_positions(net: Network, names: Iterable[str]) -> np.ndarray:
     """The valuation entries of the variables ``names`` (see ``simulate``'s ``record``), in
     the network's order."""
@@ -827,13 +842,7 @@ def simulate(model, t_end: float, seed: int | None = 0, params: Mapping[str, obj
     or a component stands for all its entries: ``"delivered"``, ``"robots[2]"``); the
     default keeps every variable.  The run is the same either way.
     """
-    t_end = _positive("t_end", t_end)
-    rtol = _positive("rtol", rtol)
-    atol = _positive("atol", atol)
-    max_step = _positive("max_step", max_step, allow_inf=True)
-    dt = t_end / 1000 if dt is None else _positive("dt", dt, allow_zero=True)
-    if isinstance(max_zero_steps, bool) or not isinstance(max_zero_steps, (int, np.integer)) or max_zero_steps < 1:
-        raise HyautoError(f"max_zero_steps must be a positive integer, not {max_zero_steps!r}")
+    opts = run_options(t_end, rtol, atol, max_step, method, dt, max_zero_steps, closed_forms)
     if seed is None:
         seed = int(np.random.SeedSequence().entropy % (2 ** 63))
     elif isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -842,11 +851,10 @@ def simulate(model, t_end: float, seed: int | None = 0, params: Mapping[str, obj
     if witness is not None:
         params = {**witness_params(witness), **(params or {})}
     m = _model(model, params)
-    opts = Options(t_end, rtol, atol, max_step, method, solver_class(method), dt, int(max_zero_steps), closed_forms)
     net = network_of(m)
     follow = None if witness is None else Follower(net, witness)
     start = time.perf_counter()
-    bar = Bar(t_end, "simulating", every=0.1, delay=1.0, counts=False) if progress else None
+    bar = Bar(opts.t_end, "simulating", every=0.1, delay=1.0, counts=False) if progress else None
     columns = None if record is None else record_positions(net, record)
     run = Run(net, opts, int(seed), bar if bar is not None and bar.enabled else None, follow, columns)
     status, reason = run.execute()
@@ -856,7 +864,7 @@ def simulate(model, t_end: float, seed: int | None = 0, params: Mapping[str, obj
     return Trace(
         status=status, reason=reason, t=t, j=j, mode_index=modes, data=data, names=names,
         components=tuple(c.name for c in net.components), mode_names=tuple(c.modes for c in net.components),
-        events=run.events, t_final=float(run.t), horizon=t_end, transitions=run.j, seed=int(seed),
+        events=run.events, t_final=float(run.t), horizon=opts.t_end, transitions=run.j, seed=int(seed),
         params={p.name: net.values[p.name] for p in m.params}, wall_time=wall, model=m.filename,
         stats=dict(run.eng.stats) if run.eng is not None else {},
         replay=None if follow is None else follow.result(status, run.j),

@@ -59,6 +59,14 @@ class Snapshot:
     spec: Spec
 
 
+@dataclass(frozen=True)
+class Columns:
+    """The variables a trace may record: the network's, before a run (see :func:`check_options`)."""
+
+    names: tuple[str, ...]
+    components: tuple[str, ...]
+
+
 # -- the options
 
 
@@ -85,12 +93,15 @@ def constant(net: Network, text: str, option: str) -> float:
 
     e = to_expr(parse_tree(text, OPTION_FILE, start="expr"), OPTION_FILE, text)
     try:
-        return float(const_eval(e, net.values, {f.name: f for f in net.model.functions}))
+        value = const_eval(e, net.values, {f.name: f for f in net.model.functions})
     except HyautoError as err:
         raise HyautoError(f"{option} '{text}': {err.message} (only consts and params can be read)") from None
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+        raise HyautoError(f"{option} '{text}' is not a number")
+    return float(value)
 
 
-def parse_points(text: str, trace: Trace) -> Points:
+def parse_points(text: str, trace: Trace | Columns) -> Points:
     """``ox,oy`` or ``ox,oy:k,v``: names of shared arrays of the trace, of equal sizes."""
     coords, _, labels = text.partition(":")
     xy = [s.strip() for s in coords.split(",")]
@@ -104,7 +115,7 @@ def parse_points(text: str, trace: Trace) -> Points:
     return Points(xy[0], xy[1], tuple(names))
 
 
-def _array_size(trace: Trace, name: str) -> int:
+def _array_size(trace: Trace | Columns, name: str) -> int:
     k = 0
     while f"{name}[{k}]" in trace.names:
         k += 1
@@ -157,16 +168,42 @@ def _bound(net: Network, c, e: E.Expr) -> float:
     return float(const_eval(e, {**net.values, **c.params}, {f.name: f for f in net.model.functions}))
 
 
+def check_options(net: Network, radius: str | None = None, points: str | None = None,
+                  box: str | None = None) -> None:
+    """The options checked against the network alone, before the run, so that a mistake in
+    them costs no simulation."""
+    _options(net, Columns(net.names, tuple(c.name for c in net.components)), radius, points, box)
+
+
+def _options(net: Network, columns: Trace | Columns, radius: str | None, points: str | None, box: str | None):
+    if not planar(columns):
+        raise HyautoError("--snapshot-at draws the components with variables x and y: the model has none")
+    return (None if radius is None else _radius(net, radius),
+            None if points is None else parse_points(points, columns),
+            None if box is None else parse_box(box, net))
+
+
+def _radius(net: Network, text: str) -> float:
+    r = constant(net, text, "--snapshot-radius")
+    if not (np.isfinite(r) and r > 0):
+        raise HyautoError(f"--snapshot-radius '{text}' is {r:g}: a radius must be positive and finite")
+    return r
+
+
 def spec_for(net: Network, trace: Trace, radius: str | None = None, points: str | None = None,
              box: str | None = None) -> Spec:
     """The options' values for ``net`` (the network ``trace`` was simulated on)."""
+    check_options(net, radius, points, box)
     if not planar(trace):
-        raise HyautoError("--snapshot-at draws the components with variables x and y: the model has none")
-    return Spec(colours=mode_colours(trace),
-                radius=None if radius is None else constant(net, radius, "--snapshot-radius"),
-                points=None if points is None else parse_points(points, trace),
-                box=None if box is None else parse_box(box, net),
-                limits=arena_limits(net, trace))
+        raise HyautoError("--snapshot-at draws the components with variables x and y: the run's --record keeps "
+                          "none of them (record robots[0] or robots[0].x, robots[0].y ...)")
+    if points is not None:
+        asked = parse_points(points, Columns(net.names, ()))
+        for array in (asked.x, asked.y, *asked.labels):
+            if f"{array}[0]" not in trace.names:
+                raise HyautoError(f"--snapshot-points: the run's --record does not keep the shared array '{array}'")
+    r, p, b = _options(net, trace, radius, points, box)
+    return Spec(colours=mode_colours(trace), radius=r, points=p, box=b, limits=arena_limits(net, trace))
 
 
 # -- one snapshot

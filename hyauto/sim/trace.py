@@ -7,11 +7,12 @@ writes ``trace.csv`` and ``events.csv``, ``Trace.to_json(dir)`` writes ``summary
 from __future__ import annotations
 
 import csv
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from hyauto import jsontext
 
 STATUSES = ("completed", "deadlock", "livelock", "timeout", "zeno", "time-lock", "error")
 
@@ -209,7 +210,7 @@ class Trace:
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
         path = out / "summary.json"
-        path.write_text(json.dumps(self.summary(), indent=2) + "\n", encoding="utf-8")
+        path.write_text(jsontext.dumps(self.summary()) + "\n", encoding="utf-8")
         return path
 
     def to_csv(self, directory: str | Path) -> tuple[Path, Path]:

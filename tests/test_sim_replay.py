@@ -97,3 +97,226 @@ def test_cli_replay_exit_code_and_json(witness, tmp_path, capsys):
 def test_not_a_witness():
     with pytest.raises(HyautoError, match="not a hyauto witness"):
         simulate(MODEL, t_end=1, replay={"format": "other"})
+
+
+# A sender whose receiver is never in the receiving mode: a deadlock at the initial state.
+NO_RECEIVER = """\
+channel c
+automaton S {
+    clock t = 0
+    initial mode A {}
+    final mode B {}
+    edge send: A -> B when t >= 1 on c!
+}
+automaton R {
+    initial mode A {}
+    mode X {}
+    final mode B {}
+    edge recv: X -> B on c?
+}
+system { s: S()  r: R() }
+"""
+
+# An urgent mode whose edge waits for a clock: a time-lock at the initial state.
+URGENT = """\
+automaton A {
+    clock c = 0
+    initial urgent mode U {}
+    final mode Done {}
+    edge u: U -> Done when c >= 1
+}
+system { a: A() }
+"""
+
+# docs/verification.md's Door: time runs to 5, the edge needs 10: a time-lock after a delay.
+DOOR = """\
+automaton Door {
+    clock c = 0
+    initial mode Open { invariant c <= 5 }
+    final mode Closed {}
+    edge close: Open -> Closed when c >= {need}
+}
+system { door: Door() }
+"""
+
+# k is drawn in 0..3; at c = 1 the automaton finishes unless k = 2, where it gets stuck.
+DRAWN = """\
+automaton A {
+    discrete int k in 0..3 = randint(0, 3)
+    clock c = 0
+    initial mode M { invariant c <= 1 }
+    final mode F {}
+    mode G {}
+    edge go: M -> F when c >= 1 and k != 2
+    edge stuck: M -> G when c >= 1 and k == 2
+}
+system { a: A() }
+"""
+
+# the same choice drawn by a move at c = 1
+ROLLED = """\
+automaton A {
+    clock c = 0
+    discrete int k in 0..3 = 0
+    initial mode M { invariant c <= 1 }
+    mode R {}
+    final mode F {}
+    mode G {}
+    edge roll: M -> R when c >= 1 do k := randint(0, 3)
+    edge go: R -> F when k != 2
+    edge stuck: R -> G when k == 2
+}
+system { a: A() }
+"""
+
+
+def found(tmp_path, name: str, text: str) -> tuple[str, dict]:
+    """The model written to a file, and the witness of ``hyauto deadlock`` on it."""
+    model, path = tmp_path / f"{name}.ha", tmp_path / f"{name}.json"
+    model.write_text(text)
+    assert main(["deadlock", str(model), "--no-progress", "--witness-out", str(path)]) == 1
+    return str(model), json.loads(path.read_text())
+
+
+def test_a_witness_at_the_initial_state_replays_without_a_step(tmp_path, capsys):
+    model, w = found(tmp_path, "bin", NO_RECEIVER)
+    assert (w["kind"], w["steps"]) == ("deadlock", [])
+    tr = simulate(model, t_end=20, replay=w)
+    # nobody can ever receive on c: the simulator's deadlock at t = 0, as the witness says
+    assert (tr.status, tr.t_final, tr.transitions) == ("deadlock", 0.0, 0)
+    assert tr.replay == {"confirmed": True, "steps": 0, "diverged_at": None,
+                         "reason": "the witness has no step, and the run ends deadlock without a discrete step"}
+    path = tmp_path / "bin.json"
+    assert main(["simulate", model, "--t-end", "20", "--replay", str(path), "--no-progress"]) == 1
+    assert "replay: confirmed: the witness has no step" in capsys.readouterr().out
+
+
+def test_a_witness_at_the_initial_state_of_another_kind_is_refuted(tmp_path):
+    model, w = found(tmp_path, "urgent", URGENT)
+    assert (w["kind"], w["steps"]) == ("time-lock", [])
+    assert simulate(model, t_end=20, replay=w).replay["confirmed"] is True
+    tr = simulate(model, t_end=20, replay={**w, "kind": "deadlock"})
+    assert tr.status == "time-lock"
+    assert tr.replay == {"confirmed": False, "steps": 0, "diverged_at": None,
+                         "reason": "after the witness's 0 steps the run ended time-lock, not deadlock"}
+
+
+def test_a_delay_witness_replays_by_letting_time_pass(tmp_path):
+    model, w = found(tmp_path, "door", DOOR.replace("{need}", "10"))
+    assert [(s["delay"], s["move"]) for s in w["steps"]] == [("to-bound", None)]
+    tr = simulate(model, t_end=20, replay=w)
+    assert tr.status == "time-lock" and tr.transitions == 0
+    assert tr.t_final == pytest.approx(5, abs=1e-6)  # at the bound c <= 5 (within the invariant's slack)
+    assert tr.replay == {"confirmed": True, "steps": 1, "diverged_at": None,
+                         "reason": "the witness's 1 step was followed, and the run ends time-lock there"}
+    # on a door that closes at c >= 5, the delay ends with a move: no time-lock there
+    other = tmp_path / "door5.ha"
+    other.write_text(DOOR.replace("{need}", "5"))
+    tr = simulate(str(other), t_end=20, replay=w)
+    assert tr.status == "completed" and [(e.t, e.edge) for e in tr.events] == [(5.0, "close")]
+    assert tr.replay == {"confirmed": False, "steps": 1, "diverged_at": None,
+                         "reason": "after the witness's 1 step the run went on (1 more discrete step): "
+                                   "the end state is not stuck"}
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_witness_draws_decide_the_replay_whatever_the_seed(tmp_path, seed):
+    model, w = found(tmp_path, "drawn", DRAWN)
+    assert w["initial"]["draws"] == [["int", 2]]
+    tr = simulate(model, t_end=20, seed=seed, replay=w)
+    assert (tr.status, tr.t_final, [e.edge for e in tr.events]) == ("deadlock", 1.0, ["stuck"])
+    assert tr.values("a.k")[0] == 2
+    assert tr.replay["confirmed"] is True
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_refuted_draw_lets_the_run_go_on_under_the_usual_rules(tmp_path, seed):
+    model, w = found(tmp_path, "drawn", DRAWN)
+    other = {**w, "initial": {**w["initial"], "draws": [["int", 3]]}}
+    tr = simulate(model, t_end=20, seed=seed, replay=other)
+    # k = 3: stuck never becomes enabled, go is enabled from c = 1 on and finishes the run
+    assert tr.values("a.k")[0] == 3
+    assert tr.status == "completed" and [e.edge for e in tr.events] == ["go"]
+    assert tr.t_final == pytest.approx(1.0, abs=1e-6)
+    assert tr.replay["confirmed"] is False and (tr.replay["diverged_at"], tr.replay["steps"]) == (1, 0)
+    assert tr.replay["reason"].startswith("step 1 (a.stuck) never became enabled")
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_draws_of_a_step_are_the_witness_s(tmp_path, seed):
+    model, w = found(tmp_path, "rolled", ROLLED)
+    assert [s["draws"] for s in w["steps"]] == [[["int", 2]], []]
+    tr = simulate(model, t_end=20, seed=seed, replay=w)
+    assert (tr.status, [e.edge for e in tr.events]) == ("deadlock", ["roll", "stuck"])
+    assert tr.values("a.k")[-1] == 2 and tr.replay["confirmed"] is True
+    # another value drawn: the state after step 1 is not the witness's (k = 2)
+    other = json.loads(json.dumps(w))
+    other["steps"][0]["draws"] = [["int", 0]]
+    tr = simulate(model, t_end=20, seed=seed, replay=other)
+    assert (tr.status, [e.edge for e in tr.events]) == ("completed", ["roll", "go"])
+    assert tr.replay == {"confirmed": False, "steps": 0, "diverged_at": 1,
+                         "reason": "after step 1 at t = 1: a.k = 0, outside the witness's [2, 2]"}
+
+
+# k is drawn in 0..1 in an urgent mode: k = 0 finishes, k = 1 gets stuck
+URGENT_DRAW = """\
+automaton A {
+    discrete int k in 0..1 = randint(0, 1)
+    initial urgent mode U {}
+    final mode F {}
+    mode G {}
+    edge go: U -> F when k == 0
+    edge stop: U -> G when k == 1
+}
+system { a: A() }
+"""
+
+
+def test_a_refutation_in_an_urgent_mode_lets_the_enabled_move_fire(tmp_path):
+    model, w = found(tmp_path, "urgent_draw", URGENT_DRAW)
+    assert w["initial"]["draws"] == [["int", 1]]
+    assert simulate(model, t_end=20, replay=w).status == "deadlock"
+    tr = simulate(model, t_end=20, replay={**w, "initial": {**w["initial"], "draws": [["int", 0]]}})
+    # k = 0: stop is never enabled and time cannot pass; go fires at once
+    assert (tr.status, tr.t_final, [e.edge for e in tr.events]) == ("completed", 0.0, ["go"])
+    assert tr.replay["diverged_at"] == 1 and "never became enabled" in tr.replay["reason"]
+
+
+def test_a_malformed_draw_is_named(tmp_path):
+    model, w = found(tmp_path, "drawn", DRAWN)
+    bad = {**w, "initial": {**w["initial"], "draws": [["int", "two"]]}}
+    with pytest.raises(HyautoError, match=r"malformed witness: a draw is \[\"int\", value\] or \[\"real\", lo, hi\], "
+                                          r"not \['int', 'two'\]"):
+        simulate(model, t_end=1, replay=bad)
+
+
+# x is drawn in [0, 10]; the door closes at c >= x, but time stops at c = 5: only a draw
+# above 5 gets stuck, and the verifier's replay confirms it at the high end of the range.
+REAL_DRAW = """\
+automaton A {
+    clock c = 0
+    discrete real x in [0, 10] = uniform(0, 10)
+    initial mode M { invariant c <= 5 }
+    final mode F {}
+    edge go: M -> F when c >= x
+}
+system { a: A() }
+"""
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_real_draw_is_replayed_where_the_verifier_confirmed_it(tmp_path, seed):
+    model, w = found(tmp_path, "real_draw", REAL_DRAW)
+    assert (w["kind"], w["real_draws"], w["initial"]["draws"]) == ("time-lock", "high", [["real", 0.0, 10.0]])
+    tr = simulate(model, t_end=20, seed=seed, replay=w)
+    assert (tr.status, tr.values("a.x")[0], tr.replay["confirmed"]) == ("time-lock", 10.0, True)
+    # at the middle of the range, x = 5: the door closes at c = 5
+    tr = simulate(model, t_end=20, seed=seed, replay={**w, "real_draws": "middle"})
+    assert (tr.status, tr.t_final, tr.replay["confirmed"]) == ("completed", 5.0, False)
+
+
+def test_a_witness_that_is_not_an_object_is_named(tmp_path):
+    path = tmp_path / "w.json"
+    path.write_text("[1, 2]")
+    with pytest.raises(HyautoError, match="not a witness of hyauto deadlock --witness-out"):
+        simulate(MODEL, t_end=1, replay=str(path))

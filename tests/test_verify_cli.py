@@ -170,6 +170,43 @@ def test_reach(phils, capsys):
     assert json.loads(capsys.readouterr().out)["kind"] == "reachable"
 
 
+# x rises at rate 2 while c <= 3; at c = 3 (x = 6) go resets c, and x falls at rate 1
+RISE_FALL = """\
+automaton A {
+    clock c = 0
+    continuous x = 0
+    initial mode M { flow x' = 2  invariant c <= 3 }
+    mode N { flow x' = -1 }
+    edge go: M -> N when c >= 3 do c := 0
+}
+system { a: A() }
+"""
+
+
+@pytest.mark.parametrize("pred, steps, mode, c, x", [
+    ("a.x >= 6", 0, "M", 3, 6),  # only at the invariant's bound
+    ("a.x >= 4.5", 0, "M", 2.25, 4.5),  # the earliest instant: x = 2t
+    ("a.N and a.c >= 5", 1, "N", 5, 1),  # 5 after go: x = 6 - 5
+    ("a.N and a.x <= -2.5", 1, "N", 8.5, -2.5),  # x = 6 - c
+])
+def test_reach_shows_the_state_where_the_predicate_holds(tmp_path, capsys, pred, steps, mode, c, x):
+    p = tmp_path / "rise.ha"
+    p.write_text(RISE_FALL)
+    assert main(["reach", str(p), pred, "--json"]) == 1
+    data = json.loads(capsys.readouterr().out)
+    assert data["confirmed"] is True and len(data["witness"]) == steps
+    assert data["end_state"]["modes"] == {"a": mode}
+    assert data["end_state"]["values"] == {"a.c": pytest.approx(c, abs=1e-9), "a.x": pytest.approx(x, abs=1e-9)}
+
+
+def test_reach_never_true_after_any_delay(tmp_path, capsys):
+    p = tmp_path / "rise.ha"
+    p.write_text(RISE_FALL)
+    # x peaks at 6: the intervals cannot rule 7 out (x is open in N), and no delay makes it true
+    assert main(["reach", str(p), "a.x >= 7"]) == 3
+    assert "inconclusive" in capsys.readouterr().out
+
+
 def test_reach_bad_predicate(phils, capsys):
     assert main(["reach", phils, "phils[0].Eats"]) == 2
     err = capsys.readouterr().err

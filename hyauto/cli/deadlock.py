@@ -107,7 +107,7 @@ def _write_outputs(args, outcome) -> None:
 
         r = outcome.report
         header = {"model": args.file, "params": r.params, "search": r.search, "kind": r.kind,
-                  "predicate": r.predicate, "abstraction": r.abstraction_name}
+                  "predicate": r.predicate, "abstraction": r.abstraction_name, "real_draws": r.real_draws}
         print(f"witness written to {write_witness(witness_file(outcome.graph, outcome.finding, header), args.witness_out)}",
               file=sys.stderr)
     if args.output:

@@ -1,24 +1,33 @@
 """Following a verifier's witness in the simulator (``simulate(..., replay=...)``).
 
 A witness file (``hyauto deadlock --witness-out``, format ``hyauto-witness``) lists the
-moves of a path from an initial state.  While steps remain, the run fires only the
-witness's next move, at the earliest instant it is enabled; other enabled moves wait.
-The replay **diverges** at step k when that move can never become enabled along the
-flows (the run would end without it) or when the state after it leaves the witness's
-(modes differ, or a value is outside the witness's interval).  After the last step
-(or a divergence) the run goes on under the usual eager rules, and the replay is
-**confirmed** when every step was followed and, for a deadlock or time-lock witness,
-the run then ends with that status without another discrete step.
+moves of a path from an initial state, with the random draws of the initial state and of
+each move.  While steps remain, the run fires only the witness's next move, at the
+earliest instant it is enabled; other enabled moves wait.  The run's random generator
+(:meth:`Follower.generator`) gives the witness's draws instead of the seeded ones: the
+initial state's, then each followed move's.  The replay **diverges** at step k when that
+move can never become enabled along the flows (the run would end without it) or when the
+state after it leaves the witness's (modes differ, or a value is outside the witness's
+interval).  After the last step (or a divergence) the run goes on under the usual eager
+rules with the seeded draws, and the replay is **confirmed** when every step was
+followed and, for a deadlock or time-lock witness, the run then ends with that status
+without another discrete step.  A delay step of the witness (up to an invariant's bound)
+has no move: the run follows it by letting time pass.
 """
 
 from __future__ import annotations
 
 import json
+from collections import deque
+from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 from hyauto.compose import Move
 from hyauto.errors import HyautoError
 from hyauto.network import Network, State
+from hyauto.verify.choices import PICKS, inside
 
 STUCK = ("deadlock", "time-lock")
 SLACK = 1e-9  # relative slack of the interval check of a value
@@ -30,11 +39,14 @@ def read_witness(source) -> dict:
         return source
     p = Path(source)
     try:
-        return json.loads(p.read_text(encoding="utf-8"))
+        data = json.loads(p.read_text(encoding="utf-8"))
     except OSError as err:
         raise HyautoError(f"{p}: cannot read the witness ({err.strerror})") from None
     except json.JSONDecodeError as err:
         raise HyautoError(f"{p}:{err.lineno}:{err.colno}: not a JSON witness ({err.msg})") from None
+    if not isinstance(data, dict):
+        raise HyautoError(f"{p}: not a witness of hyauto deadlock --witness-out (a JSON object)")
+    return data
 
 
 def witness_params(data: dict) -> dict:
@@ -42,56 +54,126 @@ def witness_params(data: dict) -> dict:
     return dict(data.get("params") or {})
 
 
+class Draws:
+    """The random generator of a run that follows a witness: a draw takes the next
+    recorded one while it is of the same kind (an integer as recorded when it lies in the
+    draw's range; a real one in its recorded range, where the verifier's confirming replay
+    took it: ``pick``, see ``hyauto.verify.choices.inside``), else the seeded generator's."""
+
+    def __init__(self, rng: np.random.Generator, events: list[tuple], pick: str):
+        self.rng = rng
+        self.events = deque(events)
+        self.pick = pick
+
+    def load(self, events: list[tuple]) -> None:
+        """The recorded draws to give next (the rest of the previous ones are dropped)."""
+        self.events = deque(events)
+
+    def _next(self, kind: str) -> tuple | None:
+        if self.events and self.events[0][0] == kind:
+            return self.events.popleft()
+        return None
+
+    def integers(self, low: int, high: int | None = None) -> int:
+        lo, hi = (0, low) if high is None else (low, high)
+        event = self._next("int")
+        if event is not None and lo <= event[1] < hi:
+            return event[1]
+        return int(self.rng.integers(low, high))
+
+    def uniform(self, a: float, b: float) -> float:
+        event = self._next("real")
+        return float(self.rng.uniform(a, b)) if event is None else inside(event[1], event[2], self.pick)
+
+    def normal(self, m: float, s: float) -> float:
+        event = self._next("real")
+        return float(self.rng.normal(m, s)) if event is None else inside(event[1], event[2], self.pick)
+
+
+@dataclass(frozen=True)
+class _Step:
+    """A move step of the witness: its number (delays included), move, record and draws."""
+
+    number: int
+    move: Move
+    record: dict
+    draws: list[tuple]
+
+
 class Follower:
     """The witness's moves, and how far the run followed them."""
 
     def __init__(self, net: Network, data: dict):
-        from hyauto.verify.witness import read_moves
+        from hyauto.verify.witness import read_draws, read_moves
 
         try:
             moves = read_moves(net, data)
             records = data["steps"] + data["cycle"]
+            self.initial_draws = read_draws(data["initial"]["draws"])
         except (KeyError, TypeError, ValueError) as err:
             raise HyautoError(f"malformed witness: {type(err).__name__} {err}") from None
         self.net = net
         self.kind = data.get("kind")
-        self.steps = [(k, m, r) for k, ((m, _), r) in enumerate(zip(moves, records), 1) if m is not None]
-        self.done = 0  # steps followed
+        self.real_draws = data.get("real_draws") or PICKS[0]  # where the verifier's replay took them
+        if self.real_draws not in PICKS:
+            raise HyautoError(f"malformed witness: real_draws is {self.real_draws!r}, not one of {', '.join(PICKS)}")
+        self.total = len(records)  # the witness's steps, delays included
+        self.steps = [_Step(k, m, r, d) for k, ((m, d), r) in enumerate(zip(moves, records), 1) if m is not None]
+        self.done = 0  # moves followed
         self.diverged: tuple[int, str] | None = None
-        self.end_j: int | None = None  # the run's discrete step count when the last step was followed
+        self.draws: Draws | None = None
+        # the run's discrete step count when the last move was followed (0: the witness has none)
+        self.end_j: int | None = None if self.steps else 0
+
+    def generator(self, rng: np.random.Generator) -> Draws:
+        """The run's random generator: the witness's draws, then ``rng``'s."""
+        self.draws = Draws(rng, self.initial_draws, self.real_draws)
+        return self.draws
 
     @property
     def active(self) -> bool:
         return self.diverged is None and self.done < len(self.steps)
 
     def next_move(self) -> Move:
-        return self.steps[self.done][1]
+        return self.steps[self.done].move
 
     def pick(self, moves: list[Move]) -> Move | None:
-        """The witness's next move if it is among ``moves``."""
+        """The witness's next move if it is among ``moves``; the run fires it next, and
+        its random draws are the witness's."""
         target = self.next_move()
-        return next((m for m in moves if m == target), None)
+        move = next((m for m in moves if m == target), None)
+        if move is not None and self.draws is not None:
+            self.draws.load(self.steps[self.done].draws)
+        return move
 
     def label(self) -> str:
-        k, m, _ = self.steps[self.done]
+        step = self.steps[self.done]
+        m = step.move
         parts = [m.first] + ([m.partner] if m.partner is not None else [])
         names = " + ".join(f"{self.net.components[t.component].name}."
                            f"{self.net.components[t.component].edges[t.edge].label}" for t in parts)
-        return f"step {k} ({names})"
+        return f"step {step.number} ({names})"
 
     def followed(self, state: State, t: float, j: int) -> None:
         """The witness's next move was fired at ``t``: check the state against its record."""
-        k, _, record = self.steps[self.done]
-        wrong = self._mismatch(state, record.get("state") or {})
+        self._release()
+        step = self.steps[self.done]
+        wrong = self._mismatch(state, step.record.get("state") or {})
         if wrong:
-            self.diverged = (k, f"after step {k} at t = {t:.10g}: {wrong}")
+            self.diverged = (step.number, f"after step {step.number} at t = {t:.10g}: {wrong}")
             return
         self.done += 1
         if self.done == len(self.steps):
             self.end_j = j
 
     def give_up(self, t: float, why: str) -> None:
-        self.diverged = (self.steps[self.done][0], f"{self.label()} never became enabled (t = {t:.10g}: {why})")
+        self._release()
+        self.diverged = (self.steps[self.done].number, f"{self.label()} never became enabled (t = {t:.10g}: {why})")
+
+    def _release(self) -> None:
+        """The draws from now on are the seeded generator's (until the next move is picked)."""
+        if self.draws is not None:
+            self.draws.load([])
 
     def _mismatch(self, state: State, record: dict) -> str:
         net = self.net
@@ -112,28 +194,31 @@ class Follower:
         return ""
 
     def result(self, status: str, j: int) -> dict:
-        """``{confirmed, steps, diverged_at, reason}`` for the run's final ``status``."""
-        n = len(self.steps)
+        """``{confirmed, steps, diverged_at, reason}`` for the run's final ``status``
+        (``steps``: the witness's steps followed, delays included)."""
+        n = self.total
         if self.diverged is not None:
             k, why = self.diverged
-            return {"confirmed": False, "steps": self.done, "diverged_at": k, "reason": why}
-        if self.done < n:
-            k = self.steps[self.done][0]
-            return {"confirmed": False, "steps": self.done, "diverged_at": k,
+            return {"confirmed": False, "steps": k - 1, "diverged_at": k, "reason": why}
+        if self.done < len(self.steps):
+            k = self.steps[self.done].number
+            return {"confirmed": False, "steps": k - 1, "diverged_at": k,
                     "reason": f"the run ended ({status}) before {self.label()}"}
         if self.kind in STUCK:
             if j != self.end_j:
                 return {"confirmed": False, "steps": n, "diverged_at": None,
-                        "reason": f"after the witness's {_steps(n, verb=False)} the run went on ({j - self.end_j} more "
-                                  f"discrete steps): the end state is not stuck"}
+                        "reason": f"after the witness's {_count(n, 'step')} the run went on "
+                                  f"({_count(j - self.end_j, 'more discrete step')}): the end state is not stuck"}
             if status != self.kind:
                 return {"confirmed": False, "steps": n, "diverged_at": None,
-                        "reason": f"after the witness's {_steps(n, verb=False)} the run ended {status}, not {self.kind}"}
+                        "reason": f"after the witness's {_count(n, 'step')} the run ended {status}, not {self.kind}"}
+        if not n:
+            said = f", and the run ends {status} without a discrete step" if self.kind in STUCK else ""
+            return {"confirmed": True, "steps": 0, "diverged_at": None, "reason": "the witness has no step" + said}
         said = f", and the run ends {status} there" if self.kind in STUCK else ""
         return {"confirmed": True, "steps": n, "diverged_at": None,
-                "reason": f"the witness's {_steps(n)} followed{said}"}
+                "reason": f"the witness's {_count(n, 'step')} {'was' if n == 1 else 'were'} followed{said}"}
 
 
-def _steps(n: int, verb: bool = True) -> str:
-    words = "1 step" if n == 1 else f"{n} steps"
-    return words + (" was" if n == 1 else " were") if verb else words
+def _count(n: int, what: str) -> str:
+    return f"{n} {what}" + ("" if n == 1 else "s")

@@ -46,6 +46,7 @@ SEEN_BYTES = 1 << 25  # the memory the livelock check's states may take as they 
 # More events than this in a row at one instant with nothing enabled: the simulator makes
 # no progress (a fault of its own: the run ends `error` rather than hang)
 STUCK_EVENTS = 1000
+NOTHING_AHEAD = "nothing can become enabled along the current flows without another move"
 FEW_CHANGED = 8  # entries a step changed up to which _check_finite looks at them as Python floats
 
 
@@ -81,7 +82,7 @@ class Run:
         self.net, self.opts, self.seed = net, opts, seed
         self.follow = follow
         self.released: list | None = None  # the moves enabled when the follower gave up
-        self.rng = np.random.default_rng(seed)
+        self.rng = np.random.default_rng(seed) if follow is None else follow.generator(np.random.default_rng(seed))
         self.progress = progress
         self.t, self.j = 0.0, 0
         self.v = np.zeros(net.size)
@@ -189,10 +190,14 @@ class Run:
                 if moves:
                     candidates = set(ev.candidates) if ev.candidates is not None else None
                     break
+                leaving = self._leaving(ev.exits) if self._following() else None
+                if leaving is not None and self._give_up(leaving):
+                    candidates, moves, self.released = None, self.released, None
+                    break
                 self._check_exits(ev.exits)
                 phase.resume(ev)
                 if not self._may_become_enabled(phase):
-                    if self._give_up():
+                    if self._give_up(NOTHING_AHEAD):
                         candidates, moves, self.released = None, self.released, None
                         break
                     self.recorder.row(self.t, self.j, self.modes, self.v)
@@ -216,6 +221,10 @@ class Run:
                 return dirty, stale
             following = self._following()
             move, tie = (self.follow.pick(moves), None) if following else self._choose(moves)
+            if following and move is None and self._urgent_now():
+                self.follow.give_up(self.t, "time cannot pass in an urgent mode")
+                following = False
+                move, tie = self._choose(moves)
             if move is None:
                 return dirty, stale
             self.recorder.row(self.t, self.j, self.modes, self.v)
@@ -264,7 +273,7 @@ class Run:
             phase = previous
         else:
             phase = Phase(eng, self.t, self.v, self.modes, self.opts, self._sample)
-        if not self._may_become_enabled(phase) and not self._give_up():
+        if not self._may_become_enabled(phase) and not self._give_up(NOTHING_AHEAD):
             self._deadlock()
         return phase
 
@@ -304,12 +313,12 @@ class Run:
             return None
         return eng.edges_now([c for c in comps if c in eng.fresh], self.t)
 
-    def _give_up(self) -> bool:
-        """The witness's next move can never become enabled: stop following; True when
-        other moves are enabled now (they fire next, in ``released``)."""
+    def _give_up(self, why: str) -> bool:
+        """The witness's next move can never become enabled (``why``): stop following; True
+        when other moves are enabled now (they fire next, in ``released``)."""
         if not self._following():
             return False
-        self.follow.give_up(self.t, "nothing can become enabled along the current flows without another move")
+        self.follow.give_up(self.t, why)
         self.released = compose.enabled_moves(self.net, State(self.modes, self.v)) or None
         return self.released is not None
 
@@ -546,6 +555,18 @@ class Run:
         if bad.any():
             i = int(where[np.flatnonzero(bad)[0]])
             raise Stop("error", f"{_at(self.t)}: {self.net.names[i]} is {self.v[i]} in {self._where(i)}")
+
+    def _urgent_now(self) -> bool:
+        """Whether a component is in an urgent mode."""
+        return any(self.modes[c.index] in c.urgent for c in self.urgent)
+
+    def _leaving(self, exits) -> str | None:
+        """Which component is about to leave its invariant, in words (None: none is)."""
+        for c, atom in exits:
+            if self._invariant_left(c, atom):
+                comp = self.net.components[c]
+                return f"{comp.name} is about to leave the invariant of mode {comp.modes[self.modes[c]]}"
+        return None
 
     def _check_exits(self, exits) -> None:
         for c, atom in exits:

@@ -109,14 +109,15 @@ class ReplayRng:
     def uniform(self, a: float, b: float) -> float:
         event = self._next("real")
         lo, hi = (a, b) if event is None else (event[1], event[2])
-        return _inside(lo, hi, self.pick)
+        return inside(lo, hi, self.pick)
 
     def normal(self, m: float, s: float) -> float:
         event = self._next("real")
-        return float(m) if event is None else _inside(event[1], event[2], self.pick)
+        return float(m) if event is None else inside(event[1], event[2], self.pick)
 
 
-def _inside(lo: float, hi: float, pick: str) -> float:
+def inside(lo: float, hi: float, pick: str) -> float:
+    """The value at ``pick`` (middle, low or high end) of a recorded draw's range."""
     finite = [x for x in (lo, hi) if abs(x) != float("inf")]
     if len(finite) < 2:
         return finite[0] if finite else 0.0

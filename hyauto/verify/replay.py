@@ -6,7 +6,8 @@ that each move's guard holds, and each concrete state must lie in the abstract s
 witness passes through.  The end state must then have the finding's property
 concretely: stuck (and not an end) for a deadlock or a time-lock, back at the start of
 the cycle with time frozen for a Zeno cycle, inside the bottom component for
-non-progress, the predicate true for reachability.
+non-progress, the predicate true for reachability (at once, or after the earliest delay
+found that makes it true: the replay's last state is then the one after that delay).
 
 Delays are exact for clocks and for flows whose rate reads no clock or continuous
 variable (piecewise-constant rates); a witness that needs another flow to run is left
@@ -25,7 +26,10 @@ from hyauto.network import Env, State
 from hyauto.verify.checks import DEADLOCK, NON_PROGRESS, REACHABLE, TIMELOCK, ZENO, Finding
 from hyauto.verify.choices import PICKS, ReplayRng
 from hyauto.verify.explore import Graph
-from hyauto.verify.intervals import Interval, Undecided, bounds
+from hyauto.verify.intervals import Interval, Undecided, bounds, interval
+
+MAX_WINDOWS = 1000  # windows of delays evaluated when looking for one where the predicate holds
+MAX_DOUBLINGS = 60  # an unbounded delay is looked for up to 2^MAX_DOUBLINGS
 
 
 @dataclass
@@ -33,6 +37,7 @@ class Replay:
     confirmed: bool
     reason: str
     states: list[State] = field(default_factory=list)  # the concrete state after each step
+    pick: str = PICKS[0]  # where in their ranges the real draws were taken (choices.PICKS)
 
 
 class _Refuted(Exception):
@@ -98,8 +103,9 @@ def _delays(abst, c: State, box: State) -> list[float]:
     return sorted(set(out))
 
 
-def _longest_delay(abst, c: State) -> State | None:
-    """``c`` after the longest delay the invariants allow (None if time is not bounded)."""
+def _first_bound(abst, c: State) -> tuple[float, int, float] | None:
+    """(delay, element, bound) of the first invariant bound a flowing variable of ``c``
+    reaches (None if time is not bounded)."""
     lower, upper = abst.limits(abst.lift(c).v, c.modes)
     best = None
     for pos, r in _rates(abst, c):
@@ -110,9 +116,13 @@ def _longest_delay(abst, c: State) -> State | None:
         d = (bound - x) / r
         if best is None or d < best[0]:
             best = (max(d, 0.0), pos, float(bound))
-    if best is None:
-        return None
-    return _advance(abst, c, best[0], (best[1], best[2]))
+    return best
+
+
+def _longest_delay(abst, c: State) -> State | None:
+    """``c`` after the longest delay the invariants allow (None if time is not bounded)."""
+    best = _first_bound(abst, c)
+    return None if best is None else _advance(abst, c, best[0], (best[1], best[2]))
 
 
 def _step(abst, g: Graph, e: int, c: State, number: int, pick: str) -> State:
@@ -211,12 +221,16 @@ def _replay(g: Graph, finding: Finding, predicate, pick: str) -> Replay:
             elif not _goal_false(abst, g, finding):
                 why = "the goal may hold in the bottom component"
         elif finding.kind == REACHABLE:
-            why = None if _holds(abst, c, predicate) else "the predicate is false in the end state"
+            reached = _reached(abst, c, predicate)
+            if reached is None:
+                why = "the predicate is false in the end state and after the delays tried"
+            else:
+                states[-1] = reached
         if why is not None:
-            return Replay(False, why, states)
+            return Replay(False, why, states, pick)
     except _Refuted as err:
-        return Replay(False, str(err), states)
-    return Replay(True, "confirmed by concrete replay", states)
+        return Replay(False, str(err), states, pick)
+    return Replay(True, "confirmed by concrete replay", states, pick)
 
 
 def _frozen(abst, c: State) -> bool:
@@ -231,9 +245,62 @@ def _goal_false(abst, g: Graph, finding: Finding) -> bool:
 
 
 def _holds(abst, c: State, predicate) -> bool:
-    if abst.truth(predicate, abst.lift(c)) is True:
-        return True
-    if abst.timed:
-        later = _longest_delay(abst, c)
-        return later is not None and abst.truth(predicate, abst.lift(later)) is True
-    return False
+    return abst.truth(predicate, abst.lift(c)) is True
+
+
+def _reached(abst, c: State, predicate) -> State | None:
+    """``c`` after the shortest delay the invariants allow at which ``predicate`` holds
+    (found to within rounding; None when none is found): no delay, else the earliest one
+    :func:`_earliest` finds, else the longest delay."""
+    if _holds(abst, c, predicate):
+        return c
+    if not abst.timed:
+        return None
+    rates = [(pos, r) for pos, r in _rates(abst, c) if r != 0]
+    if not rates:
+        return None
+    longest = _first_bound(abst, c)
+    found = _earliest(abst, c, rates, predicate, math.inf if longest is None else longest[0])
+    if found is None and longest is not None:
+        later = _advance(abst, c, longest[0], (longest[1], longest[2]))
+        found = later if later is not None and _holds(abst, later, predicate) else None
+    return found
+
+
+def _earliest(abst, c: State, rates: list[tuple[int, float]], predicate, horizon: float) -> State | None:
+    """``c`` after the earliest delay in [0, ``horizon``] at which ``predicate`` holds, by
+    bisection: the predicate is evaluated over the intervals each flowing variable sweeps
+    in a window of delays, earliest window first; a window where it surely holds gives its
+    start, one where it may hold is halved (down to rounding: then both ends are tried).
+    An unbounded horizon is cut into [0, 1], [1, 2], [2, 4]... up to 2^MAX_DOUBLINGS."""
+    if math.isfinite(horizon):
+        windows = [(0.0, horizon)]
+    else:
+        ends = [0.0] + [2.0 ** k for k in range(MAX_DOUBLINGS + 1)]
+        windows = list(zip(ends, ends[1:]))[::-1]
+    for _ in range(MAX_WINDOWS):
+        if not windows:
+            return None
+        d0, d1 = windows.pop()
+        value = abst.truth(predicate, _swept(abst, c, rates, d0, d1))
+        if value is False:
+            continue
+        mid = (d0 + d1) / 2
+        split = d0 < mid < d1
+        tries = ((d0,) if value is True else ()) if split else (d0, d1)
+        for d in tries:
+            later = _advance(abst, c, d)
+            if later is not None and _holds(abst, later, predicate):
+                return later
+        if split:
+            windows += [(mid, d1), (d0, mid)]
+    return None
+
+
+def _swept(abst, c: State, rates: list[tuple[int, float]], d0: float, d1: float) -> State:
+    """The lifted ``c`` with each flowing variable over the values it takes for the delays in [d0, d1]."""
+    lifted = abst.lift(c)
+    for pos, r in rates:
+        a, b = c.v[pos] + r * d0, c.v[pos] + r * d1
+        lifted.v[pos] = interval(min(a, b), max(a, b))
+    return lifted

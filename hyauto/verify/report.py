@@ -48,6 +48,7 @@ class Report:
     end_state: dict | None = None
     confirmed: bool = False
     replay: str | None = None
+    real_draws: str | None = None  # where the confirming replay took its real draws (middle, low, high)
     unconfirmed: int = 0
 
     @property
@@ -63,7 +64,8 @@ class Report:
             "max_states": self.max_states, "seconds": round(self.seconds, 6),
             "states_per_second": None if rate is None else round(rate, 1),
             "abstraction": self.abstraction, "abstraction_name": self.abstraction_name,
-            "confirmed": self.confirmed, "replay": self.replay, "unconfirmed": self.unconfirmed,
+            "confirmed": self.confirmed, "replay": self.replay, "real_draws": self.real_draws,
+            "unconfirmed": self.unconfirmed,
             "witness": self.witness, "cycle": self.cycle, "explanation": self.explanation,
             "time": self.time, "end_state": self.end_state,
         }

@@ -56,6 +56,7 @@ def _with_witness(report: Report, g: Graph, f: Finding, r: Replay) -> Report:
     report.end_state = state_record(abst, target)
     report.confirmed = True
     report.replay = r.reason
+    report.real_draws = r.pick
     if f.kind in STUCK_KINDS:
         # a deadlock holds after any delay: explain it over the state closed under time
         stuck_state = abst.close(target) if f.kind == DEADLOCK and abst.timed else target

@@ -269,5 +269,23 @@ def read_moves(net: Network, data: dict) -> list[tuple[Move | None, list[tuple]]
         move = None if m is None else Move(m["kind"], transition(m["first"]),
                                            None if m["partner"] is None else transition(m["partner"]),
                                            m["channel"], m["channel_index"])
-        out.append((move, [tuple(ev) for ev in step["draws"]]))
+        out.append((move, read_draws(step["draws"])))
     return out
+
+
+def read_draws(records: list) -> list[tuple]:
+    """A replay file's draws as events: ``("int", value)`` or ``("real", lo, hi)``."""
+    out = []
+    for r in records:
+        kind = r[0] if isinstance(r, (list, tuple)) and r else None
+        if kind == "int" and len(r) == 2 and _integer(r[1]):
+            out.append(("int", r[1]))
+        elif kind == "real" and len(r) == 3 and all(_integer(x) or isinstance(x, float) for x in r[1:]):
+            out.append(("real", float(r[1]), float(r[2])))
+        else:
+            raise HyautoError(f"malformed witness: a draw is [\"int\", value] or [\"real\", lo, hi], not {r!r}")
+    return out
+
+
+def _integer(x) -> bool:
+    return isinstance(x, int) and not isinstance(x, bool)

@@ -223,3 +223,27 @@ def test_findings_come_in_source_order():
 def test_a_variable_read_only_in_the_goal_is_read():
     text = "automaton A0 { continuous x = 0 initial mode M {} }\nsystem { a: A0() goal: a.x > 1 }\n"
     assert analyse(text)[1] == []
+
+
+def test_equality_over_a_moving_variable_in_a_guard_is_a_warning():
+    # `c == 2` holds at the one instant t = 2, which the simulator does not locate; over a
+    # discrete variable (`n == 1`) it is an ordinary test.
+    text = """
+automaton A0 {
+    clock c = 0
+    continuous x = 0
+    discrete int n in 0..1 = 0
+    initial mode M { flow x' = 1 }
+    final mode F {}
+    edge M -> F when c == 2 and n == 0
+    edge M -> F when n == 1 or x != 3
+}
+system { a: A0() }
+"""
+    _, findings = analyse(text, "eq.ha")
+    assert [(f.severity, f.line, f.column, f.message.split(":")[0]) for f in findings] == [
+        ("warning", 8, 22, "'==' over the clock 'c' holds only at an instant, which the simulator does not locate "
+                           "(the run may end deadlock or time-lock instead)"),
+        ("warning", 9, 32, "'!=' over the continuous 'x' holds only at an instant, which the simulator does not locate "
+                           "(the run may end deadlock or time-lock instead)"),
+    ]

@@ -37,6 +37,15 @@ class Entry:
     instance: ir.Instance | None = None
 
 
+def _numeric(e: E.Expr, table) -> bool:
+    """Whether ``e`` is a number rather than a truth value (as far as its form tells)."""
+    if isinstance(e, E.BoolLit) or (isinstance(e, E.Unary) and e.op == "not"):
+        return False
+    if isinstance(e, E.Binary) and e.op in ("<", "<=", ">", ">=", "==", "!=", "and", "or"):
+        return False
+    return not (isinstance(e, E.Name) and table.get(e.id) is not None and table[e.id].type == BOOL)
+
+
 def _vtype(v: ir.Variable) -> str:
     return BOOL if v.type == "bool" else NUM
 
@@ -407,6 +416,7 @@ class Checker:
             local[s.var] = Entry(SELECT, NUM, s.span)
         if e.guard is not None:
             self.check_expr(e.guard, local, where="guard", want=BOOL)
+            self.warn_moving_equality(e.guard, local)
         if e.sync is not None:
             self.check_sync(e.sync, local)
         assigned: set[str] = set()
@@ -414,6 +424,22 @@ class Checker:
             self.check_assign(r, local, assigned)
         if e.priority is not None:
             self.check_expr(e.priority, local, where="priority", want=NUM)
+
+    def warn_moving_equality(self, guard: E.Expr, table) -> None:
+        """``==`` or ``!=`` over a clock or continuous variable in a guard: it holds only at
+        an instant, which the simulator does not locate (docs/semantics.md)."""
+        for node in E.walk(guard):
+            if not (isinstance(node, E.Binary) and node.op in ("==", "!=")
+                    and _numeric(node.left, table) and _numeric(node.right, table)):
+                continue  # (b == (x > 0) changes where x > 0 does, which is located)
+            moving = sorted(n for n in E.free_names(node)
+                            if table.get(n) is not None and table[n].var is not None
+                            and table[n].var.kind in ("clock", "continuous"))
+            if moving:
+                kind = table[moving[0]].var.kind
+                self.warn(f"'{node.op}' over the {kind} '{moving[0]}' holds only at an instant, which the simulator "
+                          f"does not locate (the run may end deadlock or time-lock instead): "
+                          f"write {'>= or <=' if node.op == '==' else '< or >'}", node.span)
 
     def check_sync(self, s: ir.Sync, table) -> None:
         ch = self.channels.get(s.channel)

@@ -353,3 +353,27 @@ def test_variable_atoms_read_their_sides_directly(monkeypatch):
     simulate(model, t_end=300, seed=1, dt=0)
     assert {"x <= 0", "y >= W", "c >= turn_period", "c <= offer_period", "c >= trip"} <= {text for text, _, _ in seen}
     assert all(fast == slow for _, fast, slow in seen)
+
+
+ASYMPTOTIC = """
+automaton A {
+    continuous x = 18
+    initial mode On { flow x' = 0.1 * (30 - x) invariant x <= 30 }
+    final mode Hot {}
+    edge hot: On -> Hot when x >= TARGET
+}
+system { a: A() }
+"""
+
+
+def test_a_target_at_the_flows_asymptote_is_never_reached():
+    # x(t) = 30 - 12 exp(-t / 10) < 30 for ever: nothing can happen (the rate's rounding
+    # used to put the target a few ulps short of the asymptote, reached at t = 367)
+    tr = simulate(hyauto.loads(ASYMPTOTIC.replace("TARGET", "30")), t_end=2000)
+    assert (tr.status, tr.transitions, tr.t_final) == ("deadlock", 0, 0.0)
+
+
+def test_a_target_near_the_asymptote_is_reached_on_time():
+    # 30 - 12 exp(-t / 10) = 29.99 at t = 10 ln(1200)
+    tr = simulate(hyauto.loads(ASYMPTOTIC.replace("TARGET", "29.99")), t_end=2000)
+    assert tr.status == "completed" and tr.t_final == pytest.approx(10 * math.log(1200), rel=1e-12)

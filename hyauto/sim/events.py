@@ -30,16 +30,23 @@ from hyauto.sim.analysis import Tree
 INF = math.inf
 EPS = np.finfo(float).eps
 SLACK = 1e-9
+# x' = a·x + b tends to -b/a: a target at that asymptote is never reached, but the rounding
+# of the rate (0.1 * (30 - 18) is 1.2000000000000002) puts it a few ulps short of it, where
+# the formula gives a finite time (367 for x >= 30 from 18). Within this many ulps of the
+# asymptote (1 + α·q below it: 34 time constants or more) there is no crossing.
+ASYMPTOTE = 8 * EPS
 # rise_time2 solves this many entries with a real root one by one (rise_time2_1, the same
 # arithmetic in Python floats), and more of them as arrays
 SPARSE_ROOTS = 16
 
 
 def _invert(q: np.ndarray, alpha: np.ndarray) -> np.ndarray:
-    """τ with E(α, τ) = q (q >= 0); inf where there is none."""
+    """τ with E(α, τ) = q (q >= 0); inf where there is none (see ASYMPTOTE)."""
     safe = np.where(alpha == 0, 1.0, alpha)
-    tau = np.where(alpha == 0, q, np.log1p(alpha * q) / safe)
-    return np.where(np.isfinite(tau) & (tau >= 0), tau, INF)
+    a = alpha * q
+    beyond = a <= -1 + ASYMPTOTE
+    tau = np.where(alpha == 0, q, np.log1p(np.where(beyond, 0.0, a)) / safe)
+    return np.where(np.isfinite(tau) & (tau >= 0) & ~beyond, tau, INF)
 
 
 def rise_time(g0: np.ndarray, rate: np.ndarray, alpha: np.ndarray) -> np.ndarray:
@@ -131,7 +138,7 @@ def rise_time1(g0: float, rate: float, alpha: float) -> float:
     if alpha == 0:
         return q
     a = alpha * q
-    if a <= -1:
+    if a <= -1 + ASYMPTOTE:
         return INF
     tau = math.log1p(a) / alpha
     return tau if tau >= 0 and math.isfinite(tau) else INF

@@ -216,3 +216,12 @@ def test_trace_rows_across_blocks_keep_their_order():
     assert data[:n, 1].tolist() == [-j for j in range(n)] and modes[:n, 0].tolist() == [j % 3 for j in range(n)]
     assert t[n:].tolist() == [float(k) for k in range(n, n + 701)] and (data[n:, 0] == t[n:]).all()
     assert js[n:].tolist() == [n] * 701 and (modes[n:, 0] == 1).all()
+
+
+def test_the_sync_column_names_the_channels_index(tmp_path):
+    # philosopher i takes fork i (its left) first, over take[i]: both ends of the sync
+    tr = hyauto.simulate(MODELS / "dining_philosophers.ha", t_end=2, params={"N": 3}, seed=1)
+    events = read_csv(tr.to_csv(tmp_path)[1])
+    first = [e for e in events if e["j"] == "1"]
+    i = first[0]["component"][len("phil["):-1]
+    assert [(e["component"], e["sync"]) for e in first] == [(f"phil[{i}]", f"take[{i}]!"), (f"fork[{i}]", f"take[{i}]?")]

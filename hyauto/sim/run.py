@@ -232,7 +232,7 @@ class Run:
             old, before = self.v, self.modes
             self.v, self.modes = fired.state.v, fired.state.modes
             self.j += 1
-            label = self._record(fired)
+            label = self._record(fired, move.channel_index)
             self.recorder.row(self.t, self.j, self.modes, self.v)
             changed = (old != self.v).nonzero()[0]
             self._check_finite(changed)
@@ -390,7 +390,8 @@ class Run:
             return ties[0], None
         return ties[int(self.rng.integers(len(ties)))], (state, ties)
 
-    def _record(self, fired) -> str:
+    def _record(self, fired, index: int | None) -> str:
+        """The events of a step (``index``: its channel's index, for the sync column)."""
         parts = []
         for tr in fired.transitions:
             fields = self.described.get(tr)
@@ -400,7 +401,10 @@ class Run:
                 fields = self.described[tr] = (
                     (d["component"], d["edge"], d["source"], d["target"], d["sync"], binding),
                     f"{d['component']}.{d['edge']}" + (f"[{binding}]" if binding else ""))
-            self.events.append(Event(self.t, self.j, *fields[0]))
+            component, edge, source, target, sync, binding = fields[0]
+            if index is not None and sync is not None:  # offer! -> offer[3]!
+                sync = f"{sync[:-1]}[{index}]{sync[-1]}"
+            self.events.append(Event(self.t, self.j, component, edge, source, target, sync, binding))
             parts.append(fields[1])
         return " + ".join(parts)
 

@@ -409,25 +409,26 @@ def _int_domain(draw, scope: Scope):
 
 @st.composite
 def _real_domain(draw, scope: Scope):
-    """An interval with open or closed ends."""
+    """An interval with open or closed ends, and the values of its ends."""
     ends = [(E.Unary("-", E.Name("inf")), -math.inf), (E.Name("pi"), math.pi), (E.Name("inf"), math.inf)]
     lo, a = draw(st.one_of(known_int(scope, -3, 6), st.sampled_from(ends)))
     hi, b = draw(st.one_of(known_int(scope, -3, 6), st.sampled_from(ends)))
     if a > b:
         (lo, a), (hi, b) = (hi, b), (lo, a)
     if a == b:  # a single point: open at either end it would be empty
-        return ir.Domain(lo, hi)
-    return ir.Domain(lo, hi, lo_closed=draw(st.booleans()), hi_closed=draw(st.booleans()))
+        return ir.Domain(lo, hi), (a, b)
+    return ir.Domain(lo, hi, lo_closed=draw(st.booleans()), hi_closed=draw(st.booleans())), (a, b)
 
 
 @dataclass(frozen=True)
 class Var:
-    """A declared variable, its number of elements if an array, and for an int the
-    range its values must lie in (the checker rejects a constant outside it)."""
+    """A declared variable, its number of elements if an array, and the range its values
+    must lie in (the checker rejects a constant outside it): an int's, or the closure of
+    a real's domain."""
 
     decl: ir.Variable
     length: int | None
-    range: tuple[int, int] | None
+    range: tuple[int, int] | tuple[float, float] | None
 
     @property
     def type(self) -> str:
@@ -444,9 +445,15 @@ def value_for(draw, scope: Scope, var: Var):
     """A value ``var`` can take: an int gets a whole number in its range whenever the
     checker can evaluate the value."""
     e = draw(expressions(scope, var.type, 2))
-    if var.range is not None and _is_constant(e, scope):
-        e, _ = draw(known_int(scope, *var.range))
-    return e
+    if var.range is None or not _is_constant(e, scope):
+        return e
+    if var.decl.type == "int":
+        return draw(known_int(scope, *var.range))[0]
+    a, b = (min(max(x, -4.0), 7.0) for x in var.range)  # (known_int draws -3..6)
+    lo, hi = math.ceil(max(a, -3)), math.floor(min(b, 6))
+    if lo <= hi:  # a whole number inside the domain
+        return draw(known_int(scope, lo, hi))[0]
+    return var.decl.domain.lo if math.isfinite(var.range[0]) else var.decl.domain.hi  # (a point, or around pi)
 
 
 @st.composite
@@ -459,9 +466,10 @@ def _variable(draw, names: Names, init_scope: Scope, kind: str, type: str, share
     domain, bounds = None, None
     if type == "int":
         domain, bounds = draw(st.none() | _int_domain(init_scope)) or (None, None)
+        bounds = bounds or (0, 6)
     elif kind != "clock" and type != "bool":
-        domain = draw(st.none() | _real_domain(init_scope))
-    var = Var(ir.Variable(name, kind, type, size, domain), length, (bounds or (0, 6)) if type == "int" else None)
+        domain, bounds = draw(st.none() | _real_domain(init_scope)) or (None, None)
+    var = Var(ir.Variable(name, kind, type, size, domain), length, bounds)
     init = None
     if draw(st.booleans()):
         if length is not None and draw(st.booleans()):

@@ -340,6 +340,8 @@ SEMANTIC = [
     ("fractional-int-initial-value", "shared int k = 2.5\n", "int 'k' cannot take the initial value 2.5", 1, 16),
     ("reset-outside-domain", A_HEAD + "discrete int t in 0..3 = 0\ninitial mode X {}\nedge X -> X do t := 4\n}\n" + SYSTEM,
      "the value 4 of 't' is outside its range 0..3", 7, 21),
+    ("real-reset-outside-domain", A_HEAD + "discrete real r in [0, 4] = 0\ninitial mode X {}\nedge X -> X do r := 5\n}\n" + SYSTEM,
+     "the value 5 of 'r' is outside its domain [0, 4]", 7, 21),
     ("fractional-int-reset", A_HEAD + "discrete int t = 0\ninitial mode X {}\nedge X -> X do t := 1 / 2\n}\n" + SYSTEM,
      "int 't' cannot take the value 0.5", 7, 21),
     ("int-with-interval", "shared int k in [0, 1) = 0\n", "int 'k' takes a range 'lo..hi'", 1, 17),

@@ -587,3 +587,17 @@ def test_the_goal_is_checked_again_whenever_what_it_read_changes():
     # every object done at t = 3, but ws[0] rests: the goal never holds, nothing moves
     tr = run(GOAL.replace("GOAL", "(forall i in 0..2: done[i]) and ws[0].Work"))
     assert tr.status == "deadlock" and tr.t_final == pytest.approx(3.0)
+
+
+def test_a_real_written_outside_its_domain_ends_the_run_error():
+    # r doubles at every tick from 1: 2, 4, then 8 leaves [0, 5] at the third tick (t = 3)
+    text = """
+automaton A { clock c = 0  discrete real r in [0, 5] = 1
+  initial mode M { invariant c <= 1 }
+  edge tick: M -> M when c >= 1 do c := 0, r := 2 * r }
+system { a: A() }
+"""
+    tr = run(text, t_end=10)
+    assert (tr.status, tr.transitions) == ("error", 2)
+    assert tr.t_final == pytest.approx(3.0, rel=1e-12)
+    assert "'a.r' = 8.0 is outside its domain [0, 5]" in tr.reason

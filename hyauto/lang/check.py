@@ -289,10 +289,18 @@ class Checker:
                         break
 
     def check_value(self, v: ir.Variable, e: E.Expr, what: str) -> None:
-        """A constant given to an int must be a whole number in its range (as the network
-        demands of every value an int receives; real domains are bounds for verification)."""
+        """A constant given to an int must be a whole number in its range, one given to a
+        real within its domain's closure (as the network demands of every value written)."""
         value = self.constant(e)
-        if v.type != "int" or not _number(value):
+        if not _number(value):
+            return
+        if v.type == "real" and v.domain is not None:
+            lo, hi = self.constant(v.domain.lo), self.constant(v.domain.hi)
+            if _number(lo) and _number(hi) and not lo <= value <= hi:
+                self.error(f"the {what} {value} of '{v.name}' is outside its domain "
+                           f"[{_text(v.domain.lo)}, {_text(v.domain.hi)}]", e.span)
+            return
+        if v.type != "int":
             return
         if not _whole(value):
             self.error(f"int '{v.name}' cannot take the {what} {value}", e.span)

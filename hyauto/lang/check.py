@@ -173,25 +173,27 @@ class Checker:
         broken: set[str] = set()  # declarations whose value has an error already reported
         for name, d in decls.items():
             graph.add_node(name)
-            before = len(self.findings)
-            self.check_expr(d.value, self.globals, where="constant")
             for dep in sorted(E.free_names(d.value)):
                 if dep in decls:
                     graph.add_edge(dep, name)
-                elif dep in self.globals:
-                    self.error(f"the value of '{name}' must be constant, but reads {self.globals[dep].kind} '{dep}'", d.value.span)
-            if E.has_random(d.value):
-                self.error(f"the value of '{name}' must be constant, not a random draw", d.value.span)
-            if len(self.findings) > before or E.calls(d.value) & self.recursive:
-                broken.add(name)
         for cycle in nx.simple_cycles(graph):
             first = decls[min(cycle)]
             path = " -> ".join(_loop(cycle, first.name))
             self.error(f"'{first.name}' is defined in terms of itself ({path})", _head(first.span, first.name))
             return
+        # in dependency order, so that each value is typed knowing the types of those it reads
         for name in nx.topological_sort(graph):
             d = decls[name]
-            if name in broken or any(dep in broken for dep in graph.predecessors(name)):
+            before = len(self.findings)
+            t = self.check_expr(d.value, self.globals, where="constant")
+            for dep in sorted(E.free_names(d.value)):
+                if dep not in decls and dep in self.globals:
+                    self.error(f"the value of '{name}' must be constant, but reads {self.globals[dep].kind} '{dep}'", d.value.span)
+            if E.has_random(d.value):
+                self.error(f"the value of '{name}' must be constant, not a random draw", d.value.span)
+            self._typed(name, d, t)
+            if len(self.findings) > before or E.calls(d.value) & self.recursive or \
+                    any(dep in broken for dep in graph.predecessors(name)):
                 broken.add(name)
                 continue
             try:
@@ -202,6 +204,12 @@ class Checker:
             except (TypeError, ValueError, ArithmeticError) as err:
                 self.error(f"cannot evaluate '{name}': {err}", d.value.span)
                 broken.add(name)
+
+    def _typed(self, name: str, d, t: str) -> None:
+        """The const or param ``d`` is known to be ``t`` (a number or a bool) from now on."""
+        entry = self.globals.get(name)
+        if entry is not None and entry.span is d.span and entry.kind in (CONST, PARAM):
+            entry.type = t
 
     def constant(self, e: E.Expr | None):
         """The value of ``e`` if it is a constant expression whose parts are known, else None."""

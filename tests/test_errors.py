@@ -340,6 +340,27 @@ SEMANTIC = [
     ("fractional-int-initial-value", "shared int k = 2.5\n", "int 'k' cannot take the initial value 2.5", 1, 16),
     ("reset-outside-domain", A_HEAD + "discrete int t in 0..3 = 0\ninitial mode X {}\nedge X -> X do t := 4\n}\n" + SYSTEM,
      "the value 4 of 't' is outside its range 0..3", 7, 21),
+    ("pi-as-a-quantifier-variable", "const S = sum pi in 0..2: pi\n",
+     "'pi' is a built-in name and cannot be the variable of 'sum'", 1, 11),
+    ("inf-as-a-function-parameter", "fun f(inf) = inf + 1\n",
+     "'inf' is a built-in name and cannot be a parameter of 'f'", 1, 5),
+    ("a-knot-of-recursive-functions-once", "fun a(x) = b(x) + c(x)\nfun b(x) = a(x) + c(x)\nfun c(x) = a(x) + b(x)\n",
+     "function 'a' is recursive (a -> b -> a); functions cannot be recursive", 1, 5),
+    ("inlined-too-deep", "fun f0(x) = x + 1\n" + "".join(f"fun f{i}(x) = f{i-1}(x)\n" for i in range(1, 201)),
+     "function 'f199' with the functions it calls inlined is nested 201 levels deep (at most 200)", 200, 5),
+    ("inlined-too-large", "fun f0(x) = x + 1\n" + "".join(f"fun f{i}(x) = f{i-1}(x) + f{i-1}(x)\n" for i in range(1, 20)),
+     "function 'f14' with the functions it calls inlined is an expression of 131,067 parts (at most 100,000)", 15, 5),
+    ("nested-quantifiers-too-long", "const S = sum i in 0..9999: sum j in 0..9999: i * j\n",
+     "'sum j' and the quantifiers around it run their body 100,000,000 times (at most 1,000,000)", 1, 29),
+    ("too-many-select-combinations", A_HEAD + "initial mode X {}\nedge X -> X select i in 0..999, j in 0..999, l in 0..9\n}\n" + SYSTEM,
+     "the selects of this edge give 10,000,000 combinations of values (at most 1,000,000)", 6, 20),
+    ("array-too-large", "shared int k[10 ^ 8] = 0\n", "the size of 'k' is 100,000,000: at most 1,000,000", 1, 14),
+    ("const-beyond-any-real", "const a = 10 ^ 300\nconst b = a * a\n",
+     "the value of 'b' is an integer beyond any real number (601 digits)", 2, 11),
+    ("member-array-of-an-instance", "automaton A {\ncontinuous x[2] = 0\ninitial mode X {}\n}\nsystem { a: A() goal: a.x >= 1 }\n",
+     "'a.x' is an array: the goal, properties and metrics read an instance's scalar variables only", 5, 23),
+    ("unknown-instance-in-the-goal", "automaton A {\nclock c = 0\ninitial mode X {}\n}\nsystem { robot: A() goal: robt.c > 1 }\n",
+     "unknown instance 'robt' (did you mean 'robot'?)", 5, 27),
     ("bool-const-in-arithmetic", "const B = true\nconst C = B + 1\n",
      "'+' needs a number on each side, but this is a bool", 2, 11),
     ("number-param-as-a-goal", "param N = 3\nautomaton A {\ninitial mode X {}\n}\nsystem { a: A() goal: N }\n",
@@ -526,3 +547,15 @@ def test_missing_file_and_bad_encoding(tmp_path):
     bad.write_bytes("const N = 1 // caf\xe9\n".encode("latin-1"))
     with pytest.raises(HyautoError, match="not UTF-8"):
         hyauto.load(bad)
+
+
+def test_a_byte_order_mark_is_skipped(tmp_path):
+    path = tmp_path / "bom.ha"
+    path.write_bytes(b"\xef\xbb\xbfconst N = 1\nconst M = N +\n")
+    with pytest.raises(HyautoError) as info:
+        hyauto.load(path)
+    with pytest.raises(HyautoError) as plain:
+        hyauto.loads("const N = 1\nconst M = N +\n", str(path))
+    assert (info.value.line, info.value.column) == (plain.value.line, plain.value.column) == (2, 14)
+    path.write_bytes(b"\xef\xbb\xbfconst N = 1\n")
+    assert [c.name for c in hyauto.load(path).consts] == ["N"]

@@ -601,3 +601,17 @@ system { a: A() }
     assert (tr.status, tr.transitions) == ("error", 2)
     assert tr.t_final == pytest.approx(3.0, rel=1e-12)
     assert "'a.r' = 8.0 is outside its domain [0, 5]" in tr.reason
+
+
+def test_a_template_parameter_to_a_negative_power_is_a_real():
+    # p ^ -1 with p an int of an instance: 1/4 for b (numpy integers refuse negative powers)
+    text = """
+automaton A(p = 1) { clock c = 0
+  initial mode M { invariant c <= p ^ -1 }
+  final mode F {}
+  edge M -> F when c >= p ^ -1 }
+system { a: A()  b: A(4) }
+"""
+    tr = run(text, t_end=5)
+    assert tr.status == "completed" and [e.component for e in tr.events] == ["b", "a"]
+    assert [e.t for e in tr.events] == pytest.approx([0.25, 1.0], rel=1e-12)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import sys
 from dataclasses import dataclass
 from typing import Iterable
 
@@ -16,7 +17,8 @@ import networkx as nx
 from hyauto.errors import HyautoError, HyautoWarning, Span
 from hyauto.model import expr as E
 from hyauto.model import ir
-from hyauto.model.compile import const_eval
+from hyauto.lang.parser import MAX_DEPTH
+from hyauto.model.compile import MAX_RANGE, const_eval
 
 NUM, BOOL, ANY = "number", "bool", "any"
 
@@ -35,6 +37,40 @@ class Entry:
     span: Span | None
     var: ir.Variable | None = None
     instance: ir.Instance | None = None
+
+
+def _a_cycle(graph: nx.DiGraph, comp: set[str], first: str) -> list[str]:
+    """A shortest cycle through ``first`` inside the strongly connected ``comp`` (ties by name)."""
+    back = {first: None}
+    queue = [first]
+    for node in queue:
+        for nxt in sorted(graph.successors(node)):
+            if nxt == first:
+                path = [node]
+                while back[path[-1]] is not None:
+                    path.append(back[path[-1]])
+                return path[::-1]
+            if nxt in comp and nxt not in back:
+                back[nxt] = node
+                queue.append(nxt)
+    return [first]
+
+
+MAX_INLINED = 100_000  # parts of a function's body with its calls inlined
+
+
+def _inlined(body: E.Expr, measured: dict[str, tuple[int, int]]) -> tuple[int, int]:
+    """The depth and the number of parts of ``body`` with the calls of ``measured``
+    functions (their depth and size) inlined."""
+    depth = size = 0
+    stack = [(body, 1)]
+    while stack:
+        e, d = stack.pop()
+        inner = measured.get(e.func) if isinstance(e, E.Call) else None
+        depth = max(depth, d + (inner[0] if inner else 0))
+        size += 1 + (inner[1] if inner else 0)
+        stack.extend((c, d + 1) for c in E.children(e))
+    return depth, size
 
 
 def _numeric(e: E.Expr, table) -> bool:
@@ -93,7 +129,9 @@ class Checker:
         self.syncs: dict[str, dict[str, list[Span]]] = {}
         self.function_types: dict[str, str] = {}
         self.typing: set[str] = set()  # functions whose type is being worked out
-        self.recursive: set[str] = set()  # functions that can reach a call cycle
+        self.iterations = 1  # how many times the quantifiers around the expression checked run it
+        # functions that can reach a call cycle, or whose body with its calls inlined is too deep or too large
+        self.recursive: set[str] = set()
 
     # ---- reporting
     def error(self, message: str, span: Span | None) -> None:
@@ -197,7 +235,13 @@ class Checker:
                 broken.add(name)
                 continue
             try:
-                self.constants[name] = const_eval(d.value, self.constants, self.functions)
+                value = const_eval(d.value, self.constants, self.functions)
+                if isinstance(value, int) and abs(value) > sys.float_info.max:  # (an int squared again and again)
+                    self.error(f"the value of '{name}' is an integer beyond any real number "
+                               f"({len(str(abs(value)))} digits)", d.value.span)
+                    broken.add(name)
+                    continue
+                self.constants[name] = value
             except HyautoError as err:
                 self.error(f"cannot evaluate '{name}': {err.message}", err.span or d.value.span)
                 broken.add(name)
@@ -222,6 +266,25 @@ class Checker:
         except (HyautoError, TypeError, ValueError, ArithmeticError, IndexError):
             return None
 
+    def check_inlining(self, graph: nx.DiGraph) -> None:
+        """Calls are inlined where an expression is compiled: a function whose body, with
+        the bodies of the functions it calls in place, would be nested deeper than the
+        passes over expressions allow (``MAX_DEPTH``), or larger than ``MAX_INLINED``
+        nodes, is an error, reported at the first such function of a chain of calls."""
+        measured: dict[str, tuple[int, int]] = {}
+        sound = graph.subgraph(n for n in graph if n not in self.recursive)
+        for name in reversed(list(nx.topological_sort(sound))):
+            depth, size = _inlined(self.functions[name].body, measured)
+            if depth <= MAX_DEPTH and size <= MAX_INLINED:
+                measured[name] = depth, size
+                continue
+            if not any(callee in self.recursive for callee in graph.successors(name)):
+                what = f"nested {depth} levels deep (at most {MAX_DEPTH})" if depth > MAX_DEPTH else \
+                    f"an expression of {size:,} parts (at most {MAX_INLINED:,})"
+                self.error(f"function '{name}' with the functions it calls inlined is {what}: "
+                           f"compute a part of it as a const, or shorten the chain of calls", _name_span(self.functions[name]))
+            self.recursive |= {name} | nx.ancestors(graph, name)
+
     def check_size(self, e: E.Expr, what: str, table) -> int | None:
         self.check_expr(e, table, where="constant", want=NUM, role="a size")
         for n in E.free_names(e):
@@ -234,6 +297,9 @@ class Checker:
         if not _whole(value) or value < 1:
             self.error(f"the size of {what} must be a positive integer, got {value!r}", e.span)
             return None
+        if value > MAX_RANGE:
+            self.error(f"the size of {what} is {int(value):,}: at most {MAX_RANGE:,}", e.span)
+            return None
         return int(value)
 
     def check_functions(self) -> None:
@@ -243,19 +309,25 @@ class Checker:
             for callee in E.calls(f.body):
                 if callee in self.functions:
                     graph.add_edge(f.name, callee)
-        for cycle in nx.simple_cycles(graph):
-            f = self.functions[min(cycle)]
+        for comp in nx.strongly_connected_components(graph):  # one cycle reported per knot of calls
+            first = min(comp)
+            if len(comp) == 1 and not graph.has_edge(first, first):
+                continue
+            cycle = _a_cycle(graph, comp, first)
+            f = self.functions[first]
             how = "calls itself" if len(cycle) == 1 else f"is recursive ({' -> '.join(_loop(cycle, f.name))})"
             self.error(f"function '{f.name}' {how}; functions cannot be recursive", _name_span(f))
-            self.recursive |= set(cycle)
+            self.recursive |= comp
         for name in list(self.recursive):
             self.recursive |= nx.ancestors(graph, name)
+        self.check_inlining(graph)
         for f in self.functions.values():
             local = dict(self.globals)
             seen = set()
             for p in f.params:
                 if p in seen:
                     self.error(f"function '{f.name}' has two parameters named '{p}'", _name_span(f))
+                self.not_builtin(p, _name_span(f), f"a parameter of '{f.name}'")
                 seen.add(p)
                 local[p] = Entry(FUNPARAM, ANY, f.span)
             self.check_expr(f.body, local, where="function")
@@ -337,6 +409,7 @@ class Checker:
                 if e is not None:
                     self.check_expr(e, self.globals, where="constant", want=NUM if e is not p.default else None,
                                     role=f"a bound of '{p.name}'")
+            self.not_builtin(p.name, _name_span(p), f"a parameter of '{a.name}'")
             table[p.name] = Entry(TPARAM, NUM if p.lo is not None else ANY, p.span)
         for v in a.variables:
             self.declare(table, v.name, Entry(LOCAL, _vtype(v), v.span, var=v), LOCAL, owner=a.name)
@@ -429,7 +502,9 @@ class Checker:
                 self.error(f"edge selects '{s.var}' twice", s.span)
             elif s.var in local:
                 self.error(f"select variable '{s.var}' hides the {local[s.var].kind} '{s.var}' declared{_where(local[s.var].span)}; rename one of them", _head(s.span, s.var))
+            self.not_builtin(s.var, s.span, "a select variable")
             local[s.var] = Entry(SELECT, NUM, s.span)
+        self.check_bindings(e)
         if e.guard is not None:
             self.check_expr(e.guard, local, where="guard", want=BOOL)
             self.warn_moving_equality(e.guard, local)
@@ -456,6 +531,18 @@ class Checker:
                 self.warn(f"'{node.op}' over the {kind} '{moving[0]}' holds only at an instant, which the simulator "
                           f"does not locate (the run may end deadlock or time-lock instead): "
                           f"write {'>= or <=' if node.op == '==' else '< or >'}", node.span)
+
+    def check_bindings(self, e: ir.Edge) -> None:
+        """The select values of an edge are enumerated: at most MAX_RANGE combinations."""
+        count = 1
+        for s in e.selects:
+            lo, hi = self.constant(s.lo), self.constant(s.hi)
+            if not (_number(lo) and _number(hi)):
+                return
+            count *= max(math.floor(hi) - math.ceil(lo) + 1, 0)
+        if count > MAX_RANGE:
+            self.error(f"the selects of this edge give {count:,} combinations of values (at most {MAX_RANGE:,})",
+                       e.selects[0].span)
 
     def check_sync(self, s: ir.Sync, table) -> None:
         ch = self.channels.get(s.channel)
@@ -705,10 +792,21 @@ class Checker:
                     value = self.constant(bound)
                     if _number(value) and not _whole(value):
                         self.error(f"the range of '{kind} {var}' needs integer bounds, got {value}", bound.span)
+                self.not_builtin(var, e.span, f"the variable of '{kind}'")
                 inner = dict(table)
                 inner[var] = Entry(BOUND, NUM, e.span)
                 want = BOOL if kind in ("forall", "exists", "count") else NUM
-                t = self.type_of(body, inner, where)
+                outer = self.iterations
+                first, last = self.constant(lo), self.constant(hi)
+                if _number(first) and _number(last) and _whole(first) and _whole(last):
+                    self.iterations = outer * max(int(last) - int(first) + 1, 1)
+                    if self.iterations > MAX_RANGE >= outer:
+                        self.error(f"'{kind} {var}' and the quantifiers around it run their body {self.iterations:,} "
+                                   f"times (at most {MAX_RANGE:,})", e.span)
+                try:
+                    t = self.type_of(body, inner, where)
+                finally:
+                    self.iterations = outer
                 if t not in (ANY, want):
                     self.error(f"the body of '{kind}' must be {_a(want)}, but this is {_a(t)}", body.span)
                 return BOOL if kind in ("forall", "exists") else NUM
@@ -721,6 +819,12 @@ class Checker:
         t = self.type_of(e, table, where)
         if t != ANY and t != want:
             self.error(f"'{op}' needs {_a(want)} on each side, but this is {_a(t)}", e.span)
+
+    def not_builtin(self, name: str, span, what: str) -> None:
+        """``name`` (bound by a quantifier, a function, an edge or a template) must not be
+        ``pi`` or ``inf``: they would keep their built-in value."""
+        if name in E.CONSTANTS:
+            self.error(f"'{name}' is a built-in name and cannot be {what}", span)
 
     def unknown_name(self, ident: str, table, span) -> None:
         """An unknown name; in the goal or a property, a hint when it is some instance's member."""
@@ -739,7 +843,12 @@ class Checker:
             self.error(f"'{_text(e)}' reads a member of an instance; only the system's goal, properties and metrics can do that", e.span)
             return ANY
         name = base.base if isinstance(base, E.Index) else base
-        if not isinstance(name, E.Name) or name.id not in table or table[name.id].kind != INSTANCE:
+        if isinstance(name, E.Name) and name.id not in table:
+            instances = [n for n, entry in table.items() if entry.kind == INSTANCE]
+            self.unknown("instance", name.id, instances, name.span,
+                         fallback=None if instances else "the system declares no instances")
+            return ANY
+        if not isinstance(name, E.Name) or table[name.id].kind != INSTANCE:
             self.error("'.' reads a member of an instance: inst.x or insts[i].Mode", e.span)
             return ANY
         inst = table[name.id].instance
@@ -761,6 +870,10 @@ class Checker:
         for v in a.variables:
             if v.name == e.name:
                 self.reads.add(id(v))
+                if v.size is not None:
+                    self.error(f"'{_text(e)}' is an array: the goal, properties and metrics read an instance's "
+                               f"scalar variables only (keep the values to read in a shared array)", e.span)
+                    return ANY
                 return _vtype(v)
         choices = [m.name for m in a.modes] + [v.name for v in a.variables]
         self.unknown("", e.name, choices, e.span, message=f"'{a.name}' has no mode or variable '{e.name}'")
@@ -792,7 +905,7 @@ class Checker:
             self.error(f"'{func}' takes {_count(len(f.params), 'argument')}, {len(args)} given", e.span)
         for a in args:
             self.type_of(a, table, where)
-        return self.function_type(f)
+        return ANY if func in self.recursive else self.function_type(f)
 
     def check_draw(self, e: E.Call) -> None:
         """Constant arguments of uniform, randint and normal must describe a distribution."""

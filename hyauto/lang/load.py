@@ -44,9 +44,10 @@ def loads(text: str, filename: str = "<string>", params: Mapping[str, object] | 
 
 
 def read_source(path: str | Path) -> str:
-    """The text of the file at ``path``; a missing, unreadable or non-UTF-8 file is an error."""
+    """The text of the file at ``path`` (without the byte-order mark some editors write
+    first); a missing, unreadable or non-UTF-8 file is an error."""
     try:
-        return Path(path).read_text(encoding="utf-8")
+        return Path(path).read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise HyautoError(f"{path}: no such file", file=str(path)) from None
     except UnicodeDecodeError as err:

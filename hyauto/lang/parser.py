@@ -446,7 +446,8 @@ def _reject_deep_nesting(tree: Tree, text: str, filename: str) -> None:
             meta = node.meta
             span = Span(filename, meta.line, meta.column, meta.end_line, meta.end_column)
             raise HyautoError(
-                f"this expression is nested more than {MAX_DEPTH} levels deep: split it with a 'fun' or a 'const'",
+                f"this expression is nested more than {MAX_DEPTH} levels deep (each operator of a chain "
+                f"a + b + ... is a level): split it into parts, each a 'fun' or a 'const', and combine those",
                 span, text)
         stack.extend((c, depth + 1) for c in node.children if isinstance(c, Tree))
 

@@ -216,6 +216,8 @@ def _arith(op: str, span) -> Callable[[Any, Any], Any]:
                 fail("zero raised to a negative power")
             except OverflowError:
                 return math.inf
+            except ValueError:  # numpy integers to a negative power: a real, as for Python ints
+                return power(float(a), b)
             if isinstance(r, complex):
                 return math.nan
             return r

@@ -351,7 +351,7 @@ class _Builder:
         while pending:
             progress = False
             for d in list(pending):
-                if E.free_names(d.value) - E.CONSTANTS <= set(self.values):
+                if (E.free_names(d.value) | E.read_by_calls(d.value, self.functions)) - E.CONSTANTS <= set(self.values):
                     self.values[d.name] = self.const(d.value)
                     pending.remove(d)
                     progress = True

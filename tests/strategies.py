@@ -645,11 +645,12 @@ def _instance(draw, names: Names, scope: Scope, template: Template):
     name = names.fresh()
     count = None
     length = None
-    if draw(st.booleans()):
-        count, length = draw(sizes(scope))
     params = list(template.params)
+    index_param = next((p for p in params if p[2] is not None), None)
+    if draw(st.booleans()):  # an array: no more instances than its index has values
+        most = 4 if index_param is None else min(4, index_param[2][1] - index_param[2][0] + 1)
+        count, length = draw(known_int(scope, 1, most))
     if count is not None:
-        index_param = next((p for p in params if p[2] is not None), None)
         params = [p for p in params if p is not index_param]
     args, positional = [], True
     for p, type, span in params:

@@ -12,6 +12,7 @@ import pytest
 import hyauto
 from hyauto.errors import HyautoWarning
 from hyauto.lang.load import analyse
+from hyauto.network import build_network
 
 DECLARATIONS = """
 const B = A + 1, A = 2
@@ -247,3 +248,11 @@ system { a: A0() }
         ("warning", 9, 32, "'!=' over the continuous 'x' holds only at an instant, which the simulator does not locate "
                            "(the run may end deadlock or time-lock instead)"),
     ]
+
+
+def test_a_const_may_call_a_function_that_reads_a_param():
+    # B is evaluated after P, whatever the order of the declarations
+    for text in ("param P = 1.5\nfun g(a) = P + a\nconst B = g(1)\n", "const B = g(1)\nfun g(a) = P + a\nparam P = 1.5\n"):
+        assert analyse(text, "c.ha")[1] == []
+        net = build_network(hyauto.loads(text + "automaton A { initial mode M {} }\nsystem { a: A() }\n", "c.ha"))
+        assert net.values["B"] == 2.5

@@ -105,7 +105,7 @@ system {
 
 
 def test_an_instance_array_larger_than_the_index_range_is_an_error():
-    with pytest.raises(HyautoError, match="larger than the range of 'id'"):
+    with pytest.raises(HyautoError, match="'r' makes 3 instances, but their index 'id' ranges over 2 values"):
         net_of("""\
 automaton R(id in 0..1) {
     discrete int me = id

@@ -211,7 +211,7 @@ class Checker:
         broken: set[str] = set()  # declarations whose value has an error already reported
         for name, d in decls.items():
             graph.add_node(name)
-            for dep in sorted(E.free_names(d.value)):
+            for dep in sorted(E.free_names(d.value) | E.read_by_calls(d.value, self.functions)):
                 if dep in decls:
                     graph.add_edge(dep, name)
         for cycle in nx.simple_cycles(graph):
@@ -224,9 +224,12 @@ class Checker:
             d = decls[name]
             before = len(self.findings)
             t = self.check_expr(d.value, self.globals, where="constant")
-            for dep in sorted(E.free_names(d.value)):
+            direct = E.free_names(d.value)
+            for dep in sorted(direct | E.read_by_calls(d.value, self.functions)):
                 if dep not in decls and dep in self.globals:
-                    self.error(f"the value of '{name}' must be constant, but reads {self.globals[dep].kind} '{dep}'", d.value.span)
+                    how = "" if dep in direct else " (in a function it calls)"
+                    self.error(f"the value of '{name}' must be constant, but reads {self.globals[dep].kind} '{dep}'{how}",
+                               d.value.span)
             if E.has_random(d.value):
                 self.error(f"the value of '{name}' must be constant, not a random draw", d.value.span)
             self._typed(name, d, t)
@@ -409,6 +412,8 @@ class Checker:
                 if e is not None:
                     self.check_expr(e, self.globals, where="constant", want=NUM if e is not p.default else None,
                                     role=f"a bound of '{p.name}'")
+            if p.lo is not None:
+                self.check_template_range(a, p)
             self.not_builtin(p.name, _name_span(p), f"a parameter of '{a.name}'")
             table[p.name] = Entry(TPARAM, NUM if p.lo is not None else ANY, p.span)
         for v in a.variables:
@@ -648,12 +653,19 @@ class Checker:
         if inst.count is not None:
             self.check_size(inst.count, f"instance array '{inst.name}'", self.globals)
         index_param = next((p for p in a.params if p.lo is not None), None) if inst.count is not None else None
+        if index_param is not None:
+            count, lo, hi = self.constant(inst.count), self.constant(index_param.lo), self.constant(index_param.hi)
+            if _number(count) and _number(lo) and _number(hi) and count > hi - lo + 1:
+                self.error(f"'{inst.name}' makes {int(count)} instances, but their index '{index_param.name}' ranges "
+                           f"over {max(int(hi - lo + 1), 0)} values ({_text(index_param.lo)}..{_text(index_param.hi)})",
+                           inst.count.span)
         free = [p for p in a.params if p is not index_param]
         if len(positional) > len(free):
             self.error(f"'{a.name}' takes {_count(len(free), 'argument')} here, {len(positional)} given", positional[len(free)].span)
         for p, arg in zip(free, positional):
             given.add(p.name)
             self.check_expr(arg.value, self.globals, where="constant")
+            self.check_argument(p, arg.value)
         for arg in named:
             if arg.name not in params:
                 known = f"its parameters are {', '.join(params)}" if params else "it has no parameters"
@@ -667,6 +679,7 @@ class Checker:
                 self.error(f"parameter '{arg.name}' is given twice", _head(arg.span, arg.name))
             given.add(arg.name)
             self.check_expr(arg.value, self.globals, where="constant")
+            self.check_argument(params[arg.name], arg.value)
         for p in a.params:
             if p.name in given or p.default is not None or p is index_param:
                 continue
@@ -674,6 +687,38 @@ class Checker:
                 self.error(f"'{inst.name}' must give '{p.name}' (in {_text(p.lo)}..{_text(p.hi)}), or be an array '{a.name}[n]'", _name_span(inst))
             else:
                 self.error(f"'{inst.name}' must give parameter '{p.name}' of '{a.name}'", _name_span(inst))
+
+    def check_template_range(self, a: ir.Automaton, p: ir.TemplateParam) -> None:
+        """``p in lo..hi``: constant integer bounds, not empty, and a default inside."""
+        for bound in (p.lo, p.hi):
+            reads = sorted(n for n in E.free_names(bound) if n in self.globals and self.globals[n].kind not in (CONST, PARAM))
+            if reads:
+                self.error(f"a bound of '{p.name}' must be constant, but reads {self.globals[reads[0]].kind} '{reads[0]}'",
+                           bound.span)
+                return
+            value = self.constant(bound)
+            if _number(value) and not _whole(value):
+                self.error(f"the range of '{p.name}' needs integer bounds, got {value}", bound.span)
+                return
+        lo, hi = self.constant(p.lo), self.constant(p.hi)
+        if _number(lo) and _number(hi) and lo > hi:
+            self.error(f"empty range for '{p.name}' of '{a.name}': no value lies between {lo} and {hi}", p.lo.span)
+        elif p.default is not None:
+            self.check_in_range(p, p.default, "default")
+
+    def check_argument(self, p: ir.TemplateParam, e: E.Expr) -> None:
+        """An instance's argument: constant, and inside the parameter's range if it has one."""
+        for n in sorted(E.free_names(e)):
+            if n in self.globals and self.globals[n].kind not in (CONST, PARAM):
+                self.error(f"the argument of '{p.name}' must be constant, but reads {self.globals[n].kind} '{n}'", e.span)
+                return
+        if p.lo is not None:
+            self.check_in_range(p, e, "argument")
+
+    def check_in_range(self, p: ir.TemplateParam, e: E.Expr, what: str) -> None:
+        value, lo, hi = self.constant(e), self.constant(p.lo), self.constant(p.hi)
+        if _number(value) and _number(lo) and _number(hi) and not (_whole(value) and lo <= value <= hi):
+            self.error(f"the {what} {value} of '{p.name}' is outside its range {_text(p.lo)}..{_text(p.hi)}", e.span)
 
     # ---- channels and unused names
     def check_channel_use(self) -> None:

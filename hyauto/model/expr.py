@@ -176,6 +176,21 @@ def calls(e: Expr) -> set[str]:
     return {n.func for n in walk(e) if isinstance(n, Call)}
 
 
+def read_by_calls(e: Expr, functions: dict) -> set[str]:
+    """The names that the functions ``e`` calls read besides their parameters, through
+    their own calls too (``functions``: name -> ``ir.Function``)."""
+    out: set[str] = set()
+    todo, seen = [f for f in calls(e) if f in functions], set()
+    while todo:
+        f = functions[todo.pop()]
+        if f.name in seen:
+            continue
+        seen.add(f.name)
+        out |= free_names(f.body) - set(f.params)
+        todo += [g for g in calls(f.body) if g in functions]
+    return out
+
+
 def has_random(e: Expr) -> bool:
     return any(isinstance(n, Call) and n.func in RANDOM_FUNCTIONS for n in walk(e))
 

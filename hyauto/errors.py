@@ -86,6 +86,11 @@ class HyautoWarning(HyautoError):
     severity = "warning"
 
 
+class SearchLimit(HyautoError):
+    """A state-space search that cannot go on within its limits (too many combinations of
+    draws, an int left open over too many values): its verdict is inconclusive (exit 3)."""
+
+
 class ModelErrors(HyautoError):
     """Several errors found in one pass; the first one is the headline."""
 

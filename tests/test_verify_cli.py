@@ -250,3 +250,25 @@ def test_sweep_values():
     for bad in ("0:1", "0:1:0", "1:0:1", "0:x:1"):
         with pytest.raises(Exception, match="--param tau"):
             values("tau", bad)
+
+
+# 13 robots, each drawing one of 2 roles: 2^13 = 8192 combinations of initial draws, beyond
+# the 4096 the interval search enumerates for one move
+MANY_DRAWS = """
+automaton R {
+    discrete int role in 0..1 = randint(0, 1)
+    initial mode M {}
+}
+system { rs: R[13] }
+"""
+
+
+def test_a_search_beyond_its_limits_is_inconclusive_not_an_error(tmp_path, capsys):
+    path = tmp_path / "draws.ha"
+    path.write_text(MANY_DRAWS)
+    assert main(["deadlock", str(path), "--no-progress"]) == 3
+    assert capsys.readouterr().out == (f"{path}: inconclusive: the initial values: more than 4096 combinations "
+                                       f"of random draws and undecided guards\n")
+    assert main(["deadlock", str(path), "--no-progress", "--json"]) == 3
+    assert json.loads(capsys.readouterr().out)["verdict"] == "inconclusive"
+    assert main(["deadlock", str(path), "--no-progress", "--param", "x=1"]) == 2  # a usage error is still one

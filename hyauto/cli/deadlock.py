@@ -7,7 +7,7 @@ import sys
 
 from hyauto import jsontext
 from hyauto.cli.common import EXIT_FOUND, EXIT_INCONCLUSIVE, EXIT_OK, param_pairs
-from hyauto.errors import HyautoError
+from hyauto.errors import HyautoError, SearchLimit
 from hyauto.verify import DEFAULT_MAX_STATES
 
 CHECK_NAMES = ("deadlock", "time-lock", "zeno", "non-progress")
@@ -83,7 +83,17 @@ def run_search(args, search) -> int:
     for params in grid:
         model, net = load_network(args.file, params)
         progress = None if args.no_progress else Bar(None, "exploring", counts=False)
-        outcomes.append(search(model, net, params, progress))
+        try:
+            outcomes.append(search(model, net, params, progress))
+        except SearchLimit as err:  # no verdict: say why, as a verdict would be said
+            if progress is not None:
+                progress.close()
+            where = f"{err.span}: " if err.span else ""
+            if args.json:
+                print(jsontext.dumps({"verdict": "inconclusive", "params": params, "reason": f"{where}{err.message}"}))
+            else:
+                print(f"{args.file}: inconclusive{f' ({params})' if params else ''}: {where}{err.message}")
+            return EXIT_INCONCLUSIVE
     reports = [o.report for o in outcomes]
     if args.json:
         data = reports[0].to_json() if len(grid) == 1 else [r.to_json() for r in reports]

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from hyauto.compose import Move, enabled_moves, fire
-from hyauto.errors import HyautoError
+from hyauto.errors import HyautoError, SearchLimit
 from hyauto.model import expr as E
 from hyauto.network import Env, Network, State, check_value, compile_in
 from hyauto.verify.abstraction import (
@@ -513,7 +513,8 @@ def _settle(ctx: _Context, x, vtype: str, lo: float, hi: float, what: str, span)
     if a > b:
         raise HyautoError(f"'{what}' gets a value in {x}, outside its range {int(lo)}..{int(hi)}", span)
     if b - a + 1 > MAX_ENUMERATION:
-        raise HyautoError(f"'{what}' gets a value the interval abstraction leaves open over {b - a + 1} ints", span)
+        raise SearchLimit(f"'{what}' gets a value the interval abstraction leaves open over {b - a + 1} ints "
+                          f"(at most {MAX_ENUMERATION} are enumerated)", span)
     ctx.guessed = True
     return float(a + ctx.script.choose(b - a + 1))
 

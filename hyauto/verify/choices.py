@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Callable, Iterator, TypeVar
 
-from hyauto.errors import HyautoError
+from hyauto.errors import SearchLimit
 from hyauto.verify.intervals import Drawn, Interval, interval
 
 T = TypeVar("T")
@@ -70,7 +70,7 @@ def every_run(run: Callable[[Script], T], what: str) -> Iterator[tuple[T, Script
         prefix = pending.pop()
         runs += 1
         if runs > MAX_RUNS:
-            raise HyautoError(f"{what}: more than {MAX_RUNS} combinations of random draws and undecided guards")
+            raise SearchLimit(f"{what}: more than {MAX_RUNS} combinations of random draws and undecided guards")
         script = Script(prefix)
         result = run(script)
         options = [o for o, _ in script.taken]

@@ -377,3 +377,28 @@ def test_a_target_near_the_asymptote_is_reached_on_time():
     # 30 - 12 exp(-t / 10) = 29.99 at t = 10 ln(1200)
     tr = simulate(hyauto.loads(ASYMPTOTIC.replace("TARGET", "29.99")), t_end=2000)
     assert tr.status == "completed" and tr.t_final == pytest.approx(10 * math.log(1200), rel=1e-12)
+
+
+SAMPLED = """
+automaton A {
+    clock c = 0
+    initial mode M {}
+    final mode F {}
+    edge go: M -> F when GUARD
+}
+system { a: A() }
+"""
+
+
+@pytest.mark.parametrize("guard, t_end, first", [
+    ("abs(c - 5) <= 1", 10, 4.0),  # holds on [4, 6] only: no event of its own to be seen at
+    ("sin(c) >= 0.99", 10, math.asin(0.99)),  # on [asin(0.99), pi - asin(0.99)], 0.28 long
+    ("c % 1.5 >= 1", 100, 1.0),  # true again and again: the first time, not a later root
+])
+def test_a_numerically_checked_guard_is_sampled_across_the_horizon(guard, t_end, first):
+    # nothing is integrated and nothing else happens: the only samples are the guard's own
+    tr = simulate(hyauto.loads(SAMPLED.replace("GUARD", guard)), t_end=t_end)
+    assert tr.status == "completed" and tr.t_final == pytest.approx(first, rel=1e-9)
+    # a window shorter than max_step can still be missed, as documented
+    narrow = simulate(hyauto.loads(SAMPLED.replace("GUARD", "abs(c - 5) <= 0.01")), t_end=t_end, max_step=3)
+    assert narrow.status == "timeout"

@@ -36,7 +36,8 @@ def register(sub) -> None:
     p.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance of the integrator (default 1e-8)")
     p.add_argument("--atol", type=float, default=1e-10, help="absolute tolerance of the integrator (default 1e-10)")
     p.add_argument("--max-step", type=float, default=math.inf, metavar="H",
-                   help="largest integrator step; also bounds the sampling of non-affine guards (default inf)")
+                   help="largest integrator step; also bounds the sampling of numerically checked guards "
+                        "(default: no step limit, guards sampled at least every t_end/1000)")
     p.add_argument("--method", default="RK45", choices=["RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA"],
                    help="integration method of scipy.integrate.solve_ivp (default RK45)")
     p.add_argument("--no-closed-forms", action="store_true",

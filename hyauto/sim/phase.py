@@ -354,7 +354,7 @@ class Phase:
                 raise SolverFailure(self.t_hi, "the state is not finite")
         else:
             horizon = min(closed if closed > self.t_lo else INF, opts.t_end)
-            self.t_hi = min(self.t_lo + (opts.max_step if self.blocks else INF), horizon)
+            self.t_hi = min(self.t_lo + (opts.guard_step if self.blocks else INF), horizon)
         self.g_hi = self._numeric(self.state_at(self.t_hi)) if self.blocks else []
         return True
 

@@ -47,6 +47,7 @@ SEEN_BYTES = 1 << 25  # the memory the livelock check's states may take as they 
 # no progress (a fault of its own: the run ends `error` rather than hang)
 STUCK_EVENTS = 1000
 NOTHING_AHEAD = "nothing can become enabled along the current flows without another move"
+GUARD_SAMPLES = 1000  # samples of a numerically checked guard over the horizon at least (see Options.guard_step)
 FEW_CHANGED = 8  # entries a step changed up to which _check_finite looks at them as Python floats
 
 
@@ -61,6 +62,9 @@ class Options:
     dt: float
     max_zero_steps: int
     exact: bool
+    # the longest interval over which a numerically checked guard is not looked at while
+    # nothing is integrated: max_step, or by default GUARD_SAMPLES samples over the horizon
+    guard_step: float = math.inf
 
 
 class Stop(Exception):
@@ -829,7 +833,7 @@ def run_options(t_end: float, rtol: float = 1e-8, atol: float = 1e-10, max_step:
     if isinstance(max_zero_steps, bool) or not isinstance(max_zero_steps, (int, np.integer)) or max_zero_steps < 1:
         raise HyautoError(f"max_zero_steps must be a positive integer, not {max_zero_steps!r}")
     return Options(t_end, rtol, atol, max_step, method, solver_class(method), dt, int(max_zero_steps),
-                   bool(closed_forms))
+                   bool(closed_forms), max_step if math.isfinite(max_step) else t_end / GUARD_SAMPLES)
 
 
 def record_positions(net: Network, names: Iterable[str]) -> np.ndarray:

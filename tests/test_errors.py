@@ -20,6 +20,8 @@ SYSTEM = "system { a: A() }\n"
 
 # (id, source, message substring, line, column)
 SYNTAX = [
+    ("if-inside-an-operation", "const N = 1 + if true then 1 else 2\n",
+     "an 'if' inside an operation goes in parentheses: 1 + (if ...)", 1, 15),
     ("missing-arrow", "automaton A {\ninitial mode X {}\nedge X X\n}\n",
      "an edge needs '->' between its source and target modes", 3, 8),
     ("missing-arrow-named", "automaton A {\ninitial mode X {}\nedge e: X X\n}\n",
@@ -571,3 +573,15 @@ def test_a_byte_order_mark_is_skipped(tmp_path):
     assert (info.value.line, info.value.column) == (plain.value.line, plain.value.column) == (2, 14)
     path.write_bytes(b"\xef\xbb\xbfconst N = 1\n")
     assert [c.name for c in hyauto.load(path).consts] == ["N"]
+
+
+def test_a_sync_indexed_twice_is_one_error():
+    text = "channel c[2]\nautomaton A {\ninitial mode M {}\nedge M -> M on c[1][0]?\n}\nsystem { a: A() }\n"
+    _, findings = analyse(text, "m.ha")
+    errors = [f.message for f in findings if f.severity == "error"]
+    assert errors == ["a sync names one channel, indexed at most once: 'on c[i]!'"]
+
+
+def test_a_bool_size_is_one_error():
+    _, findings = analyse("shared int k[true] = 0\n", "m.ha")
+    assert [f.message for f in findings if f.severity == "error"] == ["a size must be a number, but this is a bool"]

@@ -289,7 +289,8 @@ class Checker:
             self.recursive |= {name} | nx.ancestors(graph, name)
 
     def check_size(self, e: E.Expr, what: str, table) -> int | None:
-        self.check_expr(e, table, where="constant", want=NUM, role="a size")
+        if self.check_expr(e, table, where="constant", want=NUM, role="a size") == BOOL:
+            return None  # (said already)
         for n in E.free_names(e):
             if n in table and table[n].kind not in (CONST, PARAM):
                 self.error(f"the size of {what} must be constant, but reads {table[n].kind} '{n}'", e.span)

@@ -471,7 +471,9 @@ def _keyword_error(tok: Token, text: str, filename: str, role: str) -> HyautoErr
     span = Span(filename, tok.line, tok.column, tok.end_line, tok.end_column)
     message = {
         "declared": f"'{tok}' is a keyword and cannot be used as a name",
-        "read": f"'{tok}' is a keyword and cannot be used as a name: is something missing before it?",
+        "read": f"'{tok}' is a keyword and cannot be used as a name: is something missing before it?"
+                + (f" (an '{tok}' inside an operation goes in parentheses: 1 + ({tok} ...))"
+                   if str(tok) in ("if", "forall", "exists", "sum", "count", "not") else ""),
         "expected": f"a name is expected here, but '{tok}' is a keyword",
     }[role]
     return HyautoError(message, span, text)

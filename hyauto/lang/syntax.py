@@ -264,7 +264,10 @@ class ToModel(Transformer):
             channel, index = target, None
         if not isinstance(channel, E.Name):
             self._problem("a sync names one channel, indexed at most once: 'on c[i]!'", self._span(meta))
-            channel = E.Name("?", channel.span)
+            while isinstance(channel, E.Index):  # c[1][0]: go on checking the edge as on c[1]
+                channel, index = channel.base, channel.index
+            if not isinstance(channel, E.Name):
+                channel = E.Name("?", channel.span)
         value = ir.Sync(channel.id, str(direction), index, channel.span)
         return _Clause("sync", value, self._span(meta))
 

@@ -121,14 +121,14 @@ system {
 def test_an_initial_value_outside_an_int_range_raises():
     net = net_of("""\
 automaton R {
-    discrete int n in 0..3 = randint(0, 9)
+    discrete int n in 0..3 = randint(0, 9) * 1
     initial mode A {}
     edge A -> A when n > 0
 }
 system {
     r: R()
 }
-""")
+""")  # (a bare randint(0, 9) is refused by the checker: its bounds are constant)
     # The first seed whose randint(0, 9) is above 3, found with numpy directly.
     seed = next(s for s in range(100) if np.random.default_rng(s).integers(0, 10) > 3)
     with pytest.raises(HyautoError, match=r"'r.n' = \d is outside its range 0..3"):

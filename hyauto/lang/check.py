@@ -239,6 +239,10 @@ class Checker:
                 continue
             try:
                 value = const_eval(d.value, self.constants, self.functions)
+                if isinstance(value, float) and math.isnan(value):
+                    self.error(f"the value of '{name}' is not a number (NaN)", d.value.span)
+                    broken.add(name)
+                    continue
                 if isinstance(value, int) and abs(value) > sys.float_info.max:  # (an int squared again and again)
                     self.error(f"the value of '{name}' is an integer beyond any real number "
                                f"({len(str(abs(value)))} digits)", d.value.span)
@@ -353,6 +357,8 @@ class Checker:
                 self.error(f"empty domain for '{v.name}': no value lies between {lo} and {hi}", v.domain.span)
             if v.type == "int" and not (v.domain.lo_closed and v.domain.hi_closed):
                 self.error(f"int '{v.name}' takes a range 'lo..hi'", v.domain.span)
+            elif v.type == "int" and any(_number(x) and math.isfinite(x) and not _whole(x) for x in (lo, hi)):
+                self.error(f"the range of int '{v.name}' needs integer bounds, got {lo}..{hi}", v.domain.span)
         if v.init is not None:
             init = v.init
             if isinstance(init, E.ArrayLit):
@@ -374,7 +380,15 @@ class Checker:
 
     def check_value(self, v: ir.Variable, e: E.Expr, what: str) -> None:
         """A constant given to an int must be a whole number in its range, one given to a
-        real within its domain's closure (as the network demands of every value written)."""
+        real within its domain's closure (as the network demands of every value written);
+        a ``randint`` with constant bounds must draw inside an int's range."""
+        if isinstance(e, E.Call) and e.func == "randint" and len(e.args) == 2 and v.type == "int" and v.domain:
+            a, b = (self.constant(x) for x in e.args)
+            lo, hi = self.constant(v.domain.lo), self.constant(v.domain.hi)
+            if all(_number(x) for x in (a, b, lo, hi)) and (a < lo or b > hi):
+                self.error(f"randint({_text(e.args[0])}, {_text(e.args[1])}) draws values outside the range "
+                           f"{_text(v.domain.lo)}..{_text(v.domain.hi)} of '{v.name}'", e.span)
+            return
         value = self.constant(e)
         if not _number(value):
             return
@@ -428,6 +442,11 @@ class Checker:
                 self.error(f"mode '{m.name}' is already declared in '{a.name}'{_where(_name_span(modes[m.name]))}", _name_span(m))
             else:
                 modes[m.name] = m
+        variables = {v.name for v in a.variables}
+        for m in modes.values():
+            if m.name in variables:
+                self.error(f"mode '{m.name}' of '{a.name}' has the name of one of its variables "
+                           f"(inst.{m.name} in the goal would be ambiguous): rename one", _name_span(m))
         initials = [m for m in a.modes if m.initial]
         if not a.modes:
             self.error(f"automaton '{a.name}' has no modes: declare one with 'initial mode Name {{ ... }}'", _name_span(a))
@@ -504,6 +523,10 @@ class Checker:
             self.check_expr(s.hi, table, where="constant", want=NUM, role=f"a bound of '{s.var}'")
             self.require_static(s.lo, table, f"the range of '{s.var}'")
             self.require_static(s.hi, table, f"the range of '{s.var}'")
+            for bound in (s.lo, s.hi):
+                value = self.constant(bound)
+                if _number(value) and not _whole(value):
+                    self.error(f"the range of '{s.var}' needs integer bounds, got {value}", bound.span)
             if s.var in local and local[s.var].kind == SELECT:
                 self.error(f"edge selects '{s.var}' twice", s.span)
             elif s.var in local:

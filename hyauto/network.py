@@ -208,7 +208,9 @@ def check_value(net: Network, i: int, value, span: Span | None) -> float:
                 f"'{name}' = {int(x)} is outside its range {int(net.lower[i])}..{int(net.upper[i])}", span
             )
     elif x < net.lower[i] or x > net.upper[i]:  # (NaN is caught after the step, with its cause)
-        raise HyautoError(f"'{name}' = {x!r} is outside its domain [{net.lower[i]:g}, {net.upper[i]:g}]", span)
+        lo, hi = net.lower[i], net.upper[i]
+        if not ir.in_domain(x, float(lo), float(hi)):
+            raise HyautoError(f"'{name}' = {x!r} is outside its domain [{lo:g}, {hi:g}]", span)
     return x
 
 

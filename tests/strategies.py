@@ -445,6 +445,9 @@ def value_for(draw, scope: Scope, var: Var):
     """A value ``var`` can take: an int gets a whole number in its range whenever the
     checker can evaluate the value."""
     e = draw(expressions(scope, var.type, 2))
+    if var.decl.type == "int" and isinstance(e, E.Call) and e.func == "randint":  # drawing inside the range
+        lo, hi = sorted(draw(st.integers(*var.range)) for _ in range(2))
+        return E.Call("randint", (literal(lo), literal(hi)))
     if var.range is None or not _is_constant(e, scope):
         return e
     if var.decl.type == "int":

@@ -120,8 +120,28 @@ def test_a_bool_cannot_replace_a_number_param(capsys):
 
 
 def test_compose_caps_of_zero_are_refused(capsys):
-    assert main(["compose", PHILOSOPHERS, "--param", "N=2", "--max-modes", "0"]) == 2
-    assert "positive" in capsys.readouterr().err
+    for option in ("--max-modes", "--max-edges"):
+        assert main(["compose", PHILOSOPHERS, "--param", "N=2", option, "0"]) == 2
+        assert f"{option} must be at least 1, not 0" in capsys.readouterr().err
+
+
+def test_output_files_are_checked_before_the_search(tmp_path, capsys):
+    for option in ("--witness-out", "-o"):
+        assert main(["deadlock", PHILOSOPHERS, "--param", "N=3", option, str(tmp_path / "no" / "w.dot")]) == 2
+        out, err = capsys.readouterr()
+        assert out == "" and f"{option} {tmp_path / 'no' / 'w.dot'}: cannot write there" in err
+    assert main(["simulate", BALL, "--t-end", "2", "--out", ""]) == 2
+    assert "--out needs a directory" in capsys.readouterr().err
+    assert main(["simulate", BALL, "--t-end", "2", "--out", str(tmp_path / "r"), "--snapshot-at", "1,-1"]) == 2
+    assert not (tmp_path / "r" / "trace.csv").exists()
+
+
+def test_a_closed_file_descriptor_1_keeps_the_exit_code():
+    proc = subprocess.run([sys.executable, "-m", "hyauto", "deadlock", PHILOSOPHERS, "--param", "N=3", "--no-progress"],
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, close_fds=True,
+                          preexec_fn=lambda: __import__("os").close(1))
+    assert proc.returncode == 1, proc.stderr.decode()
+    assert b"Traceback" not in proc.stderr
 
 
 @pytest.mark.parametrize("options, message", [
@@ -195,6 +215,14 @@ def test_damaged_results_are_named_not_a_traceback(coin, tmp_path, capsys):
     (out / "runs.jsonl").write_text(rows + "[1, 2]\n")
     assert main(["figures", str(out), "-o", str(figs)]) == 2
     assert f"{out / 'runs.jsonl'}:5: not a row of hyauto sweep" in capsys.readouterr().err
+    lines = rows.splitlines()
+    for field, value, message in (("completion_time", "x", "completion_time is not a number"),
+                                  ("metrics", 7, "metrics is not an object"),
+                                  ("metrics", {"finished": [5, [0.0, 0.0]]}, "metric 'finished' is not a curve")):
+        damaged = {**json.loads(lines[1]), field: value}
+        (out / "runs.jsonl").write_text("\n".join([lines[0], json.dumps(damaged), *lines[2:]]) + "\n")
+        assert main(["figures", str(out), "-o", str(figs)]) == 2
+        assert f"{out / 'runs.jsonl'}:2: not a row of hyauto sweep: {message}" in capsys.readouterr().err
     (out / "runs.jsonl").write_text(rows)
     (out / "sweep.json").write_text("{ broken")
     assert main(["figures", str(out), "-o", str(figs)]) == 2

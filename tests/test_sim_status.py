@@ -615,3 +615,20 @@ system { a: A()  b: A(4) }
     tr = run(text, t_end=5)
     assert tr.status == "completed" and [e.component for e in tr.events] == ["b", "a"]
     assert [e.t for e in tr.events] == pytest.approx([0.25, 1.0], rel=1e-12)
+
+
+def test_a_real_a_rounding_step_outside_its_domain_is_inside_it():
+    # fill takes 0.1, 0.2, then 0.1 + 0.2 = 0.30000000000000004: the cap 0.3 for the author
+    text = """
+param cap = 0.3
+automaton Tank { clock c = 0  discrete real fill in [0, cap] = 0
+  initial mode Fill { invariant c <= 1 }
+  final mode Full {}
+  edge Fill -> Fill when c >= 1 and fill < cap - 0.05 do fill := fill + 0.1, c := 0
+  edge Fill -> Full when fill >= cap - 0.05 }
+system { t: Tank() goal: t.Full }
+"""
+    tr = run(text, t_end=10)
+    assert (tr.status, tr.transitions) == ("completed", 4) and tr.t_final == pytest.approx(3.0, rel=1e-12)
+    findings = hyauto.lang.load.analyse("shared real r in [0, 0.3] = 0.1 + 0.2\n")[1]
+    assert [f.severity for f in findings] == ["warning"]  # (r is never read), no error

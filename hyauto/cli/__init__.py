@@ -40,7 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    stdout = sys.stdout = PipeSafe(sys.stdout)
+    stdout = sys.stdout = PipeSafe(sys.stdout) if sys.stdout is not None else None  # (None: fd 1 closed)
     try:
         return args.func(args)
     except HyautoError as err:
@@ -53,5 +53,6 @@ def main(argv: list[str] | None = None) -> int:
         print(os_error_message(err), file=sys.stderr)
         return EXIT_ERROR
     finally:
-        stdout.flush()
-        sys.stdout = stdout.stream
+        if stdout is not None:
+            stdout.flush()
+            sys.stdout = stdout.stream

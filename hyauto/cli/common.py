@@ -42,6 +42,8 @@ def output_dir(path: str, option: str) -> Path:
     """Create the directory ``path`` (and its parents) and make sure a file can be written
     in it, before any work: a path that cannot hold the outputs fails at once (exit 2)."""
     p = Path(path)
+    if not path:
+        raise HyautoError(f"{option} needs a directory, not ''")
     if p.exists() and not p.is_dir():
         raise HyautoError(f"{option} {path}: is a file, not a directory")
     try:
@@ -50,6 +52,17 @@ def output_dir(path: str, option: str) -> Path:
             pass
     except OSError as err:
         raise HyautoError(f"{option} {path}: cannot write there ({err.strerror or err})") from None
+    return p
+
+
+def output_file(path: str, option: str) -> Path:
+    """``path`` as a file to write later: its directory must exist and it must not be a
+    directory, checked before the work rather than after it (exit 2)."""
+    p = Path(path)
+    if not path or p.is_dir():
+        raise HyautoError(f"{option} {path!r}: a file to write is expected here, not a directory")
+    if not p.parent.is_dir():
+        raise HyautoError(f"{option} {path}: cannot write there ({p.parent} is not a directory)")
     return p
 
 

@@ -36,6 +36,9 @@ def run(args) -> int:
     from hyauto.network import build_network
     from hyauto.product import DEFAULT_MAX_EDGES, DEFAULT_MAX_MODES, mode_names, product, to_model
 
+    for option, cap in (("--max-modes", args.max_modes), ("--max-edges", args.max_edges)):
+        if cap is not None and cap < 1:
+            raise HyautoError(f"{option} must be at least 1, not {cap}")
     net = build_network(load(args.file, params=param_pairs(args.param)))
     p = product(net, max_modes=DEFAULT_MAX_MODES if args.max_modes is None else args.max_modes,
                 max_edges=DEFAULT_MAX_EDGES if args.max_edges is None else args.max_edges)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import sys
 
 from hyauto import jsontext
-from hyauto.cli.common import EXIT_FOUND, EXIT_INCONCLUSIVE, EXIT_OK, param_pairs
+from hyauto.cli.common import EXIT_FOUND, EXIT_INCONCLUSIVE, EXIT_OK, output_file, param_pairs
 from hyauto.errors import HyautoError, SearchLimit
 from hyauto.verify import DEFAULT_MAX_STATES
 
@@ -75,10 +75,12 @@ def run_search(args, search) -> int:
         raise HyautoError("--witness-out and -o write one witness: give every --param a single value")
     if args.max_states < 1:
         raise HyautoError(f"--max-states must be at least 1, not {args.max_states}")
-    if args.output:
+    if args.output:  # before the search, not after it
         from hyauto.render import output_format
 
-        output_format(args.output)  # before the search, not after it
+        output_format(output_file(args.output, "-o"))
+    if args.witness_out:
+        output_file(args.witness_out, "--witness-out")
     outcomes = []
     for params in grid:
         model, net = load_network(args.file, params)

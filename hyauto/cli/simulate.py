@@ -82,7 +82,7 @@ def run(args) -> int:
     witness = None if args.replay is None else read_witness(args.replay)
     params = {**(witness_params(witness) if witness is not None else {}), **param_pairs(args.param)}
     model = load(args.file, params=params)
-    if args.out:
+    if args.out is not None:
         output_dir(args.out, "--out")
     if times is not None:
         from hyauto.sim.snapshot import check_options

@@ -44,8 +44,8 @@ def by_value(rows: list[dict], param: str | None) -> dict:
     """Rows grouped by the value of ``param`` (one group ``"all"`` when ``param`` is None)."""
     groups: dict = defaultdict(list)
     for r in rows:
-        groups[r["params"][param] if param is not None else "all"].append(r)
-    return dict(sorted(groups.items(), key=lambda kv: repr(kv[0]) if param is None else kv[0]))
+        groups[r["params"].get(param) if param is not None else "all"].append(r)
+    return dict(sorted(groups.items(), key=lambda kv: _order(kv[0])))
 
 
 def completion_table(rows: list[dict], param: str | Sequence[str] | None) -> list[dict]:
@@ -67,6 +67,10 @@ def completion_table(rows: list[dict], param: str | Sequence[str] | None) -> lis
                      std_completion=float(times.std(ddof=1)) if len(times) > 1 else None)
         table.append(entry)
     return table
+
+
+def _plottable(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
 def _order(value) -> tuple:
@@ -115,6 +119,10 @@ def figures(rows: list[dict], out: str | Path, metric: str | None = None, values
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     param = swept_param(rows)
+    odd = next((r["params"].get(param) for r in rows if not _plottable(r["params"].get(param))), None)
+    if odd is not None or any(param not in r["params"] for r in rows):
+        raise HyautoError(f"the swept param '{param}' is not a number in every row ({odd!r}): "
+                          f"the figures put it on an axis")
     table = completion_table(rows, param)
     groups = by_value(rows, param)
     names = list(dict.fromkeys(name for r in rows for name in (r.get("metrics") or {})))  # declaration order

@@ -110,7 +110,32 @@ def _row(line: str, path: Path, n: int) -> dict | None:
     if not (isinstance(row, dict) and isinstance(row.get("key"), str) and isinstance(row.get("params"), dict)
             and isinstance(row.get("run"), int) and isinstance(row.get("status"), str)):
         raise HyautoError(f"{path}:{n}: not a row of hyauto sweep (a JSON object with key, params, run and status)")
+    wrong = _wrong_field(row)
+    if wrong:
+        raise HyautoError(f"{path}:{n}: not a row of hyauto sweep: {wrong}")
     return row
+
+
+def _number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _wrong_field(row: dict) -> str:
+    """What is wrong with the fields a table or a figure reads ('' when nothing is)."""
+    if any(not (_number(v) or isinstance(v, (bool, str))) for v in row["params"].values()):
+        return "a param's value is not a number, a bool or a text"
+    if row.get("completion_time") is not None and not _number(row["completion_time"]):
+        return "completion_time is not a number"
+    metrics = row.get("metrics")
+    if metrics is None:
+        return ""
+    if not isinstance(metrics, dict):
+        return "metrics is not an object"
+    for name, curve in metrics.items():
+        if not (isinstance(curve, list) and all(isinstance(p, list) and len(p) == 2 and all(map(_number, p))
+                                                for p in curve)):
+            return f"metric '{name}' is not a curve [[t, value], ...]"
+    return ""
 
 
 def _differences(old: dict, new: dict) -> list[str]:

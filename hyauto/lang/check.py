@@ -15,9 +15,9 @@ from typing import Iterable
 import networkx as nx
 
 from hyauto.errors import HyautoError, HyautoWarning, Span
+from hyauto.lang.parser import MAX_DEPTH
 from hyauto.model import expr as E
 from hyauto.model import ir
-from hyauto.lang.parser import MAX_DEPTH
 from hyauto.model.compile import MAX_RANGE, const_eval
 
 NUM, BOOL, ANY = "number", "bool", "any"
@@ -394,7 +394,7 @@ class Checker:
             return
         if v.type == "real" and v.domain is not None:
             lo, hi = self.constant(v.domain.lo), self.constant(v.domain.hi)
-            if _number(lo) and _number(hi) and not lo <= value <= hi:
+            if _number(lo) and _number(hi) and not ir.in_domain(value, lo, hi):
                 self.error(f"the {what} {value} of '{v.name}' is outside its domain "
                            f"[{_text(v.domain.lo)}, {_text(v.domain.hi)}]", e.span)
             return

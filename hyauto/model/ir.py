@@ -9,6 +9,7 @@ instantiates templates.  Instantiation into an executable network happens later
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from hyauto.errors import Span
@@ -23,6 +24,18 @@ EDGE_KINDS = ("allocation", "reallocation", "exchange")
 
 def _span() -> Span | None:
     return field(default=None, compare=False, repr=False)
+
+
+# A real may lie this far (relative) outside its domain: 0.1 + 0.2 is 0.30000000000000004,
+# in [0, 0.3] for the model's author (as the invariants' slack, docs/semantics.md).
+DOMAIN_SLACK = 1e-9
+
+
+def in_domain(x: float, lo: float, hi: float) -> bool:
+    """Whether the real ``x`` lies in [lo, hi] up to ``DOMAIN_SLACK`` (infinite ends exact)."""
+    def slack(b: float) -> float:
+        return DOMAIN_SLACK * max(1.0, abs(b)) if math.isfinite(b) else 0.0
+    return lo - slack(lo) <= x <= hi + slack(hi)
 
 
 @dataclass(frozen=True)

@@ -295,6 +295,6 @@ def parse_times(text: str) -> list[float]:
         times = [float(s) for s in text.split(",")]
     except ValueError:
         raise HyautoError(f"--snapshot-at expects times separated by commas, not '{text}'") from None
-    if not all(np.isfinite(times)):
-        raise HyautoError(f"--snapshot-at expects finite times, not '{text}'")
+    if not all(np.isfinite(times)) or min(times) < 0:
+        raise HyautoError(f"--snapshot-at expects finite times from 0 on, not '{text}'")
     return times

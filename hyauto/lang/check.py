@@ -633,12 +633,13 @@ class Checker:
 
     # ---- system
     def check_system(self) -> None:
-        system, m = self.model.system, self.model
+        model = self.model
+        system = model.system
         if system is None:
-            if self.model.automata:
-                self.warn("the model has no 'system' block: nothing is instantiated", _name_span(self.model.automata[0]))
-            elif not (m.consts or m.params or m.shared or m.channels or m.functions):
-                self.warn("the file declares nothing", Span(m.filename, 1, 1, 1, 1))
+            if model.automata:
+                self.warn("the model has no 'system' block: nothing is instantiated", _name_span(model.automata[0]))
+            elif not (model.consts or model.params or model.shared or model.channels or model.functions):
+                self.warn("the file declares nothing", Span(model.filename, 1, 1, 1, 1))
             return
         table = dict(self.globals)
         for inst in system.instances:

@@ -64,7 +64,7 @@ class Options:
     exact: bool
     # the longest interval over which a numerically checked guard is not looked at while
     # nothing is integrated: max_step, or by default GUARD_SAMPLES samples over the horizon
-    guard_step: float = math.inf
+    guard_step: float
 
 
 class Stop(Exception):

@@ -249,3 +249,11 @@ def test_an_empty_file_is_checked_with_a_warning(tmp_path, capsys):
     empty.write_text("")
     assert main(["check", str(empty)]) == 0
     assert f"{empty}:1:1: warning: the file declares nothing" in capsys.readouterr().err
+
+
+def test_the_sweep_table_writes_bools_as_the_model_does(coin, tmp_path, capsys):
+    coin.write_text(COIN.replace("param tau = 0.5", "param tau = 0.5\nparam flag = true"))
+    assert main(["sweep", str(coin), "--param", "flag=true,false", "--runs", "1", "--t-end", "5",
+                 "--out", str(tmp_path / "s"), "--no-progress"]) == 0
+    rows = capsys.readouterr().out.splitlines()[2:]
+    assert [r.split()[0] for r in rows] == ["false", "true"]

@@ -632,3 +632,13 @@ system { t: Tank() goal: t.Full }
     assert (tr.status, tr.transitions) == ("completed", 4) and tr.t_final == pytest.approx(3.0, rel=1e-12)
     findings = hyauto.lang.load.analyse("shared real r in [0, 0.3] = 0.1 + 0.2\n")[1]
     assert [f.severity for f in findings] == ["warning"]  # (r is never read), no error
+
+
+def test_a_time_lock_names_bools_as_the_model_writes_them():
+    text = """
+automaton A { clock c = 0  discrete bool b = true
+  initial mode M { invariant c <= 1 } }
+system { a: A() }
+"""
+    tr = run(text, t_end=5)
+    assert tr.status == "time-lock" and tr.reason.endswith("b = true")

@@ -56,6 +56,11 @@ def run(args) -> int:
     for t in table:
         mean = f"{t['mean_completion']:.4g}" if t["mean_completion"] is not None else "-"
         std = f"{t['std_completion']:.3g}" if t["std_completion"] is not None else "-"
-        print(" ".join(f"{t[k]!s:>10}" for k in keys) + f" {t['runs']:>5} {t['completed']:>5} {t['stuck']:>6} "
+        print(" ".join(f"{_cell(t[k]):>10}" for k in keys) + f" {t['runs']:>5} {t['completed']:>5} {t['stuck']:>6} "
               f"{t['zeno']:>5} {t['time-lock']:>6} {t['timeout']:>8} {t['error']:>6} {mean:>10} {std:>8}")
     return EXIT_OK
+
+
+def _cell(value) -> str:
+    """A param's value as the model writes it (true, not True)."""
+    return ("true" if value else "false") if isinstance(value, bool) else str(value)

@@ -696,7 +696,8 @@ class Run:
         parts = []
         for name, slot in list(c.slots.items())[:8]:
             if slot.size is None:
-                parts.append(f"{name} = {self.v[slot.start]:.10g}")
+                x = self.v[slot.start]
+                parts.append(f"{name} = {('true' if x else 'false') if slot.var.type == 'bool' else f'{x:.10g}'}")
         return ", ".join(parts)
 
     @staticmethod

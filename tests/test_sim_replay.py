@@ -232,7 +232,7 @@ def test_the_witness_draws_decide_the_replay_whatever_the_seed(tmp_path, seed):
 @pytest.mark.parametrize("seed", range(6))
 def test_a_refuted_draw_lets_the_run_go_on_under_the_usual_rules(tmp_path, seed):
     model, w = found(tmp_path, "drawn", DRAWN)
-    other = {**w, "initial": {**w["initial"], "draws": [["int", 3]]}}
+    other = {**w, "initial": {"draws": [["int", 3]]}}  # (no initial state to compare: the move is reached)
     tr = simulate(model, t_end=20, seed=seed, replay=other)
     # k = 3: stuck never becomes enabled, go is enabled from c = 1 on and finishes the run
     assert tr.values("a.k")[0] == 3
@@ -276,7 +276,7 @@ def test_a_refutation_in_an_urgent_mode_lets_the_enabled_move_fire(tmp_path):
     model, w = found(tmp_path, "urgent_draw", URGENT_DRAW)
     assert w["initial"]["draws"] == [["int", 1]]
     assert simulate(model, t_end=20, replay=w).status == "deadlock"
-    tr = simulate(model, t_end=20, replay={**w, "initial": {**w["initial"], "draws": [["int", 0]]}})
+    tr = simulate(model, t_end=20, replay={**w, "initial": {"draws": [["int", 0]]}})  # (no initial state)
     # k = 0: stop is never enabled and time cannot pass; go fires at once
     assert (tr.status, tr.t_final, [e.edge for e in tr.events]) == ("completed", 0.0, ["go"])
     assert tr.replay["diverged_at"] == 1 and "never became enabled" in tr.replay["reason"]
@@ -320,3 +320,34 @@ def test_a_witness_that_is_not_an_object_is_named(tmp_path):
     path.write_text("[1, 2]")
     with pytest.raises(HyautoError, match="not a witness of hyauto deadlock --witness-out"):
         simulate(MODEL, t_end=1, replay=str(path))
+
+
+# the door again, its width n set by a param: the witness found for start = 0 does not start
+# where a replay with start = 2 starts
+DOOR_FROM = """\
+param start = 0
+automaton Door {
+    clock c = 0
+    discrete int n in 0..9 = start
+    initial mode Open { invariant c <= 5 }
+    final mode Closed {}
+    edge close: Open -> Closed when c >= 10 + n
+}
+system { door: Door() }
+"""
+
+
+def test_a_replay_from_another_initial_state_is_refuted_at_step_0(tmp_path):
+    model, w = found(tmp_path, "door_from", DOOR_FROM)
+    assert simulate(model, t_end=20, replay=w).replay["confirmed"] is True
+    tr = simulate(model, t_end=20, replay=w, params={"start": 2})
+    assert tr.replay == {"confirmed": False, "steps": 0, "diverged_at": 0,
+                         "reason": "the initial state: door.n = 2, outside the witness's [0, 0]"}
+    assert tr.status == "time-lock" and tr.t_final == pytest.approx(5.0, rel=1e-8)
+
+
+def test_another_initial_draw_is_an_initial_state_off_the_witness(tmp_path):
+    model, w = found(tmp_path, "drawn", DRAWN)
+    tr = simulate(model, t_end=20, replay={**w, "initial": {**w["initial"], "draws": [["int", 3]]}})
+    assert (tr.replay["diverged_at"], tr.replay["reason"]) == (0, "the initial state: a.k = 3, outside the witness's [2, 2]")
+    assert tr.status == "completed" and [e.edge for e in tr.events] == ["go"]

@@ -110,6 +110,7 @@ class Follower:
             moves = read_moves(net, data)
             records = data["steps"] + data["cycle"]
             self.initial_draws = read_draws(data["initial"]["draws"])
+            self.initial_state = data["initial"].get("state") or {}
         except (KeyError, TypeError, ValueError) as err:
             raise HyautoError(f"malformed witness: {type(err).__name__} {err}") from None
         self.net = net
@@ -153,6 +154,14 @@ class Follower:
         names = " + ".join(f"{self.net.components[t.component].name}."
                            f"{self.net.components[t.component].edges[t.edge].label}" for t in parts)
         return f"step {step.number} ({names})"
+
+    def started(self, state: State) -> None:
+        """The run's initial state, checked against the witness's (params given to the
+        replay may have changed it): a difference refutes the replay at step 0."""
+        wrong = self._mismatch(state, self.initial_state)
+        if wrong:
+            self._release()
+            self.diverged = (0, f"the initial state: {wrong}")
 
     def followed(self, state: State, t: float, j: int) -> None:
         """The witness's next move was fired at ``t``: check the state against its record."""
@@ -199,7 +208,7 @@ class Follower:
         n = self.total
         if self.diverged is not None:
             k, why = self.diverged
-            return {"confirmed": False, "steps": k - 1, "diverged_at": k, "reason": why}
+            return {"confirmed": False, "steps": max(k - 1, 0), "diverged_at": k, "reason": why}
         if self.done < len(self.steps):
             k = self.steps[self.done].number
             return {"confirmed": False, "steps": k - 1, "diverged_at": k,

@@ -139,6 +139,8 @@ class Run:
     def _loop(self) -> None:
         net = self.net
         state = net.initial_state(self.rng)
+        if self.follow is not None:
+            self.follow.started(state)
         self.v, self.modes = state.v, state.modes
         self._check_finite()
         self.recorder.row(0.0, 0, self.modes, self.v)

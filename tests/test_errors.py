@@ -20,6 +20,7 @@ SYSTEM = "system { a: A() }\n"
 
 # (id, source, message substring, line, column)
 SYNTAX = [
+    ("automaton-without-a-name", "automaton {\ninitial mode X {}\n}\n", "an automaton needs a name", 1, 11),
     ("if-inside-an-operation", "const N = 1 + if true then 1 else 2\n",
      "an 'if' inside an operation goes in parentheses: 1 + (if ...)", 1, 15),
     ("missing-arrow", "automaton A {\ninitial mode X {}\nedge X X\n}\n",

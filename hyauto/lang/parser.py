@@ -259,10 +259,14 @@ _EXAMPLES: list[tuple[str, list[str]]] = [
         "broadcast",
         "channel c d",
     ]),
+    ("an automaton needs a name: automaton Name(params) { ... }", [
+        "automaton { }",
+        "automaton {",
+        "automaton (x) { }",
+    ]),
     ("an automaton needs a body in braces: automaton Name(params) { ... }", [
         "automaton A",
         "automaton A()",
-        "automaton { }",
         "automaton A(x) mode",
     ]),
     ("a template parameter is written name, name = default or name in lo..hi", [

@@ -18,9 +18,11 @@ from dataclasses import dataclass, replace
 
 from hypothesis import strategies as st
 
+from hyauto.errors import HyautoError
 from hyauto.lang.parser import keywords
 from hyauto.model import expr as E
 from hyauto.model import ir
+from hyauto.model.compile import const_eval
 
 NUM, BOOL = "number", "bool"
 
@@ -391,6 +393,8 @@ def _global_constants(draw, names: Names, scope: Scope, make, count):
                             indices=scope.indices + ((name, known, known),))
         elif kind == "real":
             value = draw(expressions(evaluated, NUM, 2))
+            if _is_nan(value, out):  # (inf * 0: the checker refuses a NaN const)
+                value = E.Num(0.0)
             scope = replace(scope, nums=scope.nums + (name,))
         else:
             value = draw(expressions(evaluated, BOOL, 2))
@@ -398,6 +402,18 @@ def _global_constants(draw, names: Names, scope: Scope, make, count):
         scope = replace(scope, consts=scope.consts + (name,))
         out.append(make(name, value))
     return tuple(out), scope
+
+
+def _is_nan(value: E.Expr, earlier) -> bool:
+    """Whether ``value``, over the consts or params ``earlier``, evaluates to NaN."""
+    known: dict = {}
+    try:
+        for c in earlier:
+            known[c.name] = const_eval(c.value, known, {})
+        x = const_eval(value, known, {})
+    except (HyautoError, ArithmeticError, TypeError, ValueError):
+        return False
+    return isinstance(x, float) and math.isnan(x)
 
 
 @st.composite

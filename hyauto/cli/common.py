@@ -4,7 +4,6 @@ directories, standard output into a pipe."""
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 from hyauto.errors import HyautoError
@@ -46,6 +45,8 @@ def output_dir(path: str, option: str) -> Path:
         raise HyautoError(f"{option} needs a directory, not ''")
     if p.exists() and not p.is_dir():
         raise HyautoError(f"{option} {path}: is a file, not a directory")
+    import tempfile  # (only for commands that write: not at start-up)
+
     try:
         p.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryFile(dir=p):

@@ -63,7 +63,7 @@ def register(sub) -> None:
 def run(args) -> int:
     from hyauto.errors import HyautoError
     from hyauto.lang.load import load
-    from hyauto.network import build_network
+    from hyauto.network import network_of
     from hyauto.sim import simulate
     from hyauto.sim.explain import explain
     from hyauto.sim.follow import read_witness, witness_params
@@ -87,7 +87,7 @@ def run(args) -> int:
     if times is not None:
         from hyauto.sim.snapshot import check_options
 
-        check_options(build_network(model), radius=args.snapshot_radius, points=args.snapshot_points,
+        check_options(network_of(model), radius=args.snapshot_radius, points=args.snapshot_points,
                       box=args.snapshot_box)
     trace = simulate(model, t_end=args.t_end, seed=args.seed, rtol=args.rtol, atol=args.atol,
                      max_step=args.max_step, method=args.method, dt=args.dt,
@@ -104,9 +104,9 @@ def run(args) -> int:
         if times is not None:
             from hyauto.sim.snapshot import snapshots
 
-            written += snapshots(trace, build_network(model), times, args.out, radius=args.snapshot_radius,
+            written += snapshots(trace, network_of(model), times, args.out, radius=args.snapshot_radius,
                                  points=args.snapshot_points, box=args.snapshot_box)
-    explained = explain(build_network(model), exact=not args.no_closed_forms, stats=trace.stats) if args.explain else None
+    explained = explain(network_of(model), exact=not args.no_closed_forms, stats=trace.stats) if args.explain else None
     if args.json:
         summary = trace.summary()
         summary["files"] = [str(p) for p in written]

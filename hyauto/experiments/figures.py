@@ -75,7 +75,7 @@ def _plottable(value) -> bool:
 
 def _order(value) -> tuple:
     """A sort key for param values of any type: numbers by value, then the rest by text."""
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
+    if _plottable(value):
         return (0, value, "")
     return (1, 0, repr(value))
 

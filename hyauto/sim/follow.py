@@ -18,7 +18,6 @@ has no move: the run follows it by letting time pass.
 from __future__ import annotations
 
 import json
-from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,7 +26,7 @@ import numpy as np
 from hyauto.compose import Move
 from hyauto.errors import HyautoError
 from hyauto.network import Network, State
-from hyauto.verify.choices import PICKS, inside
+from hyauto.verify.choices import PICKS, ReplayRng
 
 STUCK = ("deadlock", "time-lock")
 SLACK = 1e-9  # relative slack of the interval check of a value
@@ -52,42 +51,6 @@ def read_witness(source) -> dict:
 def witness_params(data: dict) -> dict:
     """The params the witness was found for (applied unless the caller overrides them)."""
     return dict(data.get("params") or {})
-
-
-class Draws:
-    """The random generator of a run that follows a witness: a draw takes the next
-    recorded one while it is of the same kind (an integer as recorded when it lies in the
-    draw's range; a real one in its recorded range, where the verifier's confirming replay
-    took it: ``pick``, see ``hyauto.verify.choices.inside``), else the seeded generator's."""
-
-    def __init__(self, rng: np.random.Generator, events: list[tuple], pick: str):
-        self.rng = rng
-        self.events = deque(events)
-        self.pick = pick
-
-    def load(self, events: list[tuple]) -> None:
-        """The recorded draws to give next (the rest of the previous ones are dropped)."""
-        self.events = deque(events)
-
-    def _next(self, kind: str) -> tuple | None:
-        if self.events and self.events[0][0] == kind:
-            return self.events.popleft()
-        return None
-
-    def integers(self, low: int, high: int | None = None) -> int:
-        lo, hi = (0, low) if high is None else (low, high)
-        event = self._next("int")
-        if event is not None and lo <= event[1] < hi:
-            return event[1]
-        return int(self.rng.integers(low, high))
-
-    def uniform(self, a: float, b: float) -> float:
-        event = self._next("real")
-        return float(self.rng.uniform(a, b)) if event is None else inside(event[1], event[2], self.pick)
-
-    def normal(self, m: float, s: float) -> float:
-        event = self._next("real")
-        return float(self.rng.normal(m, s)) if event is None else inside(event[1], event[2], self.pick)
 
 
 @dataclass(frozen=True)
@@ -122,13 +85,13 @@ class Follower:
         self.steps = [_Step(k, m, r, d) for k, ((m, d), r) in enumerate(zip(moves, records), 1) if m is not None]
         self.done = 0  # moves followed
         self.diverged: tuple[int, str] | None = None
-        self.draws: Draws | None = None
+        self.draws: ReplayRng | None = None
         # the run's discrete step count when the last move was followed (0: the witness has none)
         self.end_j: int | None = None if self.steps else 0
 
-    def generator(self, rng: np.random.Generator) -> Draws:
+    def generator(self, rng: np.random.Generator) -> ReplayRng:
         """The run's random generator: the witness's draws, then ``rng``'s."""
-        self.draws = Draws(rng, self.initial_draws, self.real_draws)
+        self.draws = ReplayRng(self.initial_draws, self.real_draws, fallback=rng)
         return self.draws
 
     @property

@@ -572,20 +572,23 @@ class Run:
 
     def _leaving(self, exits) -> str | None:
         """Which component is about to leave its invariant, in words (None: none is)."""
-        for c, atom in exits:
-            if self._invariant_left(c, atom):
-                comp = self.net.components[c]
-                return f"{comp.name} is about to leave the invariant of mode {comp.modes[self.modes[c]]}"
-        return None
+        c = self._left(exits)
+        if c is None:
+            return None
+        comp = self.net.components[c]
+        return f"{comp.name} is about to leave the invariant of mode {comp.modes[self.modes[c]]}"
 
     def _check_exits(self, exits) -> None:
-        for c, atom in exits:
-            if self._invariant_left(c, atom):
-                comp = self.net.components[c]
-                inv = comp.template.modes[self.modes[c]].invariant
-                raise Stop("time-lock", f"{_at(self.t)}: {comp.name} is about to leave the invariant of mode "
-                                        f"{comp.modes[self.modes[c]]} ({self._text(inv)}) and no edge is enabled; "
-                                        f"{self._values(comp)}")
+        c = self._left(exits)
+        if c is not None:
+            comp = self.net.components[c]
+            inv = comp.template.modes[self.modes[c]].invariant
+            raise Stop("time-lock", f"{_at(self.t)}: {self._leaving(exits)} ({self._text(inv)}) and no edge is "
+                                    f"enabled; {self._values(comp)}")
+
+    def _left(self, exits) -> int | None:
+        """The first component of ``exits`` whose invariant is about to be left."""
+        return next((c for c, atom in exits if self._invariant_left(c, atom)), None)
 
     def _invariant_left(self, c: int, exiting: int) -> bool:
         fam = self.fams[int(self.fam_of[c])]

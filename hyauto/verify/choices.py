@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from typing import Callable, Iterator, TypeVar
 
+import numpy as np
+
 from hyauto.errors import SearchLimit
 from hyauto.verify.intervals import Drawn, Interval, interval
 
@@ -86,12 +88,21 @@ PICKS = ("middle", "low", "high")  # where in its range a replayed real draw fal
 class ReplayRng:
     """A generator for concrete replay: integer draws return the recorded values; a real
     draw returns a value inside its recorded range, at the ``pick`` (middle, low or high
-    end; an infinite end gives the other end, or 0)."""
+    end; an infinite end gives the other end, or 0). A draw with no recorded event left
+    (or a recorded int outside the draw's range) comes from ``fallback`` when there is one
+    (the seeded generator of a simulation that follows a witness), else from the draw's
+    own range at the pick."""
 
-    def __init__(self, events: list[tuple] | tuple = (), pick: str = "middle"):
+    def __init__(self, events: list[tuple] | tuple = (), pick: str = "middle",
+                 fallback: np.random.Generator | None = None):
         self.events = list(events)
         self.k = 0
         self.pick = pick
+        self.fallback = fallback
+
+    def load(self, events: list[tuple] | tuple) -> None:
+        """The recorded draws to give next (the rest of the previous ones are dropped)."""
+        self.events, self.k = list(events), 0
 
     def _next(self, kind: str):
         while self.k < len(self.events):
@@ -102,18 +113,24 @@ class ReplayRng:
         return None
 
     def integers(self, low: int, high: int | None = None) -> int:
-        lo = 0 if high is None else low
+        lo, hi = (0, low) if high is None else (low, high)
         event = self._next("int")
-        return int(lo) if event is None else int(event[1])
+        if event is not None and (self.fallback is None or lo <= event[1] < hi):
+            return int(event[1])
+        return int(self.fallback.integers(low, high)) if self.fallback is not None else int(lo)
 
     def uniform(self, a: float, b: float) -> float:
         event = self._next("real")
+        if event is None and self.fallback is not None:
+            return float(self.fallback.uniform(a, b))
         lo, hi = (a, b) if event is None else (event[1], event[2])
         return inside(lo, hi, self.pick)
 
     def normal(self, m: float, s: float) -> float:
         event = self._next("real")
-        return float(m) if event is None else inside(event[1], event[2], self.pick)
+        if event is None:
+            return float(self.fallback.normal(m, s)) if self.fallback is not None else float(m)
+        return inside(event[1], event[2], self.pick)
 
 
 def inside(lo: float, hi: float, pick: str) -> float:

@@ -380,8 +380,9 @@ def any_expressions(draw, depth: int = 4):
 # ---------------------------------------------------------------- declarations
 
 @st.composite
-def _global_constants(draw, names: Names, scope: Scope, make, count):
-    """Consts or params (``make``), each an int with a known value, a real or a bool."""
+def _global_constants(draw, names: Names, scope: Scope, make, count, earlier=()):
+    """Consts or params (``make``), each an int with a known value, a real or a bool;
+    ``earlier``: the consts declared before them."""
     out = []
     for _ in range(draw(count)):
         name = names.fresh()
@@ -393,7 +394,7 @@ def _global_constants(draw, names: Names, scope: Scope, make, count):
                             indices=scope.indices + ((name, known, known),))
         elif kind == "real":
             value = draw(expressions(evaluated, NUM, 2))
-            if _is_nan(value, out):  # (inf * 0: the checker refuses a NaN const)
+            if _refused(value, (*earlier, *out)):
                 value = E.Num(0.0)
             scope = replace(scope, nums=scope.nums + (name,))
         else:
@@ -404,8 +405,9 @@ def _global_constants(draw, names: Names, scope: Scope, make, count):
     return tuple(out), scope
 
 
-def _is_nan(value: E.Expr, earlier) -> bool:
-    """Whether ``value``, over the consts or params ``earlier``, evaluates to NaN."""
+def _refused(value: E.Expr, earlier) -> bool:
+    """Whether the checker refuses ``value``, over the consts and params ``earlier``: its
+    value is NaN (inf * 0), or infinite with nothing infinite read (3e307 * 6 overflows)."""
     known: dict = {}
     try:
         for c in earlier:
@@ -413,7 +415,8 @@ def _is_nan(value: E.Expr, earlier) -> bool:
         x = const_eval(value, known, {})
     except (HyautoError, ArithmeticError, TypeError, ValueError):
         return False
-    return isinstance(x, float) and math.isnan(x)
+    infinite = {n for n, v in known.items() if isinstance(v, float) and math.isinf(v)} | {"inf"}
+    return isinstance(x, float) and (math.isnan(x) or (math.isinf(x) and not E.free_names(value) & infinite))
 
 
 @st.composite
@@ -707,7 +710,7 @@ def models(draw, max_automata: int = 2):
     """A valid model: declarations of every sort, automata and a system using them."""
     names = Names(draw)
     consts, constants = draw(_global_constants(names, Scope(), ir.Const, st.integers(0, 3)))
-    params, constants = draw(_global_constants(names, constants, ir.Param, st.integers(0, 3)))
+    params, constants = draw(_global_constants(names, constants, ir.Param, st.integers(0, 3), consts))
     shared = []
     init_scope = replace(constants, random=True)
     for _ in range(draw(st.integers(0, 3))):

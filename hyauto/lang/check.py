@@ -27,6 +27,9 @@ CONST, PARAM, TPARAM, SELECT, BOUND, FUNPARAM, SHARED, LOCAL, INSTANCE = (
     "const", "param", "template parameter", "select variable", "bound variable",
     "function parameter", "shared variable", "variable", "instance",
 )
+# Global names that are not values (no expression reads them as a name).
+CHANNEL, FUNCTION = "channel", "function"
+_GLOBAL = {CONST, PARAM, SHARED, CHANNEL, FUNCTION}
 _READ_ONLY = {CONST, PARAM, TPARAM, SELECT, BOUND, FUNPARAM}
 
 
@@ -102,6 +105,11 @@ def _head(span: Span | None, name: str) -> Span | None:
     return Span(span.file, span.line, span.column, span.line, span.column + len(name))
 
 
+def _place(span: Span | None) -> tuple[int, int]:
+    """Where ``span`` starts, to sort declarations in their order in the source."""
+    return (span.line, span.column) if span else (0, 0)
+
+
 def _name_span(node) -> Span | None:
     """Where a node's name is written: its ``name_span``, else the start of its span."""
     return getattr(node, "name_span", None) or _head(node.span, node.name)
@@ -167,37 +175,61 @@ class Checker:
     # ---- declarations
     def declare(self, table: dict, name: str, entry: Entry, what: str, owner: str | None = None) -> None:
         span = _head(entry.span, name)
-        if name in table:
-            prev = table[name]
-            if owner is not None and prev.kind in (CONST, PARAM, SHARED):
+        prev = self.named(name, table)
+        if prev is not None:
+            if owner is not None and prev.kind in _GLOBAL:
                 self.error(f"{what} '{name}' of '{owner}' hides the {prev.kind} '{name}' declared{_where(prev.span)}; rename one of them", span)
             else:
                 self.error(f"'{name}' is already declared as {_a(prev.kind)}{_where(prev.span)}", span)
-            return
-        if name in E.CONSTANTS or name in E.MATH_FUNCTIONS or name in E.RANDOM_FUNCTIONS:
+        elif name in E.CONSTANTS or name in E.MATH_FUNCTIONS or name in E.RANDOM_FUNCTIONS:
             self.error(f"'{name}' is a built-in name and cannot be declared as {_a(what)}", span)
             return
-        table[name] = entry
+        if name not in table:  # (beside a channel or a function of its name: its uses are not unknown names)
+            table[name] = entry
+
+    def named(self, name: str, table: dict) -> Entry | None:
+        """What ``name`` denotes where ``table`` is in scope: an entry of ``table``, else a
+        channel or a function (not in the tables: no expression reads them as a name)."""
+        if name in table:
+            return table[name]
+        if name in self.channels:
+            return Entry(CHANNEL, ANY, _name_span(self.channels[name]))
+        if name in self.functions:
+            return Entry(FUNCTION, ANY, _name_span(self.functions[name]))
+        return None
+
+    def hides(self, what: str, name: str, table: dict, span: Span | None) -> None:
+        """An error if ``what`` (a select variable or a template parameter) hides a name of
+        ``table``, a channel or a function.  (A quantifier's variable and a function's
+        parameters are bound in one expression and may hide any name there.)"""
+        prev = self.named(name, table)
+        if prev is not None:
+            self.error(f"{what} hides the {prev.kind} '{name}' declared{_where(prev.span)}; rename one of them", span)
 
     def declare_globals(self) -> None:
-        for c in self.model.consts:
-            self.declare(self.globals, c.name, Entry(CONST, ANY, c.span), CONST)
-        for p in self.model.params:
-            self.declare(self.globals, p.name, Entry(PARAM, ANY, p.span), PARAM)
-        for v in self.model.shared:
-            self.declare(self.globals, v.name, Entry(SHARED, _vtype(v), v.span, var=v), SHARED)
-        for ch in self.model.channels:
-            if ch.name in self.channels:
-                self.error(f"channel '{ch.name}' is already declared{_where(self.channels[ch.name].span)}", _name_span(ch))
-            else:
-                self.channels[ch.name] = ch
-        for f in self.model.functions:
-            if f.name in self.functions:
-                self.error(f"function '{f.name}' is already declared{_where(_name_span(self.functions[f.name]))}", _name_span(f))
-            elif f.name in E.MATH_FUNCTIONS or f.name in E.RANDOM_FUNCTIONS:
-                self.error(f"'{f.name}' is a built-in function and cannot be redefined", _name_span(f))
-            else:
-                self.functions[f.name] = f
+        """Consts, params, shared variables, channels and functions share one namespace: a
+        name declared twice is reported at its later declaration in the source."""
+        m = self.model
+        decls = sorted(
+            [*((CONST, c) for c in m.consts), *((PARAM, p) for p in m.params), *((SHARED, v) for v in m.shared),
+             *((CHANNEL, ch) for ch in m.channels), *((FUNCTION, f) for f in m.functions)],
+            key=lambda decl: _place(_name_span(decl[1])),
+        )
+        for kind, d in decls:
+            if kind in (CONST, PARAM, SHARED):
+                entry = Entry(SHARED, _vtype(d), d.span, var=d) if kind == SHARED else Entry(kind, ANY, d.span)
+                self.declare(self.globals, d.name, entry, kind)
+                continue
+            prev = self.named(d.name, self.globals)
+            if prev is not None and prev.kind == kind:
+                self.error(f"{kind} '{d.name}' is already declared{_where(prev.span)}", _name_span(d))
+                continue
+            if prev is not None:  # declared still, so that its uses are not reported as unknown
+                self.error(f"'{d.name}' is already declared as {_a(prev.kind)}{_where(prev.span)}", _name_span(d))
+            elif kind == FUNCTION and (d.name in E.MATH_FUNCTIONS or d.name in E.RANDOM_FUNCTIONS):
+                self.error(f"'{d.name}' is a built-in function and cannot be redefined", _name_span(d))
+                continue
+            (self.functions if kind == FUNCTION else self.channels)[d.name] = d
         for a in self.model.automata:
             if a.name in self.templates:
                 self.error(f"automaton '{a.name}' is already declared{_where(_name_span(self.templates[a.name]))}", _name_span(a))
@@ -248,6 +280,12 @@ class Checker:
                                f"({len(str(abs(value)))} digits)", d.value.span)
                     broken.add(name)
                     continue
+                if isinstance(value, float) and math.isinf(value) and not self.reads_infinity(d.value):
+                    sign = "-" if value < 0 else ""
+                    self.error(f"the value of '{name}' is beyond any real number: it comes out as {sign}inf "
+                               f"(write '{sign}inf' if infinity is meant)", d.value.span)
+                    broken.add(name)
+                    continue
                 self.constants[name] = value
             except HyautoError as err:
                 self.error(f"cannot evaluate '{name}': {err.message}", err.span or d.value.span)
@@ -255,6 +293,21 @@ class Checker:
             except (TypeError, ValueError, ArithmeticError) as err:
                 self.error(f"cannot evaluate '{name}': {err}", d.value.span)
                 broken.add(name)
+
+    def reads_infinity(self, e: E.Expr) -> bool:
+        """Whether ``e`` reads ``inf``, a constant whose value is infinite or a literal beyond
+        any real (reported as such), itself or in a function it calls: if not, an infinite
+        value of ``e`` is an overflow (10.0 ^ 400)."""
+        infinite = {n for n, v in self.constants.items() if _number(v) and math.isinf(v)} | {"inf"}
+        if (E.free_names(e) | E.read_by_calls(e, self.functions)) & infinite:
+            return True
+        parts, called = [e], set()
+        for part in parts:
+            for f in sorted(E.calls(part) & set(self.functions) - called):
+                called.add(f)
+                parts.append(self.functions[f].body)
+        return any(isinstance(n, E.Num) and isinstance(n.value, float) and math.isinf(n.value)
+                   for part in parts for n in E.walk(part))
 
     def _typed(self, name: str, d, t: str) -> None:
         """The const or param ``d`` is known to be ``t`` (a number or a bool) from now on."""
@@ -421,8 +474,7 @@ class Checker:
             if p.name in table and table[p.name].kind == TPARAM:
                 self.error(f"automaton '{a.name}' has two parameters named '{p.name}'", _name_span(p))
                 continue
-            if p.name in table:
-                self.error(f"parameter '{p.name}' of '{a.name}' hides the {table[p.name].kind} '{p.name}' declared{_where(table[p.name].span)}; rename one of them", _name_span(p))
+            self.hides(f"parameter '{p.name}' of '{a.name}'", p.name, table, _name_span(p))
             for e in (p.lo, p.hi, p.default):
                 if e is not None:
                     self.check_expr(e, self.globals, where="constant", want=NUM if e is not p.default else None,
@@ -529,8 +581,8 @@ class Checker:
                     self.error(f"the range of '{s.var}' needs integer bounds, got {value}", bound.span)
             if s.var in local and local[s.var].kind == SELECT:
                 self.error(f"edge selects '{s.var}' twice", s.span)
-            elif s.var in local:
-                self.error(f"select variable '{s.var}' hides the {local[s.var].kind} '{s.var}' declared{_where(local[s.var].span)}; rename one of them", _head(s.span, s.var))
+            else:
+                self.hides(f"select variable '{s.var}'", s.var, local, _head(s.span, s.var))
             self.not_builtin(s.var, s.span, "a select variable")
             local[s.var] = Entry(SELECT, NUM, s.span)
         self.check_bindings(e)
@@ -649,9 +701,10 @@ class Checker:
                 self.unknown("automaton", inst.template, self.templates, inst.template_span or inst.span, fallback=known)
             else:
                 self.check_instance(inst, a)
-            if inst.name in table:
-                self.error(f"'{inst.name}' is already declared as {_a(table[inst.name].kind)}{_where(table[inst.name].span)}", _name_span(inst))
-            else:
+            prev = self.named(inst.name, table)
+            if prev is not None:
+                self.error(f"'{inst.name}' is already declared as {_a(prev.kind)}{_where(prev.span)}", _name_span(inst))
+            if inst.name not in table:  # (beside a channel or a function of its name, as in declare)
                 table[inst.name] = Entry(INSTANCE, ANY, inst.span, instance=inst)
         if not system.instances:
             self.error("the system instantiates no automaton: add an instance, name: Template()", system.span)

@@ -291,16 +291,49 @@ def test_comments_are_put_back(source, expected):
     assert printer.parse_for_format(out) == printer.parse_for_format(source)
 
 
-def test_trailing_comments_of_one_line_join():
+def test_trailing_comments_of_two_source_lines_stay_two_comments():
     source = "param a = 1 +  // one\n    2 // two\n"
-    assert format_source(source) == "param a = 1 + 2 // one // two\n"
-    assert format_source(format_source(source)) == "param a = 1 + 2 // one // two\n"
+    out = format_source(source)
+    assert out == "param a = 1 + 2 // one\n// two\n"
+    assert format_source(out) == out
+    assert [c.text for c in printer.parse_for_format(out).comments] == ["// one", "// two"]
 
 
 def test_a_line_comment_never_swallows_a_block_comment_after_it():
     source = "param a = 1 +  // one\n    2 /* two\n three */\nconst b = 2\n"
     out = format_source(source)
-    assert out == "const b = 2\n\nparam a = 1 + 2 /* two\n three */ // one\n"
+    assert out == "const b = 2\n\nparam a = 1 + 2 // one\n/* two\n three */\n"
+    assert format_source(out) == out
+
+
+def test_a_later_line_comment_goes_below_where_formatting_again_keeps_it():
+    source = _text("""
+        automaton A {
+            initial mode M {}
+
+            edge M -> M
+                when true // one
+                    and true /* two */ // three
+                do
+                    // four
+                    n := 0 // five
+                    , m := 1 // six
+        }
+        """)
+    out = format_source(source)
+    assert out == _text("""
+        automaton A {
+            initial mode M {}
+
+            edge M -> M
+                when true and true // one
+                /* two */
+                // three
+                // four
+                do n := 0, m := 1 // five
+            // six
+        }
+        """)
     assert format_source(out) == out
 
 

@@ -443,7 +443,10 @@ class _Placement:
           start after it in the source (a block's closing brace counts, so comments
           after a block's last item stay inside the block, and go one level deeper);
         * a comment after code on its line goes at the end of the line that prints
-          the last item starting before it;
+          the last item starting before it, unless that line already ends with the
+          comments of an earlier source line (an item written over several lines
+          printed on one): then it goes on a line of its own below, so that no two
+          comments of different lines are joined (a '//' would swallow the next one);
         * comments after every item end the file; header comments open it.
         """
         table: list[tuple[Pos, int, bool]] = []
@@ -466,6 +469,18 @@ class _Placement:
                 before.setdefault(i, []).append((note, inner))
             else:
                 tail.append(note)
+        for i, notes in after.items():
+            first, *later = _by_source_line(notes)
+            if not later:
+                continue
+            after[i] = first
+            below = [n for group in later for n in group]
+            # before the next line that holds a position: where they go when the output is formatted again
+            j = next((j for j in range(i + 1, len(lines)) if lines[j].anchors or lines[j].close is not None), None)
+            if j is None:
+                tail[:0] = below
+            else:
+                before[j] = [(n, not lines[j].anchors) for n in below] + before.get(j, [])
         return header, before, after, tail
 
     def expansions(self, lines: list[_Line]) -> frozenset[Pos]:
@@ -489,11 +504,24 @@ class _Placement:
             for note, inner in before.get(i, []):
                 out.comment(note, line.depth + inner)
             text = INDENT * line.depth + line.text
-            ends = sorted(after.get(i, []), key=lambda n: (n.text.startswith("//"), n.pos))
-            out.code(" ".join([text, *(_clean(n.text) for n in ends)]), line.opens)
+            out.code(" ".join([text, *(_clean(n.text) for n in after.get(i, []))]), line.opens)
         for note in tail:
             out.comment(note, 0)
         return out.text()
+
+
+def _by_source_line(notes: list[_Note]) -> list[list[_Note]]:
+    """``notes`` in source order, in runs that share a source line (a comment right after
+    a block comment is on the line where that one ends)."""
+    groups: list[list[_Note]] = []
+    end = 0
+    for note in sorted(notes, key=lambda n: n.pos):
+        if groups and note.pos[0] == end:
+            groups[-1].append(note)
+        else:
+            groups.append([note])
+        end = note.pos[0] + note.text.count("\n")
+    return groups
 
 
 def _clean(comment: str) -> str:

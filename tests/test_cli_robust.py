@@ -76,6 +76,28 @@ def test_a_closed_standard_output_keeps_the_exit_code():
     assert b"Traceback" not in err and b"BrokenPipe" not in err
 
 
+def test_a_closed_standard_error_keeps_the_exit_code(tmp_path):
+    # 500 errors: the reader of standard error (`2>&1 | head -1`) is gone long before the
+    # checker has written them all, and the exit code must still say "model error" (2),
+    # not 1 ("property violated") from the broken pipe.
+    model = tmp_path / "many.ha"
+    model.write_text("".join(f"const c{i} = nosuch{i}\n" for i in range(500)))
+    proc = subprocess.Popen([sys.executable, "-m", "hyauto", "check", str(model)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    first = proc.stderr.readline()
+    proc.stderr.close()
+    assert proc.wait(timeout=120) == 2
+    assert b"nosuch0" in first
+
+
+def test_one_step_and_a_directory_with_a_slash_read_right(coin, tmp_path, capsys):
+    assert main(["simulate", str(coin), "--t-end", "5"]) in (0, 1)
+    assert "\n1 discrete step, t = 1," in capsys.readouterr().out
+    out = tmp_path / "s"
+    assert main(["sweep", str(coin), "--runs", "2", "--t-end", "5", "--out", f"{out}/", "--no-progress"]) == 0
+    assert f"2 runs in {out}/runs.jsonl\n" in capsys.readouterr().out
+
+
 # -- JSON
 
 

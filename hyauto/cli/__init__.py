@@ -41,6 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     stdout = sys.stdout = PipeSafe(sys.stdout) if sys.stdout is not None else None  # (None: fd 1 closed)
+    stderr = sys.stderr = PipeSafe(sys.stderr) if sys.stderr is not None else None  # (errors, warnings, progress)
     try:
         return args.func(args)
     except HyautoError as err:
@@ -53,6 +54,7 @@ def main(argv: list[str] | None = None) -> int:
         print(os_error_message(err), file=sys.stderr)
         return EXIT_ERROR
     finally:
-        if stdout is not None:
-            stdout.flush()
-            sys.stdout = stdout.stream
+        for safe, name in ((stdout, "stdout"), (stderr, "stderr")):
+            if safe is not None:
+                safe.flush()
+                setattr(sys, name, safe.stream)

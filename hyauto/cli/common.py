@@ -74,9 +74,10 @@ def os_error_message(err: OSError) -> str:
 
 
 class PipeSafe:
-    """Standard output that outlives its reader: once the pipe is closed (``hyauto deadlock
-    M | head -1``) further output is dropped, so the command still ends with its own exit
-    code rather than a broken-pipe one."""
+    """Standard output (or error) that outlives its reader: once the pipe is closed
+    (``hyauto deadlock M | head -1``, ``hyauto check M 2>&1 | head -1``) further output is
+    dropped, so the command still ends with its own exit code rather than a broken-pipe
+    one."""
 
     def __init__(self, stream):
         self.stream = stream

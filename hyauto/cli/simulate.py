@@ -117,7 +117,8 @@ def run(args) -> int:
         if explained is not None:
             print(explained)
         print(f"{trace.status}: {trace.reason}")
-        print(f"{trace.transitions} discrete steps, t = {trace.t_final:.10g}, seed {trace.seed}, "
+        steps = "1 discrete step" if trace.transitions == 1 else f"{trace.transitions} discrete steps"
+        print(f"{steps}, t = {trace.t_final:.10g}, seed {trace.seed}, "
               f"{trace.wall_time:.3g} s")
         if trace.replay is not None:
             r = trace.replay

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from hyauto.cli.common import EXIT_OK, output_dir, param_pairs
 
 
@@ -49,7 +51,7 @@ def run(args) -> int:
     if args.json:
         print(jsontext.dumps(table))
         return EXIT_OK
-    print(f"{len(rows)} runs in {args.out}/runs.jsonl")
+    print(f"{len(rows)} runs in {Path(args.out) / 'runs.jsonl'}")
     keys = names or ["all"]
     print(" ".join(f"{k:>10}" for k in keys) + f" {'runs':>5} {'done':>5} {'stuck':>6} {'zeno':>5} {'t-lock':>6} "
           f"{'timeout':>8} {'error':>6} {'mean time':>10} {'std':>8}")

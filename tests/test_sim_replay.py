@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from hyauto.cli import main
@@ -351,3 +352,32 @@ def test_another_initial_draw_is_an_initial_state_off_the_witness(tmp_path):
     tr = simulate(model, t_end=20, replay={**w, "initial": {**w["initial"], "draws": [["int", 3]]}})
     assert (tr.replay["diverged_at"], tr.replay["reason"]) == (0, "the initial state: a.k = 3, outside the witness's [2, 2]")
     assert tr.status == "completed" and [e.edge for e in tr.events] == ["go"]
+
+
+def test_a_witness_of_other_params_is_refuted_at_step_0(witness):
+    # The witness of three philosophers names six components; with N = 4 the run has
+    # eight, and the two it does not name would otherwise go unchecked.
+    tr = simulate(MODEL, t_end=50, replay=witness, params={"N": 4})
+    assert tr.replay == {"confirmed": False, "steps": 0, "diverged_at": 0,
+                         "reason": "the initial state: the witness is of another network (its params: N=3): "
+                                   "phil[3], fork[3] are not in the witness"}
+
+
+def test_a_witness_draw_outside_the_model_s_range_is_refuted_at_step_0(witness):
+    # Recorded as real draws in [0.5, 2]: with think times in [3, 4] the witness's values
+    # are impossible; the run takes its own draws instead, inside the model's range.
+    tr = simulate(MODEL, t_end=50, replay=witness, params={"think_min": 3, "think_max": 4})
+    assert (tr.replay["diverged_at"], tr.replay["reason"]) == (
+        0, "the initial state: the witness's draw in [0.5, 2], outside uniform(3, 4)")
+    waits = [tr.data[0, tr.names.index(f"phil[{i}].wait")] for i in range(3)]
+    assert all(3 <= w <= 4 for w in waits)
+
+
+def test_a_recorded_int_outside_the_draw_s_range_is_a_misfit():
+    from hyauto.verify.choices import ReplayRng
+
+    rng = ReplayRng([("int", 7), ("int", 2)], fallback=np.random.default_rng(0))
+    assert 0 <= rng.integers(0, 5) < 5  # 7 does not fit: the seeded generator's draw
+    assert rng.integers(0, 5) == 2
+    assert rng.misfit == "the witness's draw 7, outside 0..4"
+    assert ReplayRng([("real", 0.0, 1.0)], fallback=np.random.default_rng(0)).uniform(0.0, 1.0) == 0.5

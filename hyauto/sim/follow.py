@@ -78,6 +78,7 @@ class Follower:
             raise HyautoError(f"malformed witness: {type(err).__name__} {err}") from None
         self.net = net
         self.kind = data.get("kind")
+        self.params = ", ".join(f"{k}={v}" for k, v in (data.get("params") or {}).items()) or "none"
         self.real_draws = data.get("real_draws") or PICKS[0]  # where the verifier's replay took them
         if self.real_draws not in PICKS:
             raise HyautoError(f"malformed witness: real_draws is {self.real_draws!r}, not one of {', '.join(PICKS)}")
@@ -121,7 +122,7 @@ class Follower:
     def started(self, state: State) -> None:
         """The run's initial state, checked against the witness's (params given to the
         replay may have changed it): a difference refutes the replay at step 0."""
-        wrong = self._mismatch(state, self.initial_state)
+        wrong = self._misfit() or self._mismatch(state, self.initial_state)
         if wrong:
             self._release()
             self.diverged = (0, f"the initial state: {wrong}")
@@ -130,7 +131,7 @@ class Follower:
         """The witness's next move was fired at ``t``: check the state against its record."""
         self._release()
         step = self.steps[self.done]
-        wrong = self._mismatch(state, step.record.get("state") or {})
+        wrong = self._misfit() or self._mismatch(state, step.record.get("state") or {})
         if wrong:
             self.diverged = (step.number, f"after step {step.number} at t = {t:.10g}: {wrong}")
             return
@@ -147,17 +148,29 @@ class Follower:
         if self.draws is not None:
             self.draws.load([])
 
+    def _misfit(self) -> str:
+        """A witness's draw that did not fit the model's draw (see ReplayRng), if any."""
+        return (self.draws.misfit or "") if self.draws is not None else ""
+
     def _mismatch(self, state: State, record: dict) -> str:
         net = self.net
+        modes = record.get("modes") or {}
+        if modes:  # (the witness names every component: another set is another network)
+            names = {c.name for c in net.components}
+            ours = [c.name for c in net.components if c.name not in modes]
+            theirs = [name for name in modes if name not in names]
+            if ours or theirs:
+                which = f"{_some(ours)} not in the witness" if ours else f"its {_some(theirs)} not in this network"
+                return f"the witness is of another network (its params: {self.params}): {which}"
         for c in net.components:
-            want = (record.get("modes") or {}).get(c.name)
+            want = modes.get(c.name)
             have = c.modes[state.modes[c.index]]
             if want is not None and want != have:
                 return f"{c.name} is in {have}, the witness says {want}"
         index = {n: i for i, n in enumerate(net.names)}
         for name, bound in (record.get("values") or {}).items():
             if name not in index:
-                continue
+                return f"the witness's {name} is not a variable of this network (its params: {self.params})"
             x = float(state.v[index[name]])
             lo, hi = (bound, bound) if not isinstance(bound, list) else (bound[0], bound[1])
             eps = SLACK * max(1.0, abs(x))
@@ -194,3 +207,9 @@ class Follower:
 
 def _count(n: int, what: str) -> str:
     return f"{n} {what}" + ("" if n == 1 else "s")
+
+
+def _some(names: list[str]) -> str:
+    """``a, b is``/``are``: the first few of ``names``."""
+    shown = ", ".join(names[:4]) + (", ..." if len(names) > 4 else "")
+    return f"{shown} {'is' if len(names) == 1 else 'are'}"

@@ -416,7 +416,8 @@ def product(net: Network, instances=None, max_modes: int = DEFAULT_MAX_MODES,
                     queue.append(e.target)
                 edges.append(e)
         except _Budget:
-            reason = f"the cap of {max_edges} product edges was reached"
+            reason = (f"the cap of {max_edges} product edges was reached (with the receiver combinations a "
+                      f"broadcast had to weigh, taken or not: {len(edges)} edges kept)")
             incomplete.add(q)
     incomplete |= set(queue)
     return Product(net, group, modes, edges, reason is not None, reason, frozenset(incomplete), f)

@@ -517,7 +517,8 @@ def test_caps_truncate_honestly():
     with pytest.raises(HyautoError, match="truncated"):
         to_model(p)
     q = product(net, max_edges=3)
-    assert q.truncated and len(q.edges) == 3 and q.reason == "the cap of 3 product edges was reached"
+    assert q.truncated and len(q.edges) == 3 and q.reason.startswith("the cap of 3 product edges was reached")
+    assert q.reason.endswith(": 3 edges kept)")
     assert len(product(net).modes) == 26
 
 

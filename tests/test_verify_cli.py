@@ -97,7 +97,10 @@ def test_free_and_exit_zero(tmp_path, capsys):
 
 def test_cap_exits_three(phils, capsys):
     assert main(["deadlock", phils, "--max-states", "3"]) == 3
-    assert "inconclusive: the search stopped at --max-states 3" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "inconclusive: the search stopped at --max-states 3" in out
+    # fewer states than the cap: the next state's successors would have passed it
+    assert "(stopped: expanding the next state would pass the cap of 3 states)" in out
 
 
 def test_check_selection(offers, capsys):

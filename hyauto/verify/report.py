@@ -133,7 +133,8 @@ def format_text(r: Report) -> str:
     lines = [f"{r.model}{params}: {headline(r)}",
              f"  abstraction: {r.abstraction}",
              f"  explored {_count(r.states, 'state')} and {_count(r.transitions, 'transition')} in {r.seconds:.3f} s"
-             + (" (stopped at the cap)" if r.capped else "")]
+             + (f" (stopped: expanding the next state would pass the cap of {r.max_states:,} states)"
+                if r.capped else "")]
     if r.search == "reach":
         lines.append(f"  predicate: {r.predicate}")
     elif r.checks:

@@ -1,4 +1,16 @@
-"""hyauto: hybrid automata — a modelling language, networks, simulation and deadlock search."""
+"""hyauto: hybrid automata — a modelling language, networks, simulation and deadlock search.
+
+The public API (each raises :class:`HyautoError` on a mistake in a model or an argument):
+
+* ``hyauto.load(path, params=None)`` / ``hyauto.loads(text, filename, params=None)``:
+  a checked :class:`hyauto.model.ir.Model`; ``hyauto.builder`` makes one in Python;
+* ``hyauto.simulate(model_or_path, t_end, seed=0, ...)``: a :class:`hyauto.sim.Trace`;
+* ``hyauto.network.build_network(model)``: the executable network the verifier takes;
+* ``hyauto.verify.search.deadlock_search(net)``, ``reach_search(net, predicate(model,
+  net, text), text)``: an ``Outcome`` (``.report``, ``.graph``, ``.finding``);
+* ``hyauto.experiments.sweep(path, grid, runs, t_end, out)``, ``load_results(out)`` and
+  ``hyauto.experiments.figures.figures(rows, out)``: parameter sweeps and their figures.
+"""
 
 from hyauto.errors import HyautoError, HyautoWarning, Span
 from hyauto.lang.load import load, loads
@@ -13,6 +25,11 @@ def __getattr__(name: str):
 
         return simulate
     raise AttributeError(f"module 'hyauto' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    # the lazily imported simulate too (tab completion in a notebook lists dir())
+    return sorted(set(globals()) | {"simulate"})
 
 
 __all__ = ["HyautoError", "HyautoWarning", "Span", "load", "loads", "simulate", "__version__"]

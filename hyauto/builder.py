@@ -16,13 +16,66 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 from typing import Iterable, Mapping
+
+import numpy as np
 
 from hyauto.errors import HyautoError, HyautoWarning, ModelErrors
 from hyauto.model import expr as E
 from hyauto.model import ir
 
 _EXPRESSIONS = (E.Num, E.BoolLit, E.Name, E.Index, E.Member, E.Call, E.Unary, E.Binary, E.Cond, E.Quant, E.ArrayLit)
+_NAME = re.compile(r"[A-Za-z_][A-Za-z_0-9]*\Z")
+
+
+def _short(x) -> str:
+    text = repr(x)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _name(x, where: str, role: str = "the name") -> str:
+    """``x`` if it can name a declaration in a ``.ha`` file (an identifier, not a keyword)."""
+    from hyauto.lang.parser import keywords
+
+    if not isinstance(x, str):
+        raise HyautoError(f"{where}: {role} must be a str, not {type(x).__name__} {_short(x)}")
+    if not _NAME.match(x):
+        raise HyautoError(f"{where}: {role} must be an identifier (letters, digits and _, not starting with a "
+                          f"digit), not {x!r}")
+    if x in keywords():
+        raise HyautoError(f"{where}: {role} {x!r} is a reserved word of the language, not a name")
+    return x
+
+
+def _flag(x, where: str, role: str) -> bool:
+    if not isinstance(x, (bool, np.bool_)):
+        raise HyautoError(f"{where}: {role} must be True or False, not {_short(x)}")
+    return bool(x)
+
+
+def _mapping(x, where: str, example: str) -> Mapping:
+    """``x`` (None: empty) if it is a dict."""
+    if x is None:
+        return {}
+    if not isinstance(x, Mapping):
+        raise HyautoError(f"{where}: expected a dict ({example}), not {type(x).__name__} {_short(x)}")
+    return x
+
+
+def _items(x, kind: type | tuple, where: str, made_by: str) -> tuple:
+    """``x`` as a tuple, if it is a list of ``kind`` (the IR class the helper ``made_by`` makes)."""
+    names = kind.__name__ if isinstance(kind, type) else " or ".join(k.__name__ for k in kind)
+    if isinstance(x, (str, bytes, Mapping)) or not isinstance(x, Iterable):
+        raise HyautoError(f"{where}: expected a list of {names} (made with {made_by}), not "
+                          f"{'a single ' if hasattr(x, '__dataclass_fields__') else ''}{type(x).__name__} "
+                          f"{_short(x)}: write [...] around it")
+    items = tuple(x)
+    for n, item in enumerate(items):
+        if not isinstance(item, kind):
+            raise HyautoError(f"{where}: expected a list of {names} (made with {made_by}), but item {n} is "
+                              f"{type(item).__name__} {_short(item)}")
+    return items
 
 
 def expr(text: str, where: str = "<expr>") -> E.Expr:
@@ -31,6 +84,8 @@ def expr(text: str, where: str = "<expr>") -> E.Expr:
     A syntax error raises :class:`HyautoError` with its line and column in ``text``
     (the pseudo-file ``where``) and the caret line.
     """
+    if not isinstance(text, str):
+        raise HyautoError(f"expr() takes the text of an expression, not {type(text).__name__} {_short(text)}")
     from hyauto.lang.parser import parse_tree
     from hyauto.lang.syntax import ToModel
 
@@ -93,6 +148,7 @@ def _infinite(e: E.Expr) -> bool:
 
 
 def _variable(name: str, kind: str, type: str, size, domain, init, shared: bool) -> ir.Variable:
+    _name(name, "shared variable" if shared else "variable")
     what = f"<{'shared' if shared else 'variable'} {name}"
     return ir.Variable(
         name, kind, type,
@@ -104,7 +160,7 @@ def _variable(name: str, kind: str, type: str, size, domain, init, shared: bool)
 
 
 def _value_type(type: str, name: str) -> str:
-    if type not in ir.VALUE_TYPES:
+    if not isinstance(type, str) or type not in ir.VALUE_TYPES:
         raise HyautoError(f"variable '{name}': unknown type {type!r}; use one of {', '.join(ir.VALUE_TYPES)}")
     return type
 
@@ -131,16 +187,22 @@ def shared(name: str, type: str = "real", *, init=None, domain=None, size=None) 
 
 def channel(name: str, *, broadcast: bool = False, size=None) -> ir.Channel:
     """``[broadcast] channel name[size]``."""
-    return ir.Channel(name, broadcast, _optional(size, f"<channel {name}, size>"))
+    _name(name, "channel")
+    return ir.Channel(name, _flag(broadcast, f"<channel {name}>", "broadcast"), _optional(size, f"<channel {name}, size>"))
 
 
 def function(name: str, params: Iterable[str], body) -> ir.Function:
-    """``fun name(params) = body``."""
-    return ir.Function(name, tuple(params), value(body, f"<fun {name}>"))
+    """``fun name(params) = body``; ``params`` lists the parameters' names."""
+    _name(name, "fun")
+    if isinstance(params, str) or not isinstance(params, Iterable):
+        raise HyautoError(f"<fun {name}>: the parameters are a list of names (['a', 'b']), not {_short(params)}")
+    params = tuple(_name(p, f"<fun {name}>", "a parameter") for p in params)
+    return ir.Function(name, params, value(body, f"<fun {name}>"))
 
 
 def tparam(name: str, default=None, *, within=None) -> ir.TemplateParam:
     """A template parameter: ``name = default``, or ``name in lo..hi`` with ``within=(lo, hi)``."""
+    _name(name, "parameter")
     lo = hi = None
     if within is not None:
         try:
@@ -156,12 +218,14 @@ def tparam(name: str, default=None, *, within=None) -> ir.TemplateParam:
 def mode(name: str, *, flow: Mapping[str, object] | None = None, invariant=None,
          initial: bool = False, final: bool = False, urgent: bool = False) -> ir.Mode:
     """``initial final urgent mode name { flow x' = rhs, ...  invariant inv }``."""
+    _name(name, "mode")
     flows = tuple(
         ir.Flow(lvalue(target, f"<mode {name}, flow>"), value(rhs, f"<mode {name}, flow {target}'>"))
-        for target, rhs in (flow or {}).items()
+        for target, rhs in _mapping(flow, f"<mode {name}, flow>", "{'x': 'v'} for x' = v").items()
     )
     return ir.Mode(name, flows, _optional(invariant, f"<mode {name}, invariant>"),
-                   initial=initial, final=final, urgent=urgent)
+                   initial=_flag(initial, f"<mode {name}>", "initial"), final=_flag(final, f"<mode {name}>", "final"),
+                   urgent=_flag(urgent, f"<mode {name}>", "urgent"))
 
 
 def edge(source: str, target: str, *, name: str | None = None, select: Mapping[str, tuple] | None = None,
@@ -172,18 +236,24 @@ def edge(source: str, target: str, *, name: str | None = None, select: Mapping[s
     ``select`` maps each variable to its ``(lo, hi)``; ``on`` is the sync as written,
     ``"offer[j]?"``; ``do`` maps each target (``"x"``, ``"k[j]"``) to its new value.
     """
+    _name(source, "<edge>", "the source (a mode's name)")
+    _name(target, f"<edge {source} -> ?>", "the target (a mode's name)")
+    if name is not None:
+        _name(name, f"<edge {source} -> {target}>", "the edge's name")
     what = f"<edge {name}" if name else f"<edge {source} -> {target}"
     if kind is not None and kind not in ir.EDGE_KINDS:
         raise HyautoError(f"{what}>: unknown edge kind {kind!r}; use one of {', '.join(ir.EDGE_KINDS)}")
     selects = []
-    for var, bounds in (select or {}).items():
+    for var, bounds in _mapping(select, f"{what}, select>", "{'j': (0, 'M - 1')}").items():
+        _name(var, f"{what}, select>", "a select variable")
         try:
             lo, hi = bounds
         except (TypeError, ValueError):
             raise HyautoError(f"{what}, select {var}>: a range is a pair (lo, hi), got {bounds!r}") from None
         selects.append(ir.Select(var, value(lo, f"{what}, select {var}>"), value(hi, f"{what}, select {var}>")))
     resets = tuple(
-        ir.Assign(lvalue(t, f"{what}, do>"), value(v, f"{what}, do {t}>")) for t, v in (do or {}).items()
+        ir.Assign(lvalue(t, f"{what}, do>"), value(v, f"{what}, do {t}>"))
+        for t, v in _mapping(do, f"{what}, do>", "{'x': 'x + 1'} for x := x + 1").items()
     )
     return ir.Edge(
         source, target, name=name, selects=tuple(selects),
@@ -194,6 +264,8 @@ def edge(source: str, target: str, *, name: str | None = None, select: Mapping[s
 
 
 def _sync(text: str, where: str) -> ir.Sync:
+    if not isinstance(text, str):
+        raise HyautoError(f"{where}: a sync is text such as 'go!' or 'offer[j]?', not {_short(text)}")
     written = text.strip()
     if not written or written[-1] not in "!?":
         raise HyautoError(f"{where}: a sync ends with '!' (send) or '?' (receive), as in 'go!', got {text!r}")
@@ -211,17 +283,26 @@ def automaton(name: str, *, params: Mapping[str, object] | Iterable[ir.TemplateP
     ``params`` maps names to default values, or lists :func:`tparam` s (needed for
     index ranges such as ``id in 0..N-1``).
     """
+    _name(name, "automaton")
+    where = f"<automaton {name}"
     if isinstance(params, Mapping):
         template = tuple(tparam(p, default) for p, default in params.items())
     else:
-        template = tuple(params or ())
-    return ir.Automaton(name, template, tuple(variables), tuple(modes), tuple(edges))
+        template = _items(params or (), ir.TemplateParam, f"{where}, params>", "tparam(...), or give a dict")
+    return ir.Automaton(name, template, _items(variables, ir.Variable, f"{where}, variables>",
+                                               "continuous(...), clock(...), discrete(...)"),
+                        _items(modes, ir.Mode, f"{where}, modes>", "mode(...)"),
+                        _items(edges, ir.Edge, f"{where}, edges>", "edge(...)"))
 
 
 # ---------------------------------------------------------------- system and model
 
 def instance(name: str, template: str, /, *args, count=None, **named) -> ir.Instance:
     """``name: template(args)``, or ``name: template[count](args)`` for an array."""
+    _name(name, "instance")
+    _name(template, f"<instance {name}>", "the template (an automaton's name)")
+    for p in named:
+        _name(p, f"<instance {name}>", "a parameter")
     return ir.Instance(
         name, template,
         tuple(ir.Arg(value(a, f"<instance {name}, argument {i + 1}>")) for i, a in enumerate(args))
@@ -231,11 +312,15 @@ def instance(name: str, template: str, /, *args, count=None, **named) -> ir.Inst
 
 
 def system(*, instances: Iterable[ir.Instance] = (), goal=None,
-           properties: Mapping[str, object] | None = None) -> ir.System:
-    """``system { instances  goal: expr  property name: expr }``."""
+           properties: Mapping[str, object] | None = None,
+           metrics: Mapping[str, object] | None = None) -> ir.System:
+    """``system { instances  goal: expr  property name: expr  metric name: expr }``."""
+    properties = _mapping(properties, "<system, properties>", "{'safe': 'not a.Crash'}")
+    metrics = _mapping(metrics, "<system, metrics>", "{'done': 'count i in 0..N - 1: r[i].Home'}")
     return ir.System(
-        tuple(instances), _optional(goal, "<goal>"),
-        tuple(ir.Property(p, value(e, f"<property {p}>")) for p, e in (properties or {}).items()),
+        _items(instances, ir.Instance, "<system, instances>", "instance(...)"), _optional(goal, "<goal>"),
+        tuple(ir.Property(_name(p, "property"), value(e, f"<property {p}>")) for p, e in properties.items()),
+        metrics=tuple(ir.Metric(_name(m, "metric"), value(e, f"<metric {m}>")) for m, e in metrics.items()),
     )
 
 
@@ -244,11 +329,18 @@ def model(*, consts: Mapping[str, object] | None = None, params: Mapping[str, ob
           functions: Iterable[ir.Function] = (), automata: Iterable[ir.Automaton] = (),
           system: ir.System | None = None) -> ir.Model:
     """A model from its parts, unchecked (see :func:`build`)."""
+    consts = _mapping(consts, "<model, consts>", "{'N': 20}")
+    params = _mapping(params, "<model, params>", "{'tau': 2.0}")
+    if system is not None and not isinstance(system, ir.System):
+        raise HyautoError(f"<model, system>: expected a System (made with system(instances=[...])), not "
+                          f"{type(system).__name__} {_short(system)}")
     return ir.Model(
-        consts=tuple(ir.Const(n, value(v, f"<const {n}>")) for n, v in (consts or {}).items()),
-        params=tuple(ir.Param(n, value(v, f"<param {n}>")) for n, v in (params or {}).items()),
-        shared=tuple(shared), channels=tuple(channels), functions=tuple(functions),
-        automata=tuple(automata), system=system,
+        consts=tuple(ir.Const(_name(n, "const"), value(v, f"<const {n}>")) for n, v in consts.items()),
+        params=tuple(ir.Param(_name(n, "param"), value(v, f"<param {n}>")) for n, v in params.items()),
+        shared=_items(shared, ir.Variable, "<model, shared>", "shared(...)"),
+        channels=_items(channels, ir.Channel, "<model, channels>", "channel(...)"),
+        functions=_items(functions, ir.Function, "<model, functions>", "function(...)"),
+        automata=_items(automata, ir.Automaton, "<model, automata>", "automaton(...)"), system=system,
     )
 
 
@@ -258,12 +350,19 @@ def check(m: ir.Model) -> ir.Model:
     ``hyauto.lang.check.check_model(m)``."""
     from hyauto.lang.check import check_model
 
+    if not isinstance(m, ir.Model):
+        raise HyautoError(f"check() takes a Model (made with model(...)), not {type(m).__name__}")
+
     errors = [f for f in check_model(m) if not isinstance(f, HyautoWarning)]
     if errors:
         raise errors[0] if len(errors) == 1 else ModelErrors(errors)
     return m
 
 
-def build(**parts) -> ir.Model:
-    """``check(model(**parts))``: a checked model from its parts."""
-    return check(model(**parts))
+def build(*, consts: Mapping[str, object] | None = None, params: Mapping[str, object] | None = None,
+          shared: Iterable[ir.Variable] = (), channels: Iterable[ir.Channel] = (),
+          functions: Iterable[ir.Function] = (), automata: Iterable[ir.Automaton] = (),
+          system: ir.System | None = None) -> ir.Model:
+    """``check(model(...))``: a checked model from its parts (those of :func:`model`)."""
+    return check(model(consts=consts, params=params, shared=shared, channels=channels, functions=functions,
+                       automata=automata, system=system))

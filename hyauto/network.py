@@ -542,8 +542,25 @@ def _text(e: E.Expr) -> str:
 
 
 def build_network(model: ir.Model) -> Network:
-    """Instantiate ``model``'s system into an executable :class:`Network`."""
-    return _Builder(model).build()
+    """Instantiate ``model``'s system into an executable :class:`Network`.
+
+    ``model`` is a checked :class:`~hyauto.model.ir.Model` (``hyauto.load``, ``hyauto.loads``
+    or ``hyauto.builder.build``); a model that does not pass the checks raises their errors."""
+    if not isinstance(model, ir.Model):
+        hint = ": load it first with hyauto.load(path)" if isinstance(model, str) else ""
+        raise HyautoError(f"build_network() takes a Model, not {type(model).__name__}{hint}")
+    try:
+        return _Builder(model).build()
+    except (KeyError, AttributeError, TypeError, IndexError, ValueError):
+        # an unchecked model (hyauto.builder.model, ir dataclasses put together by hand):
+        # what the checker says of it is the error to report, not the builder's stumble
+        from hyauto.errors import HyautoWarning, ModelErrors
+        from hyauto.lang.check import check_model
+
+        errors = [f for f in check_model(model) if not isinstance(f, HyautoWarning)]
+        if errors:
+            raise (errors[0] if len(errors) == 1 else ModelErrors(errors)) from None
+        raise
 
 
 _NETWORKS: dict[tuple[int, int], tuple[ir.Model, Network]] = {}

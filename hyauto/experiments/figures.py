@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 from collections import defaultdict
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Sequence
 
@@ -22,6 +23,17 @@ from hyauto.errors import HyautoError
 from hyauto.sim.trace import STATUSES
 
 STUCK = ("deadlock", "livelock")
+
+
+def _check_rows(rows) -> list[dict]:
+    """``rows`` as :func:`~hyauto.experiments.sweep.load_results` returns them, checked."""
+    if isinstance(rows, (str, bytes, Mapping)) or not isinstance(rows, Sequence):
+        hint = ": read a sweep's directory with load_results(dir)" if isinstance(rows, (str, Path)) else ""
+        raise HyautoError(f"rows must be a list of sweep rows, not {type(rows).__name__}{hint}")
+    for n, r in enumerate(rows):
+        if not (isinstance(r, Mapping) and isinstance(r.get("params"), Mapping) and isinstance(r.get("status"), str)):
+            raise HyautoError(f"rows: row {n} is not a row of hyauto sweep (a dict with params and status): {r!r}")
+    return rows
 
 
 def varying_params(rows: list[dict]) -> list[str]:
@@ -52,7 +64,15 @@ def completion_table(rows: list[dict], param: str | Sequence[str] | None) -> lis
     """Per value of ``param`` (per combination of values of several params; over all rows
     when None): runs, completed, stuck (deadlock or livelock), the count of every status,
     mean and standard deviation of the completion time."""
+    _check_rows(rows)
+    if param is not None and not isinstance(param, str) and not (
+            isinstance(param, Sequence) and all(isinstance(n, str) for n in param)):
+        raise HyautoError(f"param must be a param's name, a list of names or None, not {param!r}")
     names = [param] if isinstance(param, str) else list(param or ())
+    known = {k for r in rows for k in r["params"]}
+    for n in names:
+        if rows and n not in known:
+            raise HyautoError(f"no param '{n}' in the rows (their params: {', '.join(sorted(known)) or 'none'})")
     groups: dict[tuple, list[dict]] = defaultdict(list)
     for r in rows:
         groups[tuple(r["params"].get(n) for n in names)].append(r)
@@ -112,12 +132,26 @@ def _save(fig, out: Path, stem: str) -> list[Path]:
 
 def figures(rows: list[dict], out: str | Path, metric: str | None = None, values: list | None = None,
             model_name: str = "") -> list[Path]:
-    """Write the completion-time, stuck-runs and metric-vs-time figures (PNG and SVG)."""
+    """Write the completion-time, stuck-runs and metric-vs-time figures (PNG and SVG) of a
+    sweep into the directory ``out``; return the paths written.
+
+    ``rows`` are the sweep's rows (:func:`~hyauto.experiments.sweep.load_results` reads
+    them from its directory), in which exactly one param varies.  ``metric`` names the
+    metric drawn against time (default: the first one the rows have); ``values`` lists
+    the values of the swept param drawn in that figure (default: up to four, spread);
+    ``model_name`` goes into the titles.
+    """
+    from hyauto.experiments.sweep import output_directory
+
+    _check_rows(rows)
     if not rows:
         raise HyautoError("no runs to draw")
+    if isinstance(values, np.ndarray):
+        values = values.tolist()
+    if values is not None and (isinstance(values, (str, bytes)) or not isinstance(values, Sequence)):
+        raise HyautoError(f"values must be a list of values of the swept param, not {values!r}")
+    out = output_directory(out, "out")
     plt = _pyplot()
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     param = swept_param(rows)
     odd = next((r["params"].get(param) for r in rows if not _plottable(r["params"].get(param))), None)
     if odd is not None or any(param not in r["params"] for r in rows):

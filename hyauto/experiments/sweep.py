@@ -17,10 +17,11 @@ from __future__ import annotations
 import hashlib
 import inspect
 import json
+import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import Any, Callable, Iterable, Mapping
 
 import numpy as np
 
@@ -67,8 +68,31 @@ def _point_key(params: dict) -> str:
     return run_key(params, 0).rsplit("#", 1)[0]
 
 
+def _path(path, what: str) -> Path:
+    """``path`` (a str or a Path) as a Path."""
+    if not isinstance(path, (str, os.PathLike)) or path == "":
+        raise HyautoError(f"{what} must be the path of a directory (a str or a Path), not {type(path).__name__} {path!r}")
+    return Path(path)
+
+
+def output_directory(path, what: str = "out") -> Path:
+    """The directory ``path``, created (with its parents) if need be: a path that cannot hold
+    the outputs is an error before any work."""
+    out = _path(path, what)
+    if out.exists() and not out.is_dir():
+        raise HyautoError(f"{what} {str(out)!r} is a file, not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise HyautoError(f"{what} {str(out)!r}: cannot make the directory ({err.strerror or err})") from None
+    return out
+
+
 def load_results(out: str | Path) -> list[dict]:
-    """The rows of a sweep directory, in grid order then run order (one row per run)."""
+    """The rows of a sweep directory (``out`` of :func:`sweep`), in grid order then run
+    order (one row per run)."""
+    if not isinstance(out, (str, os.PathLike)):
+        raise HyautoError(f"load_results() takes the path of a sweep's directory, not {type(out).__name__}")
     out = Path(out)
     path = out / "runs.jsonl"
     if not path.exists():
@@ -152,6 +176,11 @@ def _check_run(t_end, options: dict, root_seed, executor: str, scheduler) -> Non
     unknown = [n for n in options if n not in allowed]
     if unknown:
         raise HyautoError(f"unknown simulation option '{unknown[0]}' (options: {', '.join(allowed)})")
+    for name, value in {"t_end": t_end, **options}.items():  # as simulate() checks them
+        if name == "closed_forms" and not isinstance(value, (bool, np.bool_)):
+            raise HyautoError(f"closed_forms must be True or False, not {value!r}")
+        if name in ("t_end", "rtol", "atol", "max_step", "dt") and isinstance(value, (bool, np.bool_, str, bytes)):
+            raise HyautoError(f"{name} must be a number, not {type(value).__name__} {value!r}")
     run_options(t_end, **options)
     if isinstance(root_seed, bool) or not isinstance(root_seed, (int, np.integer)) or root_seed < 0:
         raise HyautoError(f"the root seed must be a non-negative integer, not {root_seed!r}")
@@ -209,20 +238,48 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
           on_row: Callable[[dict], None] | None = None) -> list[dict]:
     """Run the sweep and write its results under ``out``; return the rows (see :func:`load_results`).
 
-    ``grid`` is a list of param dicts (``[{"tau": 0}, {"tau": 1}]``); ``executor`` is
+    ``model`` is the path of a ``.ha`` file (the workers read its text).  ``grid`` is a
+    non-empty list of param dicts (``[{"tau": 0}, {"tau": 1}]``; ``[{}]``: the model's own
+    params), ``runs`` the number of runs per grid point and ``t_end`` their horizon; run r
+    has the seed derived from ``root_seed`` (the same at every point).  ``executor`` is
     ``local`` (``jobs`` processes) or ``dask`` (``scheduler``: an address or a Client).
+    ``resume=True`` continues the sweep already in ``out``, skipping the runs it holds.
     ``options`` are passed to :func:`hyauto.simulate` (``rtol``, ``max_step`` ...).
+    ``progress`` draws a bar on stderr (None: when it is a terminal); ``on_row(row)`` is
+    called with each row as it is written.  Returns the rows of ``out``: dicts with
+    ``params``, ``run``, ``seed``, ``status``, ``completion_time``, ``metrics``, ...
     """
-    if runs < 1:
-        raise HyautoError(f"runs must be at least 1, not {runs}")
-    if jobs < 1:
-        raise HyautoError(f"jobs must be at least 1, not {jobs}")
+    for name, count in (("runs", runs), ("jobs", jobs)):
+        if isinstance(count, (bool, np.bool_)) or not isinstance(count, (int, np.integer)):
+            raise HyautoError(f"{name} must be a positive integer, not {count!r}")
+        if count < 1:
+            raise HyautoError(f"{name} must be at least 1, not {count}")
+    runs, jobs = int(runs), int(jobs)
     if executor not in EXECUTORS:
         raise HyautoError(f"unknown executor '{executor}': use {' or '.join(EXECUTORS)}")
+    if on_row is not None and not callable(on_row):
+        raise HyautoError(f"on_row must be a function of a row (or None), not {on_row!r}")
     _check_run(t_end, dict(options or {}), root_seed, executor, scheduler)
-    from hyauto.lang.load import loads, read_source
+    root_seed = int(root_seed)
+    from hyauto.lang.load import check_params, loads, read_source
     from hyauto.lang.params import override_params
 
+    if isinstance(grid, Mapping):
+        example = [{k: v} for k, vs in list(grid.items())[:1] for v in (vs if isinstance(vs, (list, tuple)) else [vs])]
+        raise HyautoError(f"grid takes a list of param dicts, one per point (e.g. {example!r}), not a dict")
+    if isinstance(grid, (str, bytes)) or not isinstance(grid, Iterable):
+        raise HyautoError(f"grid takes a list of param dicts, one per point (e.g. [{{'tau': 0}}, {{'tau': 1}}]), "
+                          f"not {type(grid).__name__} {grid!r}")
+    grid = list(grid)
+    if not grid:
+        raise HyautoError("grid is empty: give at least one point ([{}] runs the model's own params)")
+    for point in grid:
+        if not isinstance(point, Mapping):
+            raise HyautoError(f"grid takes a list of param dicts, one per point, not a list holding "
+                              f"{type(point).__name__} {point!r}")
+        check_params(point, "grid point")
+    if _path(out, "out").exists() and not Path(out).is_dir():
+        raise HyautoError(f"out {str(out)!r} is a file, not a directory")
     text = read_source(model)
     base = loads(text, filename=str(model))
     for point in grid:
@@ -230,8 +287,7 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
             override_params(base, point)  # every grid point must be a valid model before anything runs
     spec = Sweep(str(model), tuple(dict(p) for p in grid), runs, float(t_end), root_seed, dict(options or {}),
                  hashlib.sha256(text.encode("utf-8")).hexdigest())
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_directory(out)
     spec_path = out / "sweep.json"
     if spec_path.exists() and resume:
         changed = _differences(read_spec(out), json.loads(json.dumps(spec.to_json())))
@@ -262,4 +318,4 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
     return load_results(out)
 
 
-__all__ = ["Sweep", "sweep", "load_results", "read_spec", "run_seed", "EXECUTORS"]
+__all__ = ["Sweep", "sweep", "load_results", "read_spec", "run_seed", "output_directory", "EXECUTORS"]

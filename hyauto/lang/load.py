@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Mapping
 
@@ -29,11 +30,33 @@ def analyse(text: str, filename: str = "<string>") -> tuple[Model | None, list[H
     return model, findings
 
 
+def check_params(params, where: str = "params") -> Mapping[str, object]:
+    """``params`` (param overrides: a mapping of param names to values, or None) checked
+    for its shape; the names and values are checked against the model when applied."""
+    if params is None:
+        return {}
+    if not isinstance(params, Mapping):
+        raise HyautoError(f"{where} must be a dict of param names to values (e.g. {{'tau': 2}}), "
+                          f"not {type(params).__name__} {params!r}")
+    for name in params:
+        if not isinstance(name, str):
+            raise HyautoError(f"{where}: a param name must be a str, not {type(name).__name__} {name!r}")
+    return params
+
+
 def loads(text: str, filename: str = "<string>", params: Mapping[str, object] | None = None) -> Model:
     """Parse and check a model from text; raise :class:`HyautoError` on any error.
 
-    ``params`` overrides the model's ``param`` declarations by name.
+    ``text`` is the model's source (a str; :func:`load` reads a file), ``filename`` the
+    name errors give it.  ``params`` overrides the model's ``param`` declarations by
+    name (``{"tau": 2}``).  Returns the checked :class:`~hyauto.model.ir.Model`.
     """
+    if not isinstance(text, str):
+        hint = " (to read a file, use hyauto.load(path))" if isinstance(text, (os.PathLike, bytes)) else ""
+        raise HyautoError(f"loads() takes the text of a model as a str, not {type(text).__name__}{hint}")
+    if not isinstance(filename, str):
+        raise HyautoError(f"loads(): filename must be a str, not {type(filename).__name__} {filename!r}")
+    params = check_params(params)
     model, findings = analyse(text, filename)
     errors = [f for f in findings if not isinstance(f, HyautoWarning)]
     if errors:
@@ -46,6 +69,11 @@ def loads(text: str, filename: str = "<string>", params: Mapping[str, object] | 
 def read_source(path: str | Path) -> str:
     """The text of the file at ``path`` (without the byte-order mark some editors write
     first); a missing, unreadable or non-UTF-8 file is an error."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise HyautoError(f"expected the path of a .ha file (a str or a Path), not {type(path).__name__}")
+    if isinstance(path, str) and "\n" in path:
+        raise HyautoError("expected the path of a .ha file, but this is several lines of text: "
+                          "to read a model from a string, use hyauto.loads(text)")
     try:
         return Path(path).read_text(encoding="utf-8-sig")
     except FileNotFoundError:
@@ -57,5 +85,7 @@ def read_source(path: str | Path) -> str:
 
 
 def load(path: str | Path, params: Mapping[str, object] | None = None) -> Model:
-    """Load and check the model in the file at ``path``; see :func:`loads`."""
+    """Load and check the model in the file at ``path`` (a str or a Path); return the
+    checked :class:`~hyauto.model.ir.Model`.  ``params`` overrides params by name, as
+    for :func:`loads`; a missing or unreadable file raises :class:`HyautoError`."""
     return loads(read_source(path), filename=str(path), params=params)

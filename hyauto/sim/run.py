@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -877,6 +878,25 @@ def simulate(model, t_end: float, seed: int | None = 0, params: Mapping[str, obj
     or a component stands for all its entries: ``"delivered"``, ``"robots[2]"``); the
     default keeps every variable.  The run is the same either way.
     """
+    from hyauto.lang.load import check_params
+
+    for name, number in (("t_end", t_end), ("rtol", rtol), ("atol", atol), ("max_step", max_step), ("dt", dt)):
+        if isinstance(number, (bool, np.bool_, str, bytes)):
+            raise HyautoError(f"{name} must be a number, not {type(number).__name__} {number!r}")
+    for name, flag in (("closed_forms", closed_forms), ("progress", progress)):
+        if not isinstance(flag, (bool, np.bool_)):
+            raise HyautoError(f"{name} must be True or False, not {flag!r}")
+    params = check_params(params)
+    if replay is not None and not isinstance(replay, (dict, str, os.PathLike)):
+        raise HyautoError(f"replay takes a witness (a dict) or the path of a witness file, "
+                          f"not {type(replay).__name__}")
+    if record is not None and not isinstance(record, str):
+        if not isinstance(record, Iterable):
+            raise HyautoError(f"record takes a list of variable names, not {record!r}")
+        record = list(record)
+        wrong = next((n for n in record if not isinstance(n, str)), None)
+        if wrong is not None:
+            raise HyautoError(f"record: a variable name must be a str, not {type(wrong).__name__} {wrong!r}")
     opts = run_options(t_end, rtol, atol, max_step, method, dt, max_zero_steps, closed_forms)
     if seed is None:
         seed = int(np.random.SeedSequence().entropy % (2 ** 63))

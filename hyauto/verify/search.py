@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Iterable, Mapping
+
+import numpy as np
 
 from hyauto.errors import HyautoError, ModelErrors
 from hyauto.model import ir
@@ -23,6 +26,12 @@ PREDICATE_FILE = "<predicate>"
 
 @dataclass
 class Outcome:
+    """What a search returns: ``report`` (the :class:`~hyauto.verify.report.Report`:
+    ``verdict``, ``kind``, ``states``, the witness as records, ``to_json()``), ``graph``
+    (the explored :class:`~hyauto.verify.explore.Graph`; ``graph.digraph()`` gives a
+    ``networkx.DiGraph``) and ``finding`` (the confirmed witness: its kind, path and cycle
+    through the graph; None unless the verdict is ``found``)."""
+
     report: Report
     graph: Graph
     finding: Finding | None  # the reported witness (None unless the verdict is found)
@@ -65,12 +74,47 @@ def _with_witness(report: Report, g: Graph, f: Finding, r: Replay) -> Report:
     return report
 
 
+def _arguments(search: str, net, max_states, progress, model, params) -> Bar | None:
+    """The arguments every search takes, checked; returns the progress bar to draw (or None)."""
+    if not isinstance(net, Network):
+        hint = " (build it with hyauto.network.build_network(model))" if isinstance(net, (ir.Model, str)) else ""
+        raise HyautoError(f"{search}() takes the Network of a model, not {type(net).__name__}{hint}")
+    if isinstance(max_states, (bool, np.bool_)) or not isinstance(max_states, (int, np.integer)) or max_states < 1:
+        raise HyautoError(f"max_states must be a positive integer, not {max_states!r}")
+    if not isinstance(model, str):
+        raise HyautoError(f"model (the name the report gives the model) must be a str, not {model!r}")
+    if params is not None and not isinstance(params, Mapping):
+        raise HyautoError(f"params (the params the report lists) must be a dict, not {params!r}")
+    if isinstance(progress, (bool, np.bool_)):
+        return Bar(None, "exploring", counts=False) if progress else None
+    if progress is not None and not isinstance(progress, Bar):
+        raise HyautoError(f"progress must be True, False or a hyauto.progress.Bar, not {progress!r}")
+    return progress
+
+
 def deadlock_search(net: Network, checks=CHECKS, max_states: int = DEFAULT_MAX_STATES,
-                    progress: Bar | None = None, model: str = "", params: dict | None = None) -> Outcome:
-    """Explore ``net`` and run ``checks`` (deadlock, time-lock, zeno, non-progress)."""
+                    progress: Bar | bool | None = None, model: str = "", params: dict | None = None) -> Outcome:
+    """Explore ``net`` (a :class:`~hyauto.network.Network`: ``build_network(model)``) and run
+    ``checks``, a list of check names out of ``deadlock``, ``time-lock``, ``zeno`` and
+    ``non-progress`` (default: all four); return an :class:`Outcome` (``.report``,
+    ``.graph``, ``.finding``).
+
+    ``max_states`` caps the states stored (a search that hits it is ``inconclusive``
+    unless it found a witness); ``progress`` (True, or a :class:`~hyauto.progress.Bar`)
+    draws a progress line on stderr when it is a terminal.  ``model`` and ``params`` only
+    label the report (its ``model`` and ``params`` fields).
+    """
+    progress = _arguments("deadlock_search", net, max_states, progress, model, params)
+    if isinstance(checks, str) or not isinstance(checks, Iterable):
+        raise HyautoError(f"checks takes a list of check names, not {checks!r}"
+                          + (f": write checks=({checks!r},)" if isinstance(checks, str) else "")
+                          + f"; the checks are {', '.join(CHECKS)}")
+    checks = tuple(checks)
     unknown = [c for c in checks if c not in CHECKS]
     if unknown:
         raise HyautoError(f"unknown check '{unknown[0]}'; the checks are {', '.join(CHECKS)}")
+    if not checks:
+        raise HyautoError(f"checks is empty: name at least one of {', '.join(CHECKS)}")
     g = explore(abstraction_for(net), max_states, progress)
     found_stuck = stuck(g) if set(checks) & set(STUCK_KINDS) else []
     finders = {
@@ -106,8 +150,21 @@ def deadlock_search(net: Network, checks=CHECKS, max_states: int = DEFAULT_MAX_S
 
 
 def reach_search(net: Network, predicate, text: str, max_states: int = DEFAULT_MAX_STATES,
-                 progress: Bar | None = None, model: str = "", params: dict | None = None) -> Outcome:
-    """Explore ``net`` and look for a reachable state where ``predicate`` holds."""
+                 progress: Bar | bool | None = None, model: str = "", params: dict | None = None) -> Outcome:
+    """Explore ``net`` and look for a reachable state where ``predicate`` holds; return an
+    :class:`Outcome` (verdict ``found`` with the shortest witness, ``free`` or
+    ``inconclusive``).
+
+    ``predicate`` is the compiled predicate of :func:`predicate(model, net, text)
+    <predicate>`, ``text`` its text (for the report).  ``max_states``, ``progress``,
+    ``model`` and ``params`` are those of :func:`deadlock_search`.
+    """
+    progress = _arguments("reach_search", net, max_states, progress, model, params)
+    if not callable(predicate):
+        raise HyautoError(f"reach_search() takes a compiled predicate, not {type(predicate).__name__} {predicate!r}: "
+                          f"make it with predicate(model, net, text)")
+    if not isinstance(text, str):
+        raise HyautoError(f"text (the predicate's text, for the report) must be a str, not {text!r}")
     g = explore(abstraction_for(net), max_states, progress)
     candidates = reachable(g, predicate)
     f, r = _confirm(g, candidates, predicate)
@@ -122,10 +179,25 @@ def reach_search(net: Network, predicate, text: str, max_states: int = DEFAULT_M
 
 def predicate(model: ir.Model, net: Network, text: str):
     """The compiled predicate of ``hyauto reach``: a declared property's name, or an
-    expression over the system scope (shared variables, ``inst.x``, ``insts[i].Mode``)."""
+    expression over the system scope (shared variables, ``inst.x``, ``insts[i].Mode``).
+
+    ``net`` is ``build_network(model)``; the result is what :func:`reach_search` takes.  A
+    text that does not parse or names what the model lacks raises :class:`HyautoError`
+    placed at ``<predicate>:1:C``."""
     from hyauto.lang.check import check_model
     from hyauto.lang.parser import parse_tree
     from hyauto.lang.syntax import to_expr
+
+    if not isinstance(model, ir.Model):
+        raise HyautoError(f"predicate(model, net, text) takes a Model first, not {type(model).__name__}")
+    if not isinstance(net, Network):
+        raise HyautoError(f"predicate(model, net, text) takes a Network second (build_network(model)), "
+                          f"not {type(net).__name__}")
+    if not isinstance(text, str):
+        raise HyautoError(f"predicate(model, net, text) takes the predicate's text as a str, not {text!r}")
+    if net.model is not model and net.model != model:
+        raise HyautoError("predicate(model, net, text): net is not the network of this model "
+                          "(give the model net was made from: net = build_network(model))")
 
     name = text.strip()
     if name in net.properties:

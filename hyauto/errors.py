@@ -91,6 +91,11 @@ class SearchLimit(HyautoError):
     draws, an int left open over too many values): its verdict is inconclusive (exit 3)."""
 
 
+class UnknownName(HyautoError, KeyError):
+    """A name that an object looked up does not have (a trace's variable or component):
+    a :class:`HyautoError`, and a ``KeyError`` for code that looks names up."""
+
+
 class ModelErrors(HyautoError):
     """Several errors found in one pass; the first one is the headline."""
 

@@ -391,3 +391,23 @@ def test_outcome_has_a_docstring():
     doc = Outcome.__doc__ or ""
     assert not doc.startswith("Outcome(")  # not only the signature dataclass writes
     assert all(word in doc for word in ("report", "graph", "finding", "witness"))
+
+
+def test_a_trace_names_what_it_does_not_have_with_a_hyauto_error(tmp_path):
+    tr = hyauto.simulate(str(MODELS / "bouncing_ball.ha"), t_end=5)
+    for ask in (lambda: tr.values("h"), lambda: tr.modes("Ball"), lambda: tr.event_times("Ball")):
+        with pytest.raises(HyautoError, match="no (variable 'h'|component 'Ball')"):
+            ask()
+    with pytest.raises(KeyError):  # (and a KeyError, for code that looks names up)
+        tr.values("h")
+    assert len(tr.event_times("ball", "never_fired")) == 0
+    a_file = tmp_path / "taken"
+    a_file.write_text("")
+    for write in (tr.to_csv, tr.to_json, tr.save):
+        with pytest.raises(HyautoError, match="is a file, not a directory"):
+            write(a_file)
+
+
+def test_a_param_value_that_is_not_a_number_is_worded_for_python():
+    with pytest.raises(HyautoError, match="^parameter 'g': 'abc' is not a number"):
+        hyauto.load(MODELS / "bouncing_ball.ha", params={"g": "abc"})

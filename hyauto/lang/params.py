@@ -36,8 +36,8 @@ def parse_value(text: str, name: str = "value", where: str | None = None) -> int
 
 def literal(value: object, name: str) -> E.Expr:
     """The literal a param is set to: a bool, an int, a real (inf included), or their text."""
-    if isinstance(value, str):
-        value = parse_value(value, name)
+    if isinstance(value, str):  # (from Python: the command line's values arrive parsed)
+        value = parse_value(value, name, where=f"parameter '{name}'")
     e = constant_expr(value)
     if e is None:
         if isinstance(value, float):

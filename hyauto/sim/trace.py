@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from hyauto import jsontext
+from hyauto.errors import HyautoError, UnknownName
 
 STATUSES = ("completed", "deadlock", "livelock", "timeout", "zeno", "time-lock", "error")
 
@@ -170,8 +171,8 @@ class Trace:
         try:
             return self.data[:, self.names.index(name)]
         except ValueError:
-            raise KeyError(f"no variable '{name}' in the trace (recorded: {', '.join(self.names[:20])}"
-                           f"{', ...' if len(self.names) > 20 else ''})") from None
+            raise UnknownName(f"no variable '{name}' in the trace (recorded: {', '.join(self.names[:20])}"
+                              f"{', ...' if len(self.names) > 20 else ''})") from None
 
     def modes(self, component: str) -> np.ndarray:
         """The mode of ``component`` at each sample, as names."""
@@ -182,10 +183,15 @@ class Trace:
         try:
             return self.components.index(component)
         except ValueError:
-            raise KeyError(f"no component '{component}' (components: {', '.join(self.components[:20])})") from None
+            raise UnknownName(f"no component '{component}' (components: {', '.join(self.components[:20])}"
+                              f"{', ...' if len(self.components) > 20 else ''})") from None
 
     def event_times(self, component: str | None = None, edge: str | None = None) -> np.ndarray:
-        """Times of the events, optionally of one component and/or one edge label."""
+        """Times of the events, optionally of one component and/or one edge label (a
+        component the network does not have is an error; an edge that never fired has
+        no times)."""
+        if component is not None:
+            self._component(component)
         return np.array([e.t for e in self.events
                          if (component is None or e.component == component) and (edge is None or e.edge == edge)])
 
@@ -207,16 +213,14 @@ class Trace:
 
     def to_json(self, directory: str | Path) -> Path:
         """Write ``summary.json`` into ``directory``; return its path."""
-        out = Path(directory)
-        out.mkdir(parents=True, exist_ok=True)
+        out = _directory(directory)
         path = out / "summary.json"
         path.write_text(jsontext.dumps(self.summary()) + "\n", encoding="utf-8")
         return path
 
     def to_csv(self, directory: str | Path) -> tuple[Path, Path]:
         """Write ``trace.csv`` and ``events.csv`` into ``directory``; return their paths."""
-        out = Path(directory)
-        out.mkdir(parents=True, exist_ok=True)
+        out = _directory(directory)
         events = out / "events.csv"
         with events.open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
@@ -236,3 +240,12 @@ class Trace:
     def save(self, directory: str | Path) -> list[Path]:
         """``to_csv`` and ``to_json``: the three files of ``hyauto simulate --out``."""
         return [*self.to_csv(directory), self.to_json(directory)]
+
+
+def _directory(directory: str | Path) -> Path:
+    """``directory``, made if it does not exist; an error when it is a file."""
+    out = Path(directory)
+    if out.is_file():
+        raise HyautoError(f"{out}: is a file, not a directory: the trace's files go into a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    return out

@@ -335,6 +335,7 @@ def test_replayed_crossings_keep_the_first_of_equal_times():
 def test_variable_atoms_read_their_sides_directly(monkeypatch):
     # "x op what does not move" (x <= W, c >= trip) reads x and x's rate from the valuations
     # (CAtom.row); the getters give the same sides, gap, rate and alpha in every state of a run
+    # (with the conditions' plans off: planned, these atoms are read as tests/test_sim_plans.py checks)
     from dataclasses import replace
 
     from hyauto.sim.engine import Engine
@@ -350,6 +351,7 @@ def test_variable_atoms_read_their_sides_directly(monkeypatch):
         return out
 
     monkeypatch.setattr(Engine, "_closed_sides1", both)
+    monkeypatch.setattr(Engine, "_plan1", lambda self, cond: None)
     simulate(model, t_end=300, seed=1, dt=0)
     assert {"x <= 0", "y >= W", "c >= turn_period", "c <= offer_period", "c >= trip"} <= {text for text, _, _ in seen}
     assert all(fast == slow for _, fast, slow in seen)

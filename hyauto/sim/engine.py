@@ -94,6 +94,7 @@ class Engine:
         self._flow_plans: dict[tuple[int, int], tuple] = {}  # see _flows1
         self._repeats: dict[int, tuple] = {}  # per component: its last own refresh's relative results (see _repeated)
         self._repeat_plans: dict[tuple[int, int], tuple | None] = {}  # see _repeat_reads
+        self._atom_plans: dict[int, tuple | None] = {}  # per condition (by id): see _plan1
         # per (family, mode): what its own refreshes read of the shared variables (see _repeat_names)
         self._repeat_name: dict[tuple[int, int], tuple | None] = net.derived(("repeat reads", exact), dict)
         # see _shared_memo: the valuation positions of the shared variables that only discrete
@@ -962,9 +963,79 @@ class Engine:
         env.v = v
         return accel
 
+    def _plan1(self, cond: CCondition) -> tuple | None:
+        """For a condition whose atoms are all constant (``committed[target] < k[target]``) or
+        "a variable with a constant rate op what does not move" (``c >= trip``, ``x <= W``):
+        per atom what ``_guard1`` and ``_invariant1`` read of it, looked up once (they then
+        skip the dispatch on its kind); None for any other condition."""
+        key = id(cond)
+        plan = self._atom_plans.get(key, _UNPLANNED)
+        if plan is _UNPLANNED:
+            plan = []
+            for ca in cond.atoms:
+                atom = ca.atom
+                if atom.path in (A.CONST, A.EQUALITY):
+                    plan.append((ca, None, None, atom.op, atom.side))
+                elif atom.path == A.CLOSED and ca.row is not None and atom.side and not (
+                        atom.poly or atom.quadratic or atom.linear):
+                    fixed = getattr(ca.rhs, "constant_value", None)
+                    rhs = float(fixed) if isinstance(fixed, (int, float)) and not isinstance(fixed, bool) else None
+                    plan.append((ca, ca.row, rhs, atom.op, atom.side))
+                else:
+                    plan = None
+                    break
+            self._atom_plans[key] = plan = tuple(plan) if plan is not None else None
+        return plan
+
+    def _atoms1(self, plan: tuple, env, v, w, invariant: bool) -> tuple[list[int], list[int], dict[int, float]]:
+        """The atoms of a planned condition (``_plan1``) for one member: each one's value
+        (0/1, 2 for a closed one), its status now and the rise times of the closed ones, as
+        ``_guard1`` computes them (for an invariant, as ``_invariant1``: the fall times of
+        ``g + eps``, and a closed atom's value and status from ``g + eps > 0``)."""
+        leaf, now, times = [], [], {}
+        cols, memo, slack = env.cols, self.memo, X.SLACK
+        for i, (ca, row, fixed, op, side) in enumerate(plan):
+            if row is None:  # constant: its sides (shared with the atoms of the same sides), compared
+                key = (ca.same, env)
+                hit = memo.get(key)
+                if hit is None:
+                    hit = memo[key] = sides(ca, env)
+                lhs, rhs = hit
+                here = int(bool(X.compare(op, lhs, rhs)))
+                leaf.append(here)
+                now.append(here if invariant else _definite1(ca, lhs, rhs))
+                continue
+            col = cols[row]
+            lhs = float(v[col])
+            rhs = fixed if fixed is not None else value(ca.rhs, env)
+            rate = side * float(w[col])
+            if invariant:  # (as _invariant1: h0 is g + eps, left when it falls to 0)
+                h0 = side * (lhs - rhs) + slack * max(1.0, abs(lhs), abs(rhs))
+                now.append(int(h0 > 0))
+                leaf.append(2 if h0 > 0 else 0)
+                times[i] = h0 / -rate if h0 > 0 and rate < 0 else INF  # (fall_time1 at alpha 0)
+                continue
+            g0 = side * (lhs - rhs)
+            times[i] = -g0 / rate if g0 < 0 and rate > 0 else INF  # (rise_time1 at alpha 0)
+            leaf.append(2)
+            if lhs != lhs or rhs != rhs:  # (_definite1, with g0 its g)
+                now.append(2)
+            elif ca.exact:
+                now.append(1 if X.compare(op, lhs, rhs) else 0)
+            elif ca.atom.opaque:
+                now.append(2)
+            else:
+                eps = slack * max(1.0, abs(lhs), abs(rhs))
+                now.append(1 if g0 > eps else (0 if g0 < -eps else 2))
+        return leaf, now, times
+
     def _guard1(self, fam: Family, cg: CGuard, member: int, t, v, w, best: list[Hit]) -> bool:
         """``_guard`` for one component and one binding, in Python floats."""
         env = fam.env1(member, v, cg.binding1)
+        plan = self._plan1(cg.cond)
+        if plan is not None:
+            leaf, now, times = self._atoms1(plan, env, v, w, False)
+            return self._guard1_tail(cg, t, leaf, now, times, best)
         atoms = cg.cond.atoms
         leaf, now, times = [2] * len(atoms), [2] * len(atoms), {}
         for i, ca in enumerate(atoms):
@@ -987,6 +1058,11 @@ class Engine:
                 else:
                     times[i] = X.rise_time1(g0, rate, alpha)
                 now[i] = _definite1(ca, lhs, rhs)
+        return self._guard1_tail(cg, t, leaf, now, times, best)
+
+    def _guard1_tail(self, cg: CGuard, t, leaf, now, times, best: list[Hit]) -> bool:
+        """The earliest crossing into ``best`` and whether the guard may hold now, from its
+        atoms' values, statuses and rise times (see _guard1)."""
         floor = self._floor
         if cg.cond.conjunction:  # open where no atom is false: every closed atom then
             if 0 not in leaf:
@@ -1004,6 +1080,10 @@ class Engine:
         """The invariant's exit and whether it is violated now, for one member; with
         ``chain``, its successive earliest exits appended to it (see _repeated)."""
         env = fam.env1(member, v)
+        plan = self._plan1(cond)
+        if plan is not None:
+            leaf, now, times = self._atoms1(plan, env, v, w, True)
+            return self._invariant1_tail(cond, t, leaf, now, times, chain)
         leaf, now, times = [0] * len(cond.atoms), [0] * len(cond.atoms), {}
         for i, ca in enumerate(cond.atoms):
             if ca.atom.path == A.CLOSED and not ca.atom.poly:
@@ -1024,6 +1104,10 @@ class Engine:
                     times[i] = X.fall_time2_1(h0, rate, self._accel1(ca, env, v))
                 else:
                     times[i] = X.fall_time1(h0, rate, alpha)
+        return self._invariant1_tail(cond, t, leaf, now, times, chain)
+
+    def _invariant1_tail(self, cond: CCondition, t, leaf, now, times, chain: list | None) -> tuple[Hit, bool]:
+        """The exit and whether the invariant is violated, from its atoms (see _invariant1)."""
         best = NO_HIT
         if cond.conjunction:  # as in _guard1; every atom is 0 or 1 now: violated where one is 0
             atoms = list(times) if 0 not in leaf else []

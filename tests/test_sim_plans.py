@@ -8,9 +8,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import hyauto
 from hyauto.sim import engine as EN
+from hyauto.sim import events as X
 
 MODELS = Path(__file__).resolve().parent.parent / "models"
 
@@ -81,3 +84,37 @@ def test_the_transport_model_s_timers_walls_and_invariants_are_planned():
               for cg in explore.guards if cg.single and cg.cond is not None}
     assert labels == {"wander": True, "wall_x": True, "wall_y": True}
     assert eng._plan1(explore.invariant) is not None
+
+
+@st.composite
+def _or_of_ands(draw):
+    """An "or" of atoms and conjunctions of atoms, each atom once, and a status per atom."""
+    sizes = draw(st.lists(st.integers(1, 4), min_size=1, max_size=4))
+    groups, k = [], 0
+    for n in sizes:
+        groups.append(tuple(range(k, k + n)))
+        k += n
+    leaf = draw(st.lists(st.sampled_from([0, 1, 2]), min_size=k, max_size=k))
+    tree = ("or", [("atom", g[0]) if len(g) == 1 else ("and", [("atom", i) for i in g]) for g in groups])
+    return tree, tuple(groups), leaf
+
+
+@settings(max_examples=500, deadline=None)
+@given(_or_of_ands())
+def test_the_status_and_open_atoms_of_an_or_of_conjunctions_are_the_trees(case):
+    tree, groups, leaf = case
+    assert X.status_groups1(groups, leaf) == X.status1(tree, dict(enumerate(leaf)))
+    assert X.open_groups1(groups, leaf) == X.open_atoms1(tree, dict(enumerate(leaf)))
+
+
+def test_conditions_know_their_or_of_conjunctions():
+    from hyauto.network import build_network
+    from hyauto.sim.family import families
+
+    net = build_network(hyauto.load(MODELS / "cooperative_transport.ha"))
+    robot = next(f for f in families(net, True)[0] if f.template.name == "Robot")
+    modes = {m.name: robot.modes[k] for k, m in enumerate(robot.template.modes)}
+    walls = [cg for cg in modes["Explore"].guards if robot.template.edges[cg.edge].name == "wall_x"]
+    assert walls[0].cond.groups == ((0, 1), (2, 3))  # x <= 0 and cos < 0, x >= W and cos > 0
+    assert modes["AttachLead"].invariant.groups == ((0,), (1,))  # c <= offer_period or committed >= k
+    assert modes["Explore"].invariant.groups is None  # a conjunction

@@ -1070,10 +1070,11 @@ class Engine:
                     if floor < t + when < best[0].t:
                         best[0] = Hit(t + when, "guard", cg, 0, i)
             return 0 not in now
-        for i in X.open_atoms1(cg.cond.cond.tree, leaf):
+        groups = cg.cond.groups
+        for i in X.open_groups1(groups, leaf) if groups is not None else X.open_atoms1(cg.cond.cond.tree, leaf):
             if i in times and floor < t + times[i] < best[0].t:
                 best[0] = Hit(t + times[i], "guard", cg, 0, i)
-        return X.status1(cg.cond.cond.tree, now) != 0
+        return (X.status_groups1(groups, now) if groups is not None else X.status1(cg.cond.cond.tree, now)) != 0
 
     def _invariant1(self, fam: Family, cond: CCondition, member: int, t, v, w,
                     chain: list | None = None) -> tuple[Hit, bool]:
@@ -1112,7 +1113,9 @@ class Engine:
         if cond.conjunction:  # as in _guard1; every atom is 0 or 1 now: violated where one is 0
             atoms = list(times) if 0 not in leaf else []
         else:
-            atoms = [i for i in X.open_atoms1(cond.cond.tree, leaf) if i in times]
+            groups = cond.groups
+            opened = X.open_groups1(groups, leaf) if groups is not None else X.open_atoms1(cond.cond.tree, leaf)
+            atoms = [i for i in opened if i in times]
         for i in atoms:
             when = t + times[i]
             if when <= self._floor:  # see refresh
@@ -1121,7 +1124,9 @@ class Engine:
                 best = Hit(when, "invariant", None, 0, i)
                 if chain is not None:
                     chain.append(best)
-        return best, (0 in now) if cond.conjunction else X.status1(cond.cond.tree, now) != 1
+        if cond.conjunction:
+            return best, 0 in now
+        return best, (X.status_groups1(cond.groups, now) if cond.groups is not None else X.status1(cond.cond.tree, now)) != 1
 
     def _shifted(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The valuations ``POLY_STEP`` after and before the refresh time, along the flows,

@@ -296,6 +296,46 @@ def status1(tree: Tree, leaf: dict[int, int]) -> int:
     return other if all_other else 2
 
 
+def status_groups1(groups: tuple[tuple[int, ...], ...], leaf) -> int:
+    """:func:`status1` of an "or" of conjunctions of atoms (``CCondition.groups``)."""
+    out = 0
+    for group in groups:
+        st = 1
+        for i in group:
+            x = leaf[i]
+            if x == 0:
+                st = 0
+                break
+            if x == 2:
+                st = 2
+        if st == 1:
+            return 1
+        if st == 2:
+            out = 2
+    return out
+
+
+def open_groups1(groups: tuple[tuple[int, ...], ...], leaf) -> list[int]:
+    """:func:`open_atoms1` of an "or" of conjunctions of atoms: the open atoms of its open
+    conjunctions, when none holds (then the whole is open or false)."""
+    out: list[int] = []
+    for group in groups:
+        opened, false = [], False
+        for i in group:
+            x = leaf[i]
+            if x == 0:
+                false = True
+                break
+            if x == 2:
+                opened.append(i)
+        if false:
+            continue
+        if not opened:  # this conjunction holds: so does the whole, and nothing is open
+            return []
+        out.extend(opened)
+    return out
+
+
 def open_atoms1(tree: Tree, leaf: dict[int, int]) -> list[int]:
     """:func:`open_atoms` for one component and one binding: the atoms that matter."""
     out: list[int] = []

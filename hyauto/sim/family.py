@@ -132,6 +132,24 @@ class CCondition:
         tree = self.cond.tree
         return tree[0] == "atom" or (tree[0] == "and" and all(c[0] == "atom" for c in tree[1]))
 
+    @cached_property
+    def groups(self) -> tuple[tuple[int, ...], ...] | None:
+        """For an "or" of atoms and conjunctions of atoms (``x <= 0 and cos(heading) < 0 or
+        x >= W and cos(heading) > 0``): the atoms of each operand; else None (see
+        ``events.status_groups1``)."""
+        tree = self.cond.tree
+        if tree[0] != "or":
+            return None
+        groups = []
+        for c in tree[1]:
+            if c[0] == "atom":
+                groups.append((c[1],))
+            elif c[0] == "and" and all(a[0] == "atom" for a in c[1]):
+                groups.append(tuple(a[1] for a in c[1]))
+            else:
+                return None
+        return tuple(groups)
+
 
 @dataclass
 class CFlow:

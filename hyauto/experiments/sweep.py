@@ -176,11 +176,6 @@ def _check_run(t_end, options: dict, root_seed, executor: str, scheduler) -> Non
     unknown = [n for n in options if n not in allowed]
     if unknown:
         raise HyautoError(f"unknown simulation option '{unknown[0]}' (options: {', '.join(allowed)})")
-    for name, value in {"t_end": t_end, **options}.items():  # as simulate() checks them
-        if name == "closed_forms" and not isinstance(value, (bool, np.bool_)):
-            raise HyautoError(f"closed_forms must be True or False, not {value!r}")
-        if name in ("t_end", "rtol", "atol", "max_step", "dt") and isinstance(value, (bool, np.bool_, str, bytes)):
-            raise HyautoError(f"{name} must be a number, not {type(value).__name__} {value!r}")
     run_options(t_end, **options)
     if isinstance(root_seed, bool) or not isinstance(root_seed, (int, np.integer)) or root_seed < 0:
         raise HyautoError(f"the root seed must be a non-negative integer, not {root_seed!r}")

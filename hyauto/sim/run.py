@@ -817,6 +817,8 @@ def _model(model, params: Mapping[str, object] | None) -> ir.Model:
 
 
 def _positive(name: str, value, allow_inf: bool = False, allow_zero: bool = False) -> float:
+    if isinstance(value, (bool, np.bool_, str, bytes)):  # (float() would take True as 1.0 and "10" as 10.0)
+        raise HyautoError(f"{name} must be a number, not {type(value).__name__} {value!r}")
     try:
         x = float(value)
     except (TypeError, ValueError):
@@ -828,10 +830,16 @@ def _positive(name: str, value, allow_inf: bool = False, allow_zero: bool = Fals
     return x
 
 
+def _flag(name: str, value) -> None:
+    if not isinstance(value, (bool, np.bool_)):
+        raise HyautoError(f"{name} must be True or False, not {value!r}")
+
+
 def run_options(t_end: float, rtol: float = 1e-8, atol: float = 1e-10, max_step: float = math.inf,
                 method: str = "RK45", dt: float | None = None, max_zero_steps: int = 1000,
                 closed_forms: bool = True) -> Options:
     """``simulate``'s options checked (an error names the one at fault), with their defaults."""
+    _flag("closed_forms", closed_forms)
     t_end = _positive("t_end", t_end)
     rtol = _positive("rtol", rtol)
     atol = _positive("atol", atol)
@@ -880,12 +888,7 @@ def simulate(model, t_end: float, seed: int | None = 0, params: Mapping[str, obj
     """
     from hyauto.lang.load import check_params
 
-    for name, number in (("t_end", t_end), ("rtol", rtol), ("atol", atol), ("max_step", max_step), ("dt", dt)):
-        if isinstance(number, (bool, np.bool_, str, bytes)):
-            raise HyautoError(f"{name} must be a number, not {type(number).__name__} {number!r}")
-    for name, flag in (("closed_forms", closed_forms), ("progress", progress)):
-        if not isinstance(flag, (bool, np.bool_)):
-            raise HyautoError(f"{name} must be True or False, not {flag!r}")
+    _flag("progress", progress)
     params = check_params(params)
     if replay is not None and not isinstance(replay, (dict, str, os.PathLike)):
         raise HyautoError(f"replay takes a witness (a dict) or the path of a witness file, "

@@ -1,5 +1,5 @@
 """Helpers shared by the command modules: exit codes, printing findings, --param, output
-directories, standard output into a pipe."""
+files, standard output into a pipe."""
 
 from __future__ import annotations
 
@@ -35,25 +35,6 @@ def param_pairs(items: list[str] | None) -> dict[str, str]:
 def add_param_option(parser) -> None:
     parser.add_argument("--param", action="append", metavar="NAME=VALUE",
                         help="override a param of the model (repeatable)")
-
-
-def output_dir(path: str, option: str) -> Path:
-    """Create the directory ``path`` (and its parents) and make sure a file can be written
-    in it, before any work: a path that cannot hold the outputs fails at once (exit 2)."""
-    p = Path(path)
-    if not path:
-        raise HyautoError(f"{option} needs a directory, not ''")
-    if p.exists() and not p.is_dir():
-        raise HyautoError(f"{option} {path}: is a file, not a directory")
-    import tempfile  # (only for commands that write: not at start-up)
-
-    try:
-        p.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=p):
-            pass
-    except OSError as err:
-        raise HyautoError(f"{option} {path}: cannot write there ({err.strerror or err})") from None
-    return p
 
 
 def output_file(path: str, option: str) -> Path:

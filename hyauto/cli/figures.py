@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from hyauto.cli.common import EXIT_OK, output_dir
+from hyauto.cli.common import EXIT_OK
+from hyauto.paths import output_directory
 
 
 def register(sub) -> None:
@@ -30,7 +31,7 @@ def run(args) -> int:
     rows = load_results(args.results)
     values = [parse_value(v, where="--values") for v in args.values.split(",")] if args.values else None
     model = read_spec(args.results).get("model")
-    output_dir(args.out, "-o")
+    output_directory(args.out, "-o")
     for path in figures(rows, args.out, metric=args.metric, values=values,
                         model_name=Path(model).name if isinstance(model, str) else ""):
         print(path)

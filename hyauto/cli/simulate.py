@@ -6,7 +6,8 @@ import math
 import sys
 
 from hyauto import jsontext
-from hyauto.cli.common import EXIT_ERROR, EXIT_FOUND, EXIT_OK, add_param_option, output_dir, param_pairs
+from hyauto.cli.common import EXIT_ERROR, EXIT_FOUND, EXIT_OK, add_param_option, param_pairs
+from hyauto.paths import output_directory
 
 # Exit codes by run status: the run found a problem (1) or could not run (2).
 EXIT_BY_STATUS = {
@@ -83,7 +84,7 @@ def run(args) -> int:
     params = {**(witness_params(witness) if witness is not None else {}), **param_pairs(args.param)}
     model = load(args.file, params=params)
     if args.out is not None:
-        output_dir(args.out, "--out")
+        output_directory(args.out, "--out")
     if times is not None:
         from hyauto.sim.snapshot import check_options
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hyauto.cli.common import EXIT_OK, output_dir, param_pairs
+from hyauto.cli.common import EXIT_OK, param_pairs
+from hyauto.paths import output_directory
 
 
 def register(sub) -> None:
@@ -41,7 +42,7 @@ def run(args) -> int:
     from hyauto.grid import points
 
     grid = points(param_pairs(args.param))
-    output_dir(args.out, "--out")
+    output_directory(args.out, "--out")
     options = {"max_step": args.max_step} if args.max_step is not None else {}
     rows = sweep(args.file, grid, runs=args.runs, t_end=args.t_end, out=args.out,
                  root_seed=args.seed, jobs=args.jobs, executor=args.executor, scheduler=args.scheduler,

@@ -20,6 +20,7 @@ from typing import Sequence
 import numpy as np
 
 from hyauto.errors import HyautoError
+from hyauto.paths import output_directory
 from hyauto.sim.trace import STATUSES
 
 STUCK = ("deadlock", "livelock")
@@ -141,8 +142,6 @@ def figures(rows: list[dict], out: str | Path, metric: str | None = None, values
     the values of the swept param drawn in that figure (default: up to four, spread);
     ``model_name`` goes into the titles.
     """
-    from hyauto.experiments.sweep import output_directory
-
     _check_rows(rows)
     if not rows:
         raise HyautoError("no runs to draw")

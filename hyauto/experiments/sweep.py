@@ -26,6 +26,7 @@ from typing import Any, Callable, Iterable, Mapping
 import numpy as np
 
 from hyauto.errors import HyautoError
+from hyauto.paths import output_directory
 from hyauto.experiments.runs import Task, execute, run_key, worker_started
 from hyauto.progress import Bar
 
@@ -66,26 +67,6 @@ def run_seed(root_seed: int, run: int) -> int:
 
 def _point_key(params: dict) -> str:
     return run_key(params, 0).rsplit("#", 1)[0]
-
-
-def _path(path, what: str) -> Path:
-    """``path`` (a str or a Path) as a Path."""
-    if not isinstance(path, (str, os.PathLike)) or path == "":
-        raise HyautoError(f"{what} must be the path of a directory (a str or a Path), not {type(path).__name__} {path!r}")
-    return Path(path)
-
-
-def output_directory(path, what: str = "out") -> Path:
-    """The directory ``path``, created (with its parents) if need be: a path that cannot hold
-    the outputs is an error before any work."""
-    out = _path(path, what)
-    if out.exists() and not out.is_dir():
-        raise HyautoError(f"{what} {str(out)!r} is a file, not a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise HyautoError(f"{what} {str(out)!r}: cannot make the directory ({err.strerror or err})") from None
-    return out
 
 
 def load_results(out: str | Path) -> list[dict]:
@@ -273,8 +254,7 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
             raise HyautoError(f"grid takes a list of param dicts, one per point, not a list holding "
                               f"{type(point).__name__} {point!r}")
         check_params(point, "grid point")
-    if _path(out, "out").exists() and not Path(out).is_dir():
-        raise HyautoError(f"out {str(out)!r} is a file, not a directory")
+    out = output_directory(out, "out")
     text = read_source(model)
     base = loads(text, filename=str(model))
     for point in grid:
@@ -282,7 +262,6 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
             override_params(base, point)  # every grid point must be a valid model before anything runs
     spec = Sweep(str(model), tuple(dict(p) for p in grid), runs, float(t_end), root_seed, dict(options or {}),
                  hashlib.sha256(text.encode("utf-8")).hexdigest())
-    out = output_directory(out)
     spec_path = out / "sweep.json"
     if spec_path.exists() and resume:
         changed = _differences(read_spec(out), json.loads(json.dumps(spec.to_json())))
@@ -313,4 +292,4 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
     return load_results(out)
 
 
-__all__ = ["Sweep", "sweep", "load_results", "read_spec", "run_seed", "output_directory", "EXECUTORS"]
+__all__ = ["Sweep", "sweep", "load_results", "read_spec", "run_seed", "EXECUTORS"]

@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from hyauto import jsontext
-from hyauto.errors import HyautoError, UnknownName
+from hyauto.errors import UnknownName
+from hyauto.paths import output_directory
 
 STATUSES = ("completed", "deadlock", "livelock", "timeout", "zeno", "time-lock", "error")
 
@@ -213,14 +214,14 @@ class Trace:
 
     def to_json(self, directory: str | Path) -> Path:
         """Write ``summary.json`` into ``directory``; return its path."""
-        out = _directory(directory)
+        out = output_directory(directory, "directory")
         path = out / "summary.json"
         path.write_text(jsontext.dumps(self.summary()) + "\n", encoding="utf-8")
         return path
 
     def to_csv(self, directory: str | Path) -> tuple[Path, Path]:
         """Write ``trace.csv`` and ``events.csv`` into ``directory``; return their paths."""
-        out = _directory(directory)
+        out = output_directory(directory, "directory")
         events = out / "events.csv"
         with events.open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
@@ -240,12 +241,3 @@ class Trace:
     def save(self, directory: str | Path) -> list[Path]:
         """``to_csv`` and ``to_json``: the three files of ``hyauto simulate --out``."""
         return [*self.to_csv(directory), self.to_json(directory)]
-
-
-def _directory(directory: str | Path) -> Path:
-    """``directory``, made if it does not exist; an error when it is a file."""
-    out = Path(directory)
-    if out.is_file():
-        raise HyautoError(f"{out}: is a file, not a directory: the trace's files go into a directory")
-    out.mkdir(parents=True, exist_ok=True)
-    return out

@@ -30,6 +30,9 @@ def _draws(tmp_path: Path, name: str, **env: str) -> str:
 
 
 def test_ci_runs_draw_the_same_examples(tmp_path):
+    # (Hypothesis releases since about 6.100 do this by themselves under CI; the profile makes
+    # it hold for the older ones pyproject admits: test_the_profile_can_be_chosen_by_hand is
+    # the one that needs tests/conftest.py)
     first = _draws(tmp_path, "a", CI="true")
     assert first.count("\n") >= 20
     assert _draws(tmp_path, "b", CI="true") == first

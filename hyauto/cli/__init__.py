@@ -19,7 +19,7 @@ from hyauto.cli.common import EXIT_ERROR, PipeSafe, os_error_message, print_find
 from hyauto.errors import HyautoError
 
 # Subcommand modules, in the order --help lists them.
-COMMANDS = ["check", "fmt", "render", "compose", "simulate", "deadlock", "reach", "sweep", "figures"]
+COMMANDS = ["check", "fmt", "render", "compose", "simulate", "deadlock", "reach", "verify", "sweep", "figures"]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -39,7 +39,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # queries after options (hyauto verify FILE --param N=3 'A[] p'): argparse leaves them over
+        if not hasattr(args, "queries") or any(x.startswith("-") for x in extra):
+            parser.error(f"unrecognized arguments: {' '.join(extra)}")
+        args.queries += extra
     stdout = sys.stdout = PipeSafe(sys.stdout) if sys.stdout is not None else None  # (None: fd 1 closed)
     stderr = sys.stderr = PipeSafe(sys.stderr) if sys.stderr is not None else None  # (errors, warnings, progress)
     try:

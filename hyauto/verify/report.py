@@ -108,13 +108,13 @@ def step_table(steps: list[dict], indent: str = "    ") -> list[str]:
     return _table(rows, indent)
 
 
-def _state_lines(state: dict, indent: str) -> list[str]:
+def state_lines(state: dict, indent: str) -> list[str]:
     modes = ", ".join(f"{c} {m}" for c, m in state["modes"].items())
     values = ", ".join(f"{n} = {_show(v)}" for n, v in state["values"].items())
     return [indent + "modes: " + modes] + ([indent + "values: " + values] if values else [])
 
 
-def _count(n: int, what: str) -> str:
+def counted(n: int, what: str) -> str:
     return f"{n:,} {what}{'s' if n != 1 else ''}"
 
 
@@ -132,7 +132,7 @@ def format_text(r: Report) -> str:
     params = "".join(f" {k}={v}" for k, v in r.params.items())
     lines = [f"{r.model}{params}: {headline(r)}",
              f"  abstraction: {r.abstraction}",
-             f"  explored {_count(r.states, 'state')} and {_count(r.transitions, 'transition')} in {r.seconds:.3f} s"
+             f"  explored {counted(r.states, 'state')} and {counted(r.transitions, 'transition')} in {r.seconds:.3f} s"
              + (f" (stopped: expanding the next state would pass the cap of {r.max_states:,} states)"
                 if r.capped else "")]
     if r.search == "reach":
@@ -141,7 +141,7 @@ def format_text(r: Report) -> str:
         lines.append("  checks: " + ", ".join(f"{k} {v}" for k, v in r.checks.items()))
     if r.verdict != FOUND:
         return "\n".join(lines)
-    lines.append(f"  witness: {_count(len(r.witness), 'step')} from the initial state ({r.replay})")
+    lines.append(f"  witness: {counted(len(r.witness), 'step')} from the initial state ({r.replay})")
     if r.witness:
         lines += step_table(r.witness)
     if r.cycle:
@@ -149,21 +149,28 @@ def format_text(r: Report) -> str:
         lines += step_table(r.cycle)
     if r.end_state is not None:
         lines.append(f"  {END_STATE.get(r.kind, 'end state')}:")
-        lines += _state_lines(r.end_state, "    ")
+        lines += state_lines(r.end_state, "    ")
     if r.explanation:
         lines.append(f"  why nothing can move ({r.time}):")
-        for comp in r.explanation:
-            tags = "".join(f", {t}" for t in ("final", "urgent") if comp[t])
-            lines.append(f"    {comp['component']} in {comp['mode']}{tags}"
-                         + ("" if comp["edges"] else ": no edge leaves this mode"))
-            for e in comp["edges"]:
-                where = ""
-                if e.get("bindings") is not None and len(e["bindings"]) > 0:
-                    where = " for " + "; ".join(", ".join(f"{k}={v}" for k, v in b.items()) for b in e["bindings"])
-                sync = f" on {e['sync']}" if e["sync"] else ""
-                edge = e["edge"] if "->" in e["edge"] else f"{e['edge']} -> {e['target']}"
-                lines.append(f"      {edge}{sync}{where}: {e['reason']}")
+        lines += explanation_lines(r.explanation)
     return "\n".join(lines)
+
+
+def explanation_lines(explanation: list[dict]) -> list[str]:
+    """The explanation of a stuck state: each component's mode, each edge out of it and why it cannot fire."""
+    lines = []
+    for comp in explanation:
+        tags = "".join(f", {t}" for t in ("final", "urgent") if comp[t])
+        lines.append(f"    {comp['component']} in {comp['mode']}{tags}"
+                     + ("" if comp["edges"] else ": no edge leaves this mode"))
+        for e in comp["edges"]:
+            where = ""
+            if e.get("bindings") is not None and len(e["bindings"]) > 0:
+                where = " for " + "; ".join(", ".join(f"{k}={v}" for k, v in b.items()) for b in e["bindings"])
+            sync = f" on {e['sync']}" if e["sync"] else ""
+            edge = e["edge"] if "->" in e["edge"] else f"{e['edge']} -> {e['target']}"
+            lines.append(f"      {edge}{sync}{where}: {e['reason']}")
+    return lines
 
 
 def format_sweep(reports: list[Report]) -> str:

@@ -184,7 +184,6 @@ def predicate(model: ir.Model, net: Network, text: str):
     ``net`` is ``build_network(model)``; the result is what :func:`reach_search` takes.  A
     text that does not parse or names what the model lacks raises :class:`HyautoError`
     placed at ``<predicate>:1:C``."""
-    from hyauto.lang.check import check_model
     from hyauto.lang.parser import parse_tree
     from hyauto.lang.syntax import to_expr
 
@@ -203,13 +202,21 @@ def predicate(model: ir.Model, net: Network, text: str):
     if name in net.properties:
         return net.properties[name]
     expr = to_expr(parse_tree(text, PREDICATE_FILE, start="expr"), PREDICATE_FILE, text)
+    check_predicate(model, expr, PREDICATE_FILE, text)
+    return compile_in(net, expr)
+
+
+def check_predicate(model: ir.Model, expr, filename: str, source: str) -> None:
+    """Check ``expr`` (parsed from ``source``, its spans in ``filename``) as a predicate over
+    the system scope of ``model``, as a property is checked; raise the errors found there."""
+    from hyauto.lang.check import check_model
+
     system = model.system
     checked = replace(model, system=replace(system, properties=system.properties + (ir.Property(" predicate", expr),)))
-    errors = [HyautoError(f.message, f.span, text) for f in check_model(checked)
-              if f.severity == "error" and f.span is not None and f.span.file == PREDICATE_FILE]
+    errors = [HyautoError(f.message, f.span, source) for f in check_model(checked)
+              if f.severity == "error" and f.span is not None and f.span.file == filename]
     if errors:
         raise errors[0] if len(errors) == 1 else ModelErrors(errors)
-    return compile_in(net, expr)
 
 
 def load_network(path: str, params: dict | None = None) -> tuple[ir.Model, Network]:

@@ -1,0 +1,74 @@
+"""``hyauto verify``: answer queries (``A[] p``, ``E<> p``, ``A<> p``, ``E[] p``, ``p --> q``,
+``A[] not deadlock``) about a model, one answer per query."""
+
+from __future__ import annotations
+
+from hyauto import jsontext
+from hyauto.cli.common import param_pairs
+from hyauto.errors import HyautoError
+from hyauto.verify import DEFAULT_MAX_STATES
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "verify", help="answer queries: A[] p, E<> p, A<> p, E[] p, p --> q, A[] not deadlock",
+        description="Answer each query about the model's network: satisfied, not satisfied or inconclusive, "
+                    "with the abstraction, the states explored, the time, and a witness or counterexample. "
+                    "Exit 0 when every query is satisfied, 1 when one is not, 3 when one is inconclusive and "
+                    "none is not satisfied, 2 on a model, query or usage error.")
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("queries", metavar="QUERY", nargs="*",
+                   help="a query: 'A[] p', 'E<> p', 'A<> p', 'E[] p', 'p --> q', 'A[] not deadlock' or "
+                        "'E<> deadlock', p and q predicates as hyauto reach takes them, or property names")
+    p.add_argument("-q", "--queries", dest="query_file", metavar="FILE.q",
+                   help="read the queries from a file: one a line, // and /* */ comments, blank lines")
+    p.add_argument("--param", action="append", metavar="NAME=VALUE", help="set a param of the model (repeatable)")
+    p.add_argument("--max-states", type=int, default=DEFAULT_MAX_STATES, metavar="N",
+                   help=f"store at most N states per query (default {DEFAULT_MAX_STATES:,}); a search that hits "
+                        "the cap answers only what the explored states prove, else inconclusive")
+    p.add_argument("--json", action="store_true",
+                   help="print a JSON list, one object per query: {query, kind, answer, states, abstraction, "
+                        "witness, ...}")
+    p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from hyauto.grid import points
+    from hyauto.lang.load import load, read_source
+    from hyauto.network import build_network
+    from hyauto.progress import Bar
+    from hyauto.verify.answers import exit_code, format_answer
+    from hyauto.verify.queries import parse_queries, parse_query, query_lines
+    from hyauto.verify.verifier import check_query
+
+    if args.max_states < 1:
+        raise HyautoError(f"--max-states must be at least 1, not {args.max_states}")
+    if not args.queries and args.query_file is None:
+        raise HyautoError("verify: give a QUERY or a query file (-q FILE.q)")
+    grid = points(param_pairs(args.param))
+    if len(grid) > 1:
+        raise HyautoError("verify: give every --param a single value (hyauto deadlock and reach sweep params)")
+    params = grid[0]
+    model = load(args.file, params=params)
+    queries = [parse_query(text, model) for text in args.queries]
+    lines: list[int | None] = [None] * len(queries)
+    if args.query_file is not None:
+        text = read_source(args.query_file)
+        in_file = parse_queries(text, model, args.query_file)
+        queries += in_file
+        lines += [n for n, _ in query_lines(text, args.query_file)]
+        if not in_file:
+            raise HyautoError(f"{args.query_file}: no query in the file")
+    net = build_network(model)
+    answers = []
+    for query, line in zip(queries, lines):
+        progress = None if args.no_progress else Bar(None, "exploring", counts=False)
+        a = check_query(net, query, args.max_states, progress, model=args.file, params=params)
+        a.line = line
+        answers.append(a)
+        if not args.json:
+            print(format_answer(a), flush=True)
+    if args.json:
+        print(jsontext.dumps([a.to_json() for a in answers]))
+    return exit_code(answers)

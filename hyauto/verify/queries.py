@@ -1,0 +1,173 @@
+"""The query language of ``hyauto verify``: UPPAAL's subset, parsed and checked.
+
+A query is one of ``A[] p``, ``E<> p``, ``A<> p``, ``E[] p``, ``p --> q``,
+``A[] not deadlock`` and ``E<> deadlock``, where ``p`` and ``q`` are predicates over the
+system scope exactly as ``hyauto reach`` takes them (shared variables, ``inst.x``,
+``insts[i].Mode``, consts and params), in which the names of the model's properties
+stand for their predicates.  The quantifier is recognised here; each predicate is
+parsed by the expression grammar of the language and checked as a property is, with
+positions in the query's own text (``<query>:1:5``, or ``FILE.q:LINE:COL``).
+
+A query file holds one query a line; ``//`` and ``/* ... */`` comments and blank lines
+are skipped.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, fields, replace
+
+from hyauto.errors import HyautoError, Span
+from hyauto.model import expr as E
+from hyauto.model import ir
+
+QUERY_FILE = "<query>"
+ALWAYS, REACHABLE, EVENTUALLY, POSSIBLY_ALWAYS, LEADS_TO = "A[]", "E<>", "A<>", "E[]", "-->"
+KINDS = (ALWAYS, REACHABLE, EVENTUALLY, POSSIBLY_ALWAYS, LEADS_TO)
+DEADLOCK_WORD = "deadlock"
+
+_PREFIX = re.compile(r"\s*(A\[\]|E<>|A<>|E\[\])")
+_NOT_DEADLOCK = re.compile(r"\s*not\s+deadlock\s*$")
+_DEADLOCK = re.compile(r"\s*deadlock\s*$")
+
+
+@dataclass(frozen=True)
+class Query:
+    """A parsed and checked query: ``kind`` one of ``KINDS``; ``p`` (and ``q`` for
+    ``-->``) the checked predicates, property names replaced by their predicates;
+    ``deadlock`` for ``A[] not deadlock`` and ``E<> deadlock`` (``p`` is then None)."""
+
+    text: str
+    kind: str
+    p: E.Expr | None = None
+    q: E.Expr | None = None
+    deadlock: bool = False
+
+
+def parse_query(text: str, model: ir.Model, filename: str = QUERY_FILE, line: int = 1,
+                source: str | None = None) -> Query:
+    """Parse and check one query against ``model``.
+
+    ``filename`` and ``line`` place the query (``<query>`` line 1 for a query given on its
+    own; a query file and its line); ``source``, the whole text the line is part of, is
+    what the caret of an error is drawn under (default: ``text``)."""
+    if not isinstance(text, str):
+        raise HyautoError(f"a query is a str, not {type(text).__name__} {text!r}")
+    if not isinstance(model, ir.Model):
+        raise HyautoError(f"parse_query(text, model) takes a Model, not {type(model).__name__}")
+    source = text if source is None else source
+    where = _Place(text, filename, line, source)
+    query = text.strip()
+    m = _PREFIX.match(text)
+    if m is not None:
+        kind, rest = m.group(1), m.end()
+        if kind == ALWAYS and _NOT_DEADLOCK.match(text, rest):
+            return Query(query, kind, deadlock=True)
+        if kind == REACHABLE and _DEADLOCK.match(text, rest):
+            return Query(query, kind, deadlock=True)
+        return Query(query, kind, p=where.predicate(model, rest, len(text), kind))
+    arrow = text.find("-->")
+    if arrow >= 0:
+        p = where.predicate(model, 0, arrow, None)
+        q = where.predicate(model, arrow + 3, len(text), "-->")
+        return Query(query, LEADS_TO, p=p, q=q)
+    start = len(text) - len(text.lstrip())
+    raise where.error("a query is 'A[] p', 'E<> p', 'A<> p', 'E[] p', 'p --> q' or 'A[] not deadlock'", start,
+                      max(start + 1, len(text.rstrip())))
+
+
+def query_lines(text: str, filename: str) -> list[tuple[int, str]]:
+    """The queries of a query file as ``(line, text)``: comments and blank lines left out.
+
+    A comment is blanked out rather than removed, so that columns stay those of the file."""
+    chars = list(text)
+    i = 0
+    while i < len(text):
+        if text.startswith("//", i):
+            end = text.find("\n", i)
+            end = len(text) if end < 0 else end
+        elif text.startswith("/*", i):
+            end = text.find("*/", i + 2)
+            if end < 0:
+                line = text.count("\n", 0, i) + 1
+                column = i - (text.rfind("\n", 0, i) + 1) + 1
+                raise HyautoError("'/*' is never closed", Span(filename, line, column, line, column + 2), text)
+            end += 2
+        else:
+            i += 1
+            continue
+        for k in range(i, end):
+            if chars[k] != "\n":
+                chars[k] = " "
+        i = end
+    return [(n, line) for n, line in enumerate("".join(chars).split("\n"), 1) if line.strip()]
+
+
+def parse_queries(text: str, model: ir.Model, filename: str) -> list[Query]:
+    """Every query of a query file's ``text``, parsed and checked against ``model``."""
+    return [parse_query(line, model, filename, n, text) for n, line in query_lines(text, filename)]
+
+
+@dataclass(frozen=True)
+class _Place:
+    text: str
+    filename: str
+    line: int
+    source: str
+
+    def error(self, message: str, start: int, end: int) -> HyautoError:
+        return HyautoError(message, Span(self.filename, self.line, start + 1, self.line, end + 1), self.source)
+
+    def predicate(self, model: ir.Model, start: int, end: int, after: str | None) -> E.Expr:
+        """The predicate written in ``text[start:end]``, parsed and checked."""
+        from hyauto.lang.parser import parse_tree
+        from hyauto.lang.syntax import to_expr
+        from hyauto.verify.search import check_predicate
+
+        part = self.text[start:end]
+        if not part.strip():
+            if after is None:
+                raise self.error("'-->' needs a predicate on its left: 'p --> q'", start, start + 1)
+            raise self.error(f"a predicate is expected after '{after}'", end, end + 1)
+        # the other characters of the line are blanked out, so that positions are the line's
+        masked = "\n" * (self.line - 1) + " " * start + part + " " * (len(self.text) - end)
+        try:
+            expr = to_expr(parse_tree(masked, self.filename, start="expr"), self.filename, masked)
+        except HyautoError as err:
+            raise HyautoError(err.message, err.span, self.source) from None
+        for node in E.walk(expr):
+            if isinstance(node, E.Name) and node.id == DEADLOCK_WORD:
+                raise HyautoError("'deadlock' is only asked as 'A[] not deadlock' or 'E<> deadlock'", node.span,
+                                  self.source)
+        properties = {p.name: p.expr for p in model.system.properties}
+        expr = inline(expr, properties)
+        check_predicate(model, expr, self.filename, self.source)
+        return expr
+
+
+def inline(e: E.Expr, names: dict[str, E.Expr], bound: frozenset[str] = frozenset()) -> E.Expr:
+    """``e`` with each free name of ``names`` (a property) replaced by its expression."""
+    if isinstance(e, E.Name):
+        return names[e.id] if e.id in names and e.id not in bound else e
+    if isinstance(e, E.Quant):
+        inner = bound | {e.var}
+        return replace(e, lo=inline(e.lo, names, bound), hi=inline(e.hi, names, bound),
+                       body=inline(e.body, names, inner))
+    changes = {}
+    for f in fields(e):
+        value = getattr(e, f.name)
+        if isinstance(value, tuple) and value and not isinstance(value[0], str):
+            changes[f.name] = tuple(inline(x, names, bound) for x in value)
+        elif f.name != "span" and not isinstance(value, (str, int, float, bool, type(None))):
+            changes[f.name] = inline(value, names, bound)
+    return replace(e, **changes) if changes else e
+
+
+def negation(e: E.Expr) -> E.Expr:
+    """``not e`` (``e`` itself when it is a negation already)."""
+    if isinstance(e, E.Unary) and e.op == "not":
+        return e.operand
+    return E.Unary("not", e, e.span)
+
+
+__all__ = ["KINDS", "QUERY_FILE", "Query", "inline", "negation", "parse_queries", "parse_query", "query_lines"]

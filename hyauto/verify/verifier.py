@@ -1,0 +1,181 @@
+"""Answering queries: each query kind decided on the public searches of :mod:`hyauto.verify.search`.
+
+* ``E<> p``: :func:`reach_search` for ``p``; a confirmed witness satisfies it, a complete
+  search without a candidate does not.
+* ``A[] p``: :func:`reach_search` for ``not p``; a confirmed witness is the
+  counterexample, a complete search without a candidate satisfies it (sound under an
+  over-approximation: no abstract state may violate ``p``).
+* ``A[] not deadlock`` / ``E<> deadlock``: :func:`deadlock_search` with the deadlock and
+  time-lock checks.
+* ``E[] p``, ``A<> p`` (= not ``E[] not p``) and ``p --> q`` (= ``A[] (p imply A<> q)``):
+  maximal paths over the state graph of :func:`deadlock_search` (:mod:`liveness`).  A
+  path is shown only on an exact abstraction; under an over-approximation a candidate
+  leaves the answer inconclusive, and only the absence of any candidate decides.
+
+A search that hit its state cap answers only what the explored part proves.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hyauto.errors import HyautoError, SearchLimit
+from hyauto.model import ir
+from hyauto.network import Network, build_network, compile_in
+from hyauto.verify import DEFAULT_MAX_STATES
+from hyauto.verify.answers import INCONCLUSIVE, NOT_SATISFIED, SATISFIED, Answer, answer_of
+from hyauto.verify.checks import DEADLOCK, TIMELOCK
+from hyauto.verify.explore import Graph
+from hyauto.verify.liveness import initial_states, stay_from, staying
+from hyauto.verify.queries import (
+    ALWAYS, EVENTUALLY, LEADS_TO, POSSIBLY_ALWAYS, REACHABLE, Query, negation, parse_query,
+)
+from hyauto.verify.search import deadlock_search, reach_search
+from hyauto.verify.witness import state_record, step_records
+
+EXACT_ABSTRACTIONS = ("discrete",)  # abstractions whose graph is the network's exact state graph
+STUCK_CHECKS = (DEADLOCK, TIMELOCK)
+
+OVER_APPROXIMATE = "candidates rest on the over-approximation of {name}, which liveness cannot confirm"
+
+
+def check_query(net: Network, query: Query, max_states: int = DEFAULT_MAX_STATES, progress=None,
+                model: str = "", params: dict | None = None) -> Answer:
+    """Answer ``query`` (parsed against ``net``'s model) on ``net``: an :class:`Answer`.
+
+    ``max_states``, ``progress``, ``model`` and ``params`` are those of the searches
+    (:func:`~hyauto.verify.search.deadlock_search`).  A search that cannot go on within
+    its limits (:class:`~hyauto.errors.SearchLimit`) gives an inconclusive answer saying why."""
+    if not isinstance(query, Query):
+        raise HyautoError(f"check_query() takes a parsed Query (parse_query(text, model)), not {query!r}")
+    options = dict(max_states=max_states, progress=progress, model=model, params=params)
+    try:
+        return _decide(net, query, options)
+    except SearchLimit as err:
+        where = f"{err.span}: " if err.span else ""
+        return Answer(query.text, query.kind, INCONCLUSIVE, model, dict(params or {}), "", "", 0, 0, 0.0, False,
+                      max_states, reason=f"{where}{err.message}")
+
+
+def _decide(net: Network, query: Query, options: dict) -> Answer:
+    kind, text = query.kind, query.text
+    if query.deadlock:
+        r = deadlock_search(net, STUCK_CHECKS, **options).report
+        found_means = SATISFIED if kind == REACHABLE else NOT_SATISFIED
+        return Answer.from_report(text, kind, answer_of(r.verdict, found_means), r,
+                                  "witness" if kind == REACHABLE else "counterexample")
+    if kind == REACHABLE:
+        r = reach_search(net, compile_in(net, query.p), text, **options).report
+        return Answer.from_report(text, kind, answer_of(r.verdict, SATISFIED), r, "witness")
+    if kind == ALWAYS:
+        r = reach_search(net, compile_in(net, negation(query.p)), text, **options).report
+        return Answer.from_report(text, kind, answer_of(r.verdict, NOT_SATISFIED), r, "counterexample")
+    g = deadlock_search(net, STUCK_CHECKS, **options).graph
+    if kind == POSSIBLY_ALWAYS:
+        return _possibly_always(g, query, compile_in(net, query.p), options, SATISFIED, "witness")
+    if kind == EVENTUALLY:
+        return _possibly_always(g, query, compile_in(net, negation(query.p)), options, NOT_SATISFIED,
+                                "counterexample")
+    return _leads_to(g, query, compile_in(net, query.p), compile_in(net, negation(query.q)), options)
+
+
+def _values(g: Graph, getter) -> tuple[set[int], set[int]]:
+    """The states where the predicate may hold, and those where it surely holds."""
+    abst = g.abstraction
+    may, sure = set(), set()
+    for n, state in enumerate(g.states):
+        value = abst.truth(getter, state)
+        if value is not False:
+            may.add(n)
+        if value is True:
+            sure.add(n)
+    return may, sure
+
+
+def _exact(g: Graph) -> bool:
+    return g.abstraction.name in EXACT_ABSTRACTIONS
+
+
+def _answer(g: Graph, query: Query, answer: str, options: dict, reason: str | None = None) -> Answer:
+    abst = g.abstraction
+    return Answer(query.text, query.kind, answer, options["model"], dict(options["params"] or {}),
+                  abst.description, abst.name, g.size, g.transitions, g.seconds, g.capped,
+                  options["max_states"], reason=reason)
+
+
+def _undecided(g: Graph, query: Query, options: dict) -> Answer:
+    if g.capped:
+        reason = f"the search stopped at --max-states {options['max_states']:,}"
+    else:
+        reason = OVER_APPROXIMATE.format(name=g.abstraction.name)
+    return _answer(g, query, INCONCLUSIVE, options, reason)
+
+
+def _with_trace(a: Answer, g: Graph, trace: str, prefix: list[int], stay) -> Answer:
+    a.trace = trace
+    a.steps = step_records(g, prefix + stay.path)
+    a.cycle = step_records(g, stay.cycle, len(a.steps) + 1)
+    a.end = stay.end
+    a.end_state = state_record(g.abstraction, g.states[stay.target])
+    a.confirmed = True
+    a.replay = "exact state graph"
+    return a
+
+
+def _possibly_always(g: Graph, query: Query, getter, options: dict, found_means: str, trace: str) -> Answer:
+    """``E[] p`` for ``getter`` = p (``found_means`` satisfied), or ``A<> p`` for ``getter`` =
+    not p (a maximal path staying in not p is its counterexample)."""
+    may, sure = _values(g, getter)
+    starts = initial_states(g)
+    if _exact(g):
+        found, sub, on_cycle = staying(g, sure)
+        start = next((n for n in starts if n in found), None)
+        if start is not None:
+            stay = stay_from(g, start, found, sub, on_cycle)
+            return _with_trace(_answer(g, query, found_means, options), g, trace, [], stay)
+    found, _, _ = staying(g, may)
+    if not g.capped and not any(n in found for n in starts):
+        return _answer(g, query, NOT_SATISFIED if found_means == SATISFIED else SATISFIED, options)
+    return _undecided(g, query, options)
+
+
+def _leads_to(g: Graph, query: Query, p, not_q, options: dict) -> Answer:
+    """``p --> q``: violated by a reachable state where p holds from which a maximal path
+    stays where q does not hold (that state included)."""
+    p_may, p_sure = _values(g, p)
+    nq_may, nq_sure = _values(g, not_q)
+    if _exact(g):
+        found, sub, on_cycle = staying(g, nq_sure)
+        start = min((n for n in found if n in p_sure), default=None)
+        if start is not None:
+            stay = stay_from(g, start, found, sub, on_cycle)
+            return _with_trace(_answer(g, query, NOT_SATISFIED, options), g, "counterexample", g.path(start), stay)
+    found, _, _ = staying(g, nq_may)
+    if not g.capped and not any(n in found for n in p_may):
+        return _answer(g, query, SATISFIED, options)
+    return _undecided(g, query, options)
+
+
+def verify(model_or_path, query, params: dict | None = None, max_states: int = DEFAULT_MAX_STATES,
+           progress=False) -> Answer:
+    """Answer ``query`` (a str: ``'A[] not deadlock'``, ``'E<> p'``, ``'p --> q'``...) on a
+    model (a checked :class:`~hyauto.model.ir.Model`, or the path of a ``.ha`` file, loaded
+    with ``params``); return an :class:`~hyauto.verify.answers.Answer`: ``.answer`` is
+    ``satisfied``, ``not satisfied`` or ``inconclusive``, ``.steps`` the witness or
+    counterexample, ``.to_json()`` what ``hyauto verify --json`` prints."""
+    from hyauto.lang.load import load
+
+    if isinstance(model_or_path, ir.Model):
+        if params:
+            raise HyautoError("verify(): params apply to a model loaded from a file; a Model has its params "
+                              "already (give the path, or load it with hyauto.load(path, params=...))")
+        model, name = model_or_path, ""
+    elif isinstance(model_or_path, (str, Path)):
+        model, name = load(model_or_path, params=params), str(model_or_path)
+    else:
+        raise HyautoError(f"verify() takes a Model or the path of a .ha file, not {type(model_or_path).__name__}")
+    net = build_network(model)
+    return check_query(net, parse_query(query, model), max_states, progress, model=name, params=params)
+
+
+__all__ = ["check_query", "verify"]

@@ -6,6 +6,9 @@ The public API (each raises :class:`HyautoError` on a mistake in a model or an a
   a checked :class:`hyauto.model.ir.Model`; ``hyauto.builder`` makes one in Python;
 * ``hyauto.simulate(model_or_path, t_end, seed=0, ...)``: a :class:`hyauto.sim.Trace`;
 * ``hyauto.network.build_network(model)``: the executable network the verifier takes;
+* ``hyauto.verify(model_or_path, query, params=None, max_states=...)``: the answer to a
+  query (``'A[] not deadlock'``, ``'E<> p'``, ``'p --> q'``...): satisfied, not satisfied
+  or inconclusive, with a witness or counterexample;
 * ``hyauto.verify.search.deadlock_search(net)``, ``reach_search(net, predicate(model,
   net, text), text)``: an ``Outcome`` (``.report``, ``.graph``, ``.finding``);
 * ``hyauto.experiments.sweep(path, grid, runs, t_end, out)``, ``load_results(out)`` and
@@ -24,12 +27,16 @@ def __getattr__(name: str):
         from hyauto.sim import simulate
 
         return simulate
+    if name == "verify":  # the package hyauto.verify, which is callable: hyauto.verify(model, query)
+        import hyauto.verify
+
+        return hyauto.verify
     raise AttributeError(f"module 'hyauto' has no attribute {name!r}")
 
 
 def __dir__() -> list[str]:
     # the lazily imported simulate too (tab completion in a notebook lists dir())
-    return sorted(set(globals()) | {"simulate"})
+    return sorted(set(globals()) | {"simulate", "verify"})
 
 
-__all__ = ["HyautoError", "HyautoWarning", "Span", "load", "loads", "simulate", "__version__"]
+__all__ = ["HyautoError", "HyautoWarning", "Span", "load", "loads", "simulate", "verify", "__version__"]

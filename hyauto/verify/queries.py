@@ -128,7 +128,7 @@ class _Place:
         if not part.strip():
             if after is None:
                 raise self.error("'-->' needs a predicate on its left: 'p --> q'", start, start + 1)
-            raise self.error(f"a predicate is expected after '{after}'", end, end + 1)
+            raise self.error(f"a predicate is expected after '{after}'", start, start + 1)
         # the other characters of the line are blanked out, so that positions are the line's
         masked = "\n" * (self.line - 1) + " " * start + part + " " * (len(self.text) - end)
         try:

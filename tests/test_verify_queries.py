@@ -1,0 +1,266 @@
+"""``hyauto verify`` and its query language against hand-computed truth.
+
+tests/data/lamp.ha: six states in a line (Off,0) -> (On,1) -> (Off,1) -> (On,2) ->
+(Off,2) -> (Broken,2); Off and On are urgent, Broken has no move.  tests/data/server.ha:
+Idle -req-> Busy (urgent) -ok-> Done, Busy -drop-> Idle, Done -again-> Idle; time may
+pass for ever in Idle and Done.  tests/data/timer.ha: Wait (invariant c <= 5) -> Ring
+when c >= 5, explored under intervals.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import hyauto
+from hyauto.cli import main
+from hyauto.errors import HyautoError
+from hyauto.verify.queries import parse_queries, parse_query, query_lines
+from hyauto.verify.verifier import verify
+
+DATA = Path(__file__).resolve().parent / "data"
+MODELS = Path(__file__).resolve().parent.parent / "models"
+LAMP, SERVER, TIMER = (str(DATA / f) for f in ("lamp.ha", "server.ha", "timer.ha"))
+LAMP_PATH = ["switch_on", "switch_off", "switch_on", "switch_off", "fail"]
+
+
+def edges(steps):
+    return [m["edge"] for s in steps for m in s["moves"]]
+
+
+@pytest.mark.parametrize("query, answer", [
+    ("E<> lamp.Broken", "satisfied"), ("E<> lamp.n == 3", "not satisfied"),
+    ("A[] lamp.n <= 2", "satisfied"), ("A[] not broken", "not satisfied"),
+    ("A<> broken", "satisfied"), ("E[] not broken", "not satisfied"),
+    ("E[] lamp.n < 3", "satisfied"), ("lamp.On --> broken", "satisfied"),
+    ("A[] not deadlock", "not satisfied"), ("E<> deadlock", "satisfied"),
+    ("lamp.Off --> lamp.On", "not satisfied"),
+])
+def test_each_kind_on_the_lamp(query, answer):
+    a = verify(LAMP, query)
+    assert (a.answer, a.states, a.transitions, a.abstraction_name) == (answer, 6, 5, "discrete")
+
+
+def test_witnesses_and_counterexamples_of_the_lamp():
+    assert edges(verify(LAMP, "E<> lamp.Broken").steps) == LAMP_PATH
+    for query in ("A[] not broken", "A[] not deadlock"):
+        a = verify(LAMP, query)
+        assert a.trace == "counterexample" and edges(a.steps) == LAMP_PATH and a.confirmed
+    stuck = verify(LAMP, "A[] not deadlock")
+    assert stuck.explanation[0]["mode"] == "Broken" and stuck.end_state["values"] == {"lamp.n": 2}
+    # E[] n < 3: the line of five moves ends in Broken, where no move is possible
+    a = verify(LAMP, "E[] lamp.n < 3")
+    assert (a.trace, edges(a.steps), a.end, a.cycle) == ("witness", LAMP_PATH, "stuck", [])
+    # (Off,2) --> On fails: from (Off,2) the only move is fail
+    a = verify(LAMP, "lamp.Off --> lamp.On")
+    assert edges(a.steps) == LAMP_PATH[:4] + ["fail"] and a.end == "stuck"
+    assert [verify(LAMP, q).steps for q in ("A[] lamp.n <= 2", "E<> lamp.n == 3", "A<> broken")] == [[], [], []]
+
+
+def test_leads_to_counterexample_is_a_cycle():
+    a = verify(SERVER, "srv.Busy --> srv.Done")
+    assert a.answer == "not satisfied" and a.trace == "counterexample"
+    assert (edges(a.steps), a.end, edges(a.cycle)) == (["req"], "cycle", ["drop", "req"])
+    assert a.end_state["modes"] == {"srv": "Busy"}
+
+
+def test_time_divergence_is_not_assumed():
+    # time may pass for ever in Idle: a maximal path that never leaves it
+    for query, answer, trace in [("srv.Idle --> srv.Busy", "not satisfied", "counterexample"),
+                                 ("A<> done", "not satisfied", "counterexample"),
+                                 ("E[] not done", "satisfied", "witness")]:
+        a = verify(SERVER, query)
+        assert (a.answer, a.trace, a.steps, a.end) == (answer, trace, [], "idle")
+    a = verify(SERVER, "srv.Done --> srv.Idle")
+    assert (a.answer, edges(a.steps), a.end) == ("not satisfied", ["req", "ok"], "idle")
+    assert verify(SERVER, "E[] srv.Busy").answer == "not satisfied"  # the initial state is Idle
+
+
+def test_a_cycle_witnesses_e_box(tmp_path):
+    # with Idle and Done urgent too, the only way to stay out of Done for ever is the cycle
+    text = Path(SERVER).read_text().replace("initial mode Idle", "initial urgent mode Idle").replace(
+        "    mode Done", "    urgent mode Done")
+    path = tmp_path / "server.ha"
+    path.write_text(text)
+    a = verify(str(path), "E[] not done")
+    assert (a.answer, a.steps, a.end, edges(a.cycle)) == ("satisfied", [], "cycle", ["req", "drop"])
+    assert verify(str(path), "A<> done").answer == "not satisfied"
+    assert verify(str(path), "A[] not deadlock").answer == "satisfied"
+
+
+def test_liveness_under_intervals():
+    # the invariant c <= 5 forces ring: no maximal path stays in Wait, even over-approximated
+    for query, answer in [("A<> t.Ring", "satisfied"), ("E[] t.Wait", "not satisfied"),
+                          ("t.Wait --> t.Ring", "satisfied"), ("A[] t.c <= 5", "not satisfied"),
+                          ("E<> t.c > 5", "satisfied"), ("A[] not deadlock", "not satisfied")]:
+        a = verify(TIMER, query)
+        assert (a.answer, a.abstraction_name) == (answer, "intervals"), query
+
+
+def test_liveness_candidates_under_intervals_are_inconclusive(tmp_path):
+    path = tmp_path / "timer.ha"
+    path.write_text(Path(TIMER).read_text().replace("{ invariant c <= 5 }", "{}"))
+    # concretely Wait may last for ever, but the intervals cannot confirm a maximal path
+    for query in ("A<> t.Ring", "E[] t.Wait", "t.Wait --> t.Ring"):
+        a = verify(str(path), query)
+        assert a.answer == "inconclusive" and "over-approximation" in a.reason and a.steps == []
+
+
+def test_a_capped_search_decides_only_what_it_proves():
+    assert verify(LAMP, "E<> lamp.Broken", max_states=3).answer == "inconclusive"
+    assert verify(LAMP, "A[] lamp.n <= 2", max_states=3).answer == "inconclusive"
+    assert verify(LAMP, "A[] lamp.n < 1", max_states=3).answer == "not satisfied"  # (On,1) is explored
+    a = verify(SERVER, "E[] not done", max_states=2)  # Idle is explored: idling there is a maximal path
+    assert a.answer == "satisfied" and a.capped
+    assert verify(LAMP, "A<> broken", max_states=3).answer == "inconclusive"
+
+
+def test_dining_philosophers():
+    assert verify(str(MODELS / "dining_philosophers.ha"), "A[] not deadlock", params={"N": 3}).answer == "not satisfied"
+    assert verify(str(MODELS / "dining_philosophers_ordered.ha"), "A[] not deadlock",
+                  params={"N": 3}).answer == "satisfied"
+
+
+def test_the_dining_philosophers_on_the_command_line(capsys):
+    assert main(["verify", str(MODELS / "dining_philosophers.ha"), "A[] not deadlock", "--no-progress"]) == 1
+    out = capsys.readouterr().out
+    assert out.startswith("A[] not deadlock: not satisfied\n") and "counterexample: 5 steps" in out
+    assert main(["verify", str(MODELS / "dining_philosophers_ordered.ha"), "A[] not deadlock", "--no-progress"]) == 0
+    assert capsys.readouterr().out.startswith("A[] not deadlock: satisfied\n")
+
+
+@pytest.mark.parametrize("queries, code", [
+    (["A[] lamp.n <= 2", "A<> broken"], 0),
+    (["A[] lamp.n <= 2", "A[] not deadlock"], 1),
+    (["E<> lamp.Broken", "E<> lamp.n == 3"], 1),
+])
+def test_exit_codes(queries, code, capsys):
+    assert main(["verify", LAMP] + queries + ["--no-progress"]) == code
+    lines = [line for line in capsys.readouterr().out.splitlines() if not line.startswith(" ")]
+    assert [line.split(": ")[0] for line in lines] == queries
+
+
+def test_exit_code_3_and_2(tmp_path, capsys):
+    path = tmp_path / "timer.ha"
+    path.write_text(Path(TIMER).read_text().replace("{ invariant c <= 5 }", "{}"))
+    assert main(["verify", str(path), "A[] t.c >= 0", "A<> t.Ring", "--no-progress"]) == 3
+    assert main(["verify", str(path), "A<> t.Ring", "A[] not t.Ring", "--no-progress"]) == 1
+    capsys.readouterr()
+    assert main(["verify", LAMP, "A[] lamp.m > 0"]) == 2
+    assert "<query>:1:5: error: 'Lamp' has no mode or variable 'm'" in capsys.readouterr().err
+    assert main(["verify", LAMP]) == 2
+    assert main(["verify", str(tmp_path / "missing.ha"), "E<> true"]) == 2
+    assert main(["verify", LAMP, "E<> true", "--param", "nope=1"]) == 2
+    assert main(["verify", LAMP, "E<> true", "--max-states", "0"]) == 2
+
+
+def test_options_may_come_before_the_queries(capsys):
+    assert main(["verify", LAMP, "--no-progress", "--max-states", "3", "E<> lamp.Broken"]) == 3
+    assert "E<> lamp.Broken: inconclusive (the search stopped at --max-states 3)" in capsys.readouterr().out
+
+
+def test_query_file_and_json(capsys):
+    assert main(["verify", LAMP, "-q", str(DATA / "lamp.q"), "--json", "--no-progress"]) == 1
+    data = json.loads(capsys.readouterr().out)
+    assert [(d["query"], d["line"], d["answer"]) for d in data] == [
+        ("E<> lamp.Broken", 2, "satisfied"), ("A[] lamp.n <= 2", 3, "satisfied"),
+        ("A[] not broken", 6, "not satisfied"), ("A<> broken", 8, "satisfied")]
+    third = data[2]
+    assert third["kind"] == "A[]" and third["trace"] == "counterexample" and third["states"] == 6
+    assert [m["edge"] for s in third["witness"] for m in s["moves"]] == LAMP_PATH
+    assert third["abstraction_name"] == "discrete" and third["confirmed"] is True
+    # queries on the command line come first
+    assert main(["verify", LAMP, "E<> broken", "-q", str(DATA / "lamp.q"), "--json", "--no-progress"]) == 1
+    assert [d["line"] for d in json.loads(capsys.readouterr().out)] == [None, 2, 3, 6, 8]
+
+
+def test_query_file_errors(tmp_path, capsys):
+    bad = tmp_path / "bad.q"
+    bad.write_text("A[] not deadlock\n\n  E<> lamp.Brokn  // typo\n")
+    assert main(["verify", LAMP, "-q", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}:3:7: error: 'Lamp' has no mode or variable 'Brokn'" in err and "  E<> lamp.Brokn  // typo\n" in err
+    (tmp_path / "open.q").write_text("A[] not deadlock\n/* never closed\n")
+    assert main(["verify", LAMP, "-q", str(tmp_path / "open.q")]) == 2
+    assert f"{tmp_path / 'open.q'}:2:1: error: '/*' is never closed" in capsys.readouterr().err
+    (tmp_path / "empty.q").write_text("// nothing\n\n")
+    assert main(["verify", LAMP, "-q", str(tmp_path / "empty.q")]) == 2
+
+
+def test_query_lines_keep_columns():
+    text = "// head\nA[] x /* c */ and y\n/* a\nb */ E<> z\n\n"
+    assert query_lines(text, "f.q") == [(2, "A[] x         and y"), (4, "     E<> z")]
+
+
+@pytest.mark.parametrize("text, where, message", [
+    ("A[] foo", 5, "unknown name 'foo'"),
+    ("A[]", 4, "a predicate is expected after 'A[]'"),
+    ("--> broken", 1, "'-->' needs a predicate on its left"),
+    ("B[] broken", 1, "a query is 'A[] p', 'E<> p'"),
+    ("broken", 1, "a query is 'A[] p', 'E<> p'"),
+    ("E<> lamp.n +", 13, "an expression is incomplete here"),
+    ("A[] deadlock", 5, "'deadlock' is only asked as 'A[] not deadlock' or 'E<> deadlock'"),
+    ("broken --> deadlock", 12, "'deadlock' is only asked as"),
+    ("lamp.On -->   ", 12, "a predicate is expected after '-->'"),
+    ("E<> lamp.n", 5, "must be a bool"),
+])
+def test_query_errors_are_placed(text, where, message):
+    model = hyauto.load(LAMP)
+    with pytest.raises(HyautoError) as err:
+        parse_query(text, model)
+    assert (err.value.span.file, err.value.span.line, err.value.span.column) == ("<query>", 1, where)
+    assert message in err.value.message
+    assert err.value.context().split("\n")[0] == text
+
+
+def test_property_names_stand_for_their_predicates():
+    model = hyauto.load(LAMP)
+    assert parse_query("A[] not broken", model).p == parse_query("A[] not lamp.Broken", model).p
+    assert parse_query("E<> (exists i in 0..1: broken)", model).p == parse_query(
+        "E<> (exists i in 0..1: lamp.Broken)", model).p
+    q = parse_query("  lamp.On --> broken ", model)
+    assert (q.kind, q.text) == ("-->", "lamp.On --> broken")
+    assert parse_query("A[]   not   deadlock", model).deadlock
+
+
+def test_parse_queries_places_errors_in_the_file():
+    model = hyauto.load(LAMP)
+    assert [q.kind for q in parse_queries("A[] broken\n// c\nE<> broken\n", model, "x.q")] == ["A[]", "E<>"]
+    with pytest.raises(HyautoError) as err:
+        parse_queries("A[] broken\n\nE[] lamp.x\n", model, "x.q")
+    assert str(err.value.span) == "x.q:3:5"
+
+
+QUERY_ALPHABET = list("AE[]<>-() .!=+*0123456789") + ["not ", "and ", "or ", "deadlock", "lamp", ".n", ".On",
+                                                       "broken", "-->", "A[]", "E<>", "A<>", "E[]", "\t"]
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.sampled_from(QUERY_ALPHABET), max_size=12).map("".join))
+def test_fuzz_query_parser(text):
+    """Any text parses into a query or fails with a HyautoError placed inside it."""
+    model = hyauto.load(LAMP)
+    try:
+        parse_query(text, model)
+    except HyautoError as err:
+        for e in getattr(err, "errors", None) or [err]:
+            assert e.span is not None and e.span.file == "<query>" and e.span.line == 1
+            assert 1 <= e.span.column <= len(text) + 1
+
+
+def test_verify_from_python():
+    a = hyauto.verify(LAMP, "A[] not deadlock")
+    assert (a.answer, a.exit_code, a.to_json()["answer"]) == ("not satisfied", 1, "not satisfied")
+    model = hyauto.load(LAMP)
+    assert hyauto.verify(model, "A<> broken").answer == "satisfied"
+    with pytest.raises(HyautoError, match="params apply to a model loaded from a file"):
+        hyauto.verify(model, "A<> broken", params={"N": 2})
+    with pytest.raises(HyautoError, match="takes a Model or the path"):
+        hyauto.verify(3, "A<> broken")
+    with pytest.raises(HyautoError, match="a query is a str"):
+        hyauto.verify(model, None)
+    assert hyauto.verify.search.deadlock_search  # the package stays a package

@@ -173,6 +173,29 @@ def test_reach(phils, capsys):
     assert json.loads(capsys.readouterr().out)["kind"] == "reachable"
 
 
+@pytest.mark.parametrize("pred, word, answer, code", [
+    ("phils[0].Eat and phils[2].HasLeft", "reachable", "not satisfied", 1),
+    ("both_eat", "unreachable", "satisfied", 0),
+])
+def test_reach_says_one_word_in_text_and_json(phils, capsys, pred, word, answer, code):
+    # the text and the JSON say the same word; 'answer' is verify's word for A[] not PRED
+    assert main(["reach", phils, pred, "--no-progress"]) == code
+    assert capsys.readouterr().out.split(": ")[1] == word
+    assert main(["reach", phils, pred, "--json", "--no-progress"]) == code
+    data = json.loads(capsys.readouterr().out)
+    assert (data["verdict"], data["answer"], data["query"]) == (word, answer, f"A[] not ({pred})")
+    assert main(["verify", phils, f"A[] not ({pred})", "--no-progress"]) == code
+
+
+def test_deadlock_answers_as_verify_does(phils, capsys):
+    assert main(["deadlock", phils, "--json", "--no-progress"]) == 1
+    data = json.loads(capsys.readouterr().out)
+    assert (data["verdict"], data["answer"], data["query"]) == ("found", "not satisfied", None)
+    assert main(["deadlock", phils, "--check", "deadlock,time-lock", "--json", "--no-progress"]) == 1
+    assert json.loads(capsys.readouterr().out)["query"] == "A[] not deadlock"
+    assert main(["verify", phils, "A[] not deadlock", "--no-progress"]) == 1
+
+
 # x rises at rate 2 while c <= 3; at c = 3 (x = 6) go resets c, and x falls at rate 1
 RISE_FALL = """\
 automaton A {

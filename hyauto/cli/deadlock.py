@@ -92,7 +92,8 @@ def run_search(args, search) -> int:
                 progress.close()
             where = f"{err.span}: " if err.span else ""
             if args.json:
-                print(jsontext.dumps({"verdict": "inconclusive", "params": params, "reason": f"{where}{err.message}"}))
+                print(jsontext.dumps({"verdict": "inconclusive", "answer": "inconclusive", "params": params,
+                                     "reason": f"{where}{err.message}"}))
             else:
                 print(f"{args.file}: inconclusive{f' ({params})' if params else ''}: {where}{err.message}")
             return EXIT_INCONCLUSIVE

@@ -4,6 +4,10 @@ A verdict is ``found`` (a witness confirmed by concrete replay), ``free`` (the e
 graph is complete and has no candidate, under the named abstraction) or
 ``inconclusive`` (the search hit ``--max-states``, or its only candidates rest on may
 steps that replay did not confirm).  Exit codes: found 1, free 0, inconclusive 3.
+``hyauto reach`` says ``reachable`` and ``unreachable`` for found and free, in its text
+and its JSON; ``answer`` gives the verdict in ``hyauto verify``'s words (the search
+decides the safety query ``A[] not (PRED)`` or ``A[] not deadlock``: found is ``not
+satisfied``, free ``satisfied``).
 """
 
 from __future__ import annotations
@@ -12,6 +16,8 @@ from dataclasses import dataclass, field
 
 FOUND, FREE, INCONCLUSIVE, SKIPPED = "found", "free", "inconclusive", "skipped"
 EXIT_CODES = {FOUND: 1, FREE: 0, INCONCLUSIVE: 3}
+REACH_WORDS = {FOUND: "reachable", FREE: "unreachable"}  # hyauto reach's words for found and free
+ANSWERS = {FOUND: "not satisfied", FREE: "satisfied", INCONCLUSIVE: "inconclusive"}  # hyauto verify's
 
 HEADLINES = {
     "deadlock": "deadlock found: a reachable state where no move is enabled, now or after any delay",
@@ -55,10 +61,29 @@ class Report:
     def exit_code(self) -> int:
         return EXIT_CODES[self.verdict]
 
+    @property
+    def word(self) -> str:
+        """The verdict as the command says it: ``reachable`` and ``unreachable`` for reach."""
+        return REACH_WORDS.get(self.verdict, self.verdict) if self.search == "reach" else self.verdict
+
+    @property
+    def answer(self) -> str:
+        """The verdict in ``hyauto verify``'s words, for the safety property the search decides:
+        found is ``not satisfied``, free ``satisfied`` (same exit codes)."""
+        return ANSWERS[self.verdict]
+
+    @property
+    def query(self) -> str | None:
+        """The query of ``hyauto verify`` this search answers (None for a mix of checks no query asks)."""
+        if self.search == "reach":
+            return f"A[] not ({self.predicate})"
+        return "A[] not deadlock" if set(self.checks) == {"deadlock", "time-lock"} else None
+
     def to_json(self) -> dict:
         rate = self.states / self.seconds if self.seconds > 0 else None
         return {
-            "verdict": self.verdict, "kind": self.kind, "search": self.search, "model": self.model,
+            "verdict": self.word, "answer": self.answer, "query": self.query,
+            "kind": self.kind, "search": self.search, "model": self.model,
             "params": self.params, "predicate": self.predicate, "checks": self.checks,
             "states": self.states, "transitions": self.transitions, "capped": self.capped,
             "max_states": self.max_states, "seconds": round(self.seconds, 6),
@@ -177,6 +202,6 @@ def format_sweep(reports: list[Report]) -> str:
     """One line per parameter value: the params, the verdict, the kind, states, witness length."""
     rows = [["params", "verdict", "kind", "states", "witness"]]
     for r in reports:
-        rows.append([" ".join(f"{k}={v}" for k, v in r.params.items()) or "-", r.verdict, r.kind or "-",
+        rows.append([" ".join(f"{k}={v}" for k, v in r.params.items()) or "-", r.word, r.kind or "-",
                      f"{r.states:,}" + ("+" if r.capped else ""), str(len(r.witness)) if r.verdict == FOUND else "-"])
     return "\n".join(_table(rows, ""))

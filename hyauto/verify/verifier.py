@@ -36,7 +36,8 @@ from hyauto.verify.witness import state_record, step_records
 EXACT_ABSTRACTIONS = ("discrete",)  # abstractions whose graph is the network's exact state graph
 STUCK_CHECKS = (DEADLOCK, TIMELOCK)
 
-OVER_APPROXIMATE = "candidates rest on the over-approximation of {name}, which liveness cannot confirm"
+OVER_APPROXIMATE = ("a candidate path rests on the over-approximation of {name} (liveness paths are confirmed "
+                    "only on an exact state graph)")
 
 
 def check_query(net: Network, query: Query, max_states: int = DEFAULT_MAX_STATES, progress=None,
@@ -118,7 +119,7 @@ def _with_trace(a: Answer, g: Graph, trace: str, prefix: list[int], stay) -> Ans
     a.end = stay.end
     a.end_state = state_record(g.abstraction, g.states[stay.target])
     a.confirmed = True
-    a.replay = "exact state graph"
+    a.replay = "on the exact state graph"
     return a
 
 

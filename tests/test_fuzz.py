@@ -20,6 +20,7 @@ from hyauto.lang.load import analyse, loads
 from hyauto.lang.parser import keywords
 from hyauto.lang.printer import format_model
 from hyauto.model.ir import Model
+from hyauto.verify.queries import parse_query
 
 # /tmp/t1.ha of the project brief: most constructs of the language in one model.
 SAMPLE = """\
@@ -228,3 +229,66 @@ def test_name_mutations_of_valid_models(text):
                  name_mutant()))
 def test_fuzz_hard(text):
     check_text(text)
+
+
+# -- the query language of hyauto verify: any text is a query or a HyautoError placed in it
+
+QUERY_MODEL = """\
+shared int n in 0..3 = 0
+automaton Lamp { initial urgent mode Off {} mode On {} edge Off -> On do n := n + 1 }
+system { lamp: Lamp()  property lit: lamp.On }
+"""
+QUERIES = ["A[] not deadlock", "E<> deadlock", "E<> lamp.On and n > 0", "A[] (n <= 3 or not lit)",
+           "A<> lit", "E[] not lamp.Off", "lamp.Off --> lit", "A[] forall i in 0..2: n != i + 4"]
+QUERY_TOKENS = ["A[]", "E<>", "A<>", "E[]", "-->", "A", "E", "[", "]", "<", ">", "<>", "[]", "(", ")", "not", "and",
+                "or", "deadlock", "lamp", ".", "On", "Off", "lit", "n", "==", "!=", "<=", "+", "-", "0", "3", "forall",
+                "i", "in", "..", ":", "true", "/*", "*/", "//", "\n", "\t", " "]
+
+
+@st.composite
+def query_mutant(draw) -> str:
+    text = list(draw(st.sampled_from(QUERIES)))
+    for _ in range(draw(st.integers(1, 3))):
+        i = draw(st.integers(0, len(text)))
+        if draw(st.booleans()) and i < len(text):
+            del text[i:i + draw(st.integers(1, 4))]
+        else:
+            text.insert(i, draw(st.sampled_from(QUERY_TOKENS)))
+    return "".join(text)
+
+
+def check_query(text: str) -> None:
+    model = loads(QUERY_MODEL)
+    try:
+        parse_query(text, model)
+    except HyautoError as err:
+        for e in getattr(err, "errors", None) or [err]:
+            assert e.span is not None and e.span.file == "<query>", (text, e)
+            lines = text.split("\n")
+            assert 1 <= e.span.line <= len(lines), (text, e)
+            assert 1 <= e.span.column <= len(lines[e.span.line - 1]) + 1, (text, e)
+
+
+def test_valid_queries_parse():
+    model = loads(QUERY_MODEL)
+    assert [parse_query(q, model).kind for q in QUERIES] == ["A[]", "E<>", "E<>", "A[]", "A<>", "E[]", "-->", "A[]"]
+
+
+@FAST
+@given(st.lists(st.sampled_from(QUERY_TOKENS), max_size=12).map(" ".join))
+def test_random_queries(text):
+    check_query(text)
+
+
+@FAST
+@given(query_mutant())
+def test_mutations_of_valid_queries(text):
+    check_query(text)
+
+
+@pytest.mark.slow
+@HARD
+@given(st.one_of(st.text(alphabet=ALPHABET, max_size=60), query_mutant(),
+                 st.lists(st.sampled_from(QUERY_TOKENS), max_size=20).map("".join)))
+def test_fuzz_queries_hard(text):
+    check_query(text)

@@ -13,8 +13,6 @@ import json
 from pathlib import Path
 
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 import hyauto
 from hyauto.cli import main
@@ -217,6 +215,16 @@ def test_query_errors_are_placed(text, where, message):
     assert err.value.context().split("\n")[0] == text
 
 
+def test_a_query_is_one_line_and_not_empty():
+    model = hyauto.load(LAMP)
+    for text, column, message in [("A[] broken\nE<> broken", 11, "a query is one line"),
+                                  ("   ", 1, "the query is empty"), ("", 1, "the query is empty")]:
+        with pytest.raises(HyautoError, match=message) as err:
+            parse_query(text, model)
+        assert (err.value.span.line, err.value.span.column) == (1, column)
+    assert parse_query("A[] broken\n", model).kind == "A[]"  # a line's own end is not a second line
+
+
 def test_property_names_stand_for_their_predicates():
     model = hyauto.load(LAMP)
     assert parse_query("A[] not broken", model).p == parse_query("A[] not lamp.Broken", model).p
@@ -235,23 +243,6 @@ def test_parse_queries_places_errors_in_the_file():
     assert str(err.value.span) == "x.q:3:5"
 
 
-QUERY_ALPHABET = list("AE[]<>-() .!=+*0123456789") + ["not ", "and ", "or ", "deadlock", "lamp", ".n", ".On",
-                                                       "broken", "-->", "A[]", "E<>", "A<>", "E[]", "\t"]
-
-
-@settings(max_examples=300, deadline=None)
-@given(st.lists(st.sampled_from(QUERY_ALPHABET), max_size=12).map("".join))
-def test_fuzz_query_parser(text):
-    """Any text parses into a query or fails with a HyautoError placed inside it."""
-    model = hyauto.load(LAMP)
-    try:
-        parse_query(text, model)
-    except HyautoError as err:
-        for e in getattr(err, "errors", None) or [err]:
-            assert e.span is not None and e.span.file == "<query>" and e.span.line == 1
-            assert 1 <= e.span.column <= len(text) + 1
-
-
 def test_verify_from_python():
     a = hyauto.verify(LAMP, "A[] not deadlock")
     assert (a.answer, a.exit_code, a.to_json()["answer"]) == ("not satisfied", 1, "not satisfied")
@@ -264,3 +255,25 @@ def test_verify_from_python():
     with pytest.raises(HyautoError, match="a query is a str"):
         hyauto.verify(model, None)
     assert hyauto.verify.search.deadlock_search  # the package stays a package
+
+
+def test_a_search_beyond_its_limits_answers_inconclusive(tmp_path, capsys):
+    # 13 components drawing one of 2 values: 8192 initial states, beyond the 4096 enumerated
+    path = tmp_path / "draws.ha"
+    path.write_text("automaton R {\n    discrete int role in 0..1 = randint(0, 1)\n    initial mode M {}\n}\n"
+                    "system { rs: R[13] }\n")
+    assert main(["verify", str(path), "A[] not deadlock", "A<> rs[0].M", "--no-progress"]) == 3
+    reason = "the initial values: more than 4096 combinations of random draws and undecided guards"
+    assert capsys.readouterr().out == f"A[] not deadlock: inconclusive ({reason})\nA<> rs[0].M: inconclusive ({reason})\n"
+
+
+@pytest.mark.parametrize("name", ["dining_philosophers", "dining_philosophers_ordered"])
+def test_the_query_files_of_the_models(name, capsys):
+    """Each query of the file says its answer in its comment (derived by hand: the
+    philosophers deadlock when each holds its left fork; neighbours share a fork)."""
+    q = MODELS / f"{name}.q"
+    expected = [line.split("//")[1].split(":")[0].strip() for line in q.read_text().splitlines()
+                if line.strip() and not line.startswith("//")]
+    code = main(["verify", str(MODELS / f"{name}.ha"), "-q", str(q), "--json", "--no-progress"])
+    answers = [d["answer"] for d in json.loads(capsys.readouterr().out)]
+    assert answers == expected and code == (1 if "not satisfied" in expected else 0)

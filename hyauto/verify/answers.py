@@ -109,9 +109,11 @@ def inconclusive_reason(capped: bool, max_states: int, unconfirmed: int) -> str:
 def format_answer(a: Answer) -> str:
     """The answer's line (``QUERY: satisfied``) and, indented, the abstraction, the search
     and the witness or counterexample."""
-    lines = [f"{a.query}: {a.answer}" + (f" ({a.reason})" if a.reason else ""),
-             f"  abstraction: {a.abstraction}",
-             f"  explored {counted(a.states, 'state')} and {counted(a.transitions, 'transition')} in {a.seconds:.3f} s"]
+    lines = [f"{a.query}: {a.answer}" + (f" ({a.reason})" if a.reason else "")]
+    if not a.abstraction:  # the search stopped before it had a graph to describe
+        return lines[0]
+    lines += [f"  abstraction: {a.abstraction}",
+              f"  explored {counted(a.states, 'state')} and {counted(a.transitions, 'transition')} in {a.seconds:.3f} s"]
     if a.trace is None:
         return "\n".join(lines)
     how = f" ({a.replay})" if a.replay else ""

@@ -55,9 +55,15 @@ def parse_query(text: str, model: ir.Model, filename: str = QUERY_FILE, line: in
         raise HyautoError(f"a query is a str, not {type(text).__name__} {text!r}")
     if not isinstance(model, ir.Model):
         raise HyautoError(f"parse_query(text, model) takes a Model, not {type(model).__name__}")
+    text = text.rstrip("\r\n")
     source = text if source is None else source
     where = _Place(text, filename, line, source)
     query = text.strip()
+    if "\n" in text or "\r" in text:
+        at = min(k for k in (text.find("\n"), text.find("\r")) if k >= 0)
+        raise where.error("a query is one line", at, at + 1)
+    if not query:
+        raise where.error("the query is empty", 0, 1)
     m = _PREFIX.match(text)
     if m is not None:
         kind, rest = m.group(1), m.end()

@@ -13,6 +13,8 @@ import json
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import hyauto
 from hyauto.cli import main
@@ -99,13 +101,23 @@ def test_liveness_under_intervals():
         assert (a.answer, a.abstraction_name) == (answer, "intervals"), query
 
 
-def test_liveness_candidates_under_intervals_are_inconclusive(tmp_path):
+def test_liveness_paths_under_intervals(tmp_path):
     path = tmp_path / "timer.ha"
     path.write_text(Path(TIMER).read_text().replace("{ invariant c <= 5 }", "{}"))
-    # concretely Wait may last for ever, but the intervals cannot confirm a maximal path
-    for query in ("A<> t.Ring", "E[] t.Wait", "t.Wait --> t.Ring"):
+    # without the invariant every valuation of Wait may let time pass for ever: a path that exists concretely
+    for query, answer, trace in [("A<> t.Ring", "not satisfied", "counterexample"),
+                                 ("E[] t.Wait", "satisfied", "witness"),
+                                 ("t.Wait --> t.Ring", "not satisfied", "counterexample")]:
         a = verify(str(path), query)
-        assert a.answer == "inconclusive" and "over-approximation" in a.reason and a.steps == []
+        assert (a.answer, a.trace, a.steps, a.end, a.confirmed) == (answer, trace, [], "idle", True), query
+    # E[] c >= 0 holds (Ring is stayed in for ever), but ring's guard is undecided on Wait's
+    # interval [0, 5]: not every valuation takes it, so the path is not confirmed
+    a = verify(TIMER, "E[] t.c >= 0")
+    assert a.answer == "inconclusive" and "over-approximation" in a.reason and a.steps == []
+    # the philosophers may think for ever; philosopher 0 is not forced to eat
+    phils = str(MODELS / "dining_philosophers.ha")
+    assert verify(phils, "A<> phil[0].Eat", params={"N": 3}).answer == "not satisfied"
+    assert verify(phils, "E[] phil[0].Think", params={"N": 3}).answer == "satisfied"
 
 
 def test_a_capped_search_decides_only_what_it_proves():
@@ -143,10 +155,8 @@ def test_exit_codes(queries, code, capsys):
 
 
 def test_exit_code_3_and_2(tmp_path, capsys):
-    path = tmp_path / "timer.ha"
-    path.write_text(Path(TIMER).read_text().replace("{ invariant c <= 5 }", "{}"))
-    assert main(["verify", str(path), "A[] t.c >= 0", "A<> t.Ring", "--no-progress"]) == 3
-    assert main(["verify", str(path), "A<> t.Ring", "A[] not t.Ring", "--no-progress"]) == 1
+    assert main(["verify", TIMER, "A[] t.c >= 0", "E[] t.c >= 0", "--no-progress"]) == 3
+    assert main(["verify", TIMER, "E[] t.c >= 0", "A[] not t.Ring", "--no-progress"]) == 1
     capsys.readouterr()
     assert main(["verify", LAMP, "A[] lamp.m > 0"]) == 2
     assert "<query>:1:5: error: 'Lamp' has no mode or variable 'm'" in capsys.readouterr().err
@@ -277,3 +287,36 @@ def test_the_query_files_of_the_models(name, capsys):
     code = main(["verify", str(MODELS / f"{name}.ha"), "-q", str(q), "--json", "--no-progress"])
     answers = [d["answer"] for d in json.loads(capsys.readouterr().out)]
     assert answers == expected and code == (1 if "not satisfied" in expected else 0)
+
+
+def _maximal_path_within(modes: int, edges: set, urgent: set, inside: set) -> bool:
+    """Brute force, by enumerating paths from mode 0: is there a maximal path that stays in
+    ``inside``?  A path is maximal when it revisits a mode (it can loop for ever), ends in
+    a mode without edges, or in a mode that is not urgent (time passes there for ever)."""
+    def extend(path):
+        last = path[-1]
+        if last not in urgent or not any(a == last for a, _ in edges):
+            return True
+        return any(b in path or extend(path + [b]) for a, b in edges if a == last and b in inside)
+    return 0 in inside and extend([0])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sets(st.tuples(st.integers(0, 3), st.integers(0, 3)), max_size=8), st.sets(st.integers(0, 3)),
+       st.sets(st.integers(0, 3)))
+def test_liveness_against_brute_force(edges, urgent, inside):
+    """E[] p and A<> p on random four-mode automata agree with path enumeration."""
+    text = "automaton R {\n" + "".join(
+        f"    {'initial ' if m == 0 else ''}{'urgent ' if m in urgent else ''}mode M{m} {{}}\n" for m in range(4))
+    text += "".join(f"    edge M{a} -> M{b}\n" for a, b in sorted(edges)) + "}\nsystem { r: R() }\n"
+    model = hyauto.loads(text)
+    p = " or ".join(f"r.M{m}" for m in sorted(inside)) or "false"
+    reachable = {0}
+    for _ in range(4):
+        reachable |= {b for a, b in edges if a in reachable}
+    edges_r = {(a, b) for a, b in edges if a in reachable}
+    expected = _maximal_path_within(4, edges_r, urgent, inside & reachable)
+    assert verify(model, f"E[] ({p})").answer == ("satisfied" if expected else "not satisfied")
+    complement = set(range(4)) - inside
+    not_expected = _maximal_path_within(4, edges_r, urgent, complement & reachable)
+    assert verify(model, f"A<> ({p})").answer == ("not satisfied" if not_expected else "satisfied")

@@ -8,9 +8,11 @@
 * ``A[] not deadlock`` / ``E<> deadlock``: :func:`deadlock_search` with the deadlock and
   time-lock checks.
 * ``E[] p``, ``A<> p`` (= not ``E[] not p``) and ``p --> q`` (= ``A[] (p imply A<> q)``):
-  maximal paths over the state graph of :func:`deadlock_search` (:mod:`liveness`).  A
-  path is shown only on an exact abstraction; under an over-approximation a candidate
-  leaves the answer inconclusive, and only the absence of any candidate decides.
+  maximal paths over the state graph of :func:`deadlock_search` (:mod:`liveness`).  No
+  maximal path in the states where the predicate may hold decides the query; a path in
+  the states where it surely holds is shown when it exists concretely: on an exact graph
+  any path, under intervals one whose moves every valuation can take and whose end
+  holds for every valuation.  Anything else leaves the answer inconclusive.
 
 A search that hit its state cap answers only what the explored part proves.
 """
@@ -26,7 +28,7 @@ from hyauto.verify import DEFAULT_MAX_STATES
 from hyauto.verify.answers import INCONCLUSIVE, NOT_SATISFIED, SATISFIED, Answer, answer_of
 from hyauto.verify.checks import DEADLOCK, TIMELOCK
 from hyauto.verify.explore import Graph
-from hyauto.verify.liveness import initial_states, stay_from, staying
+from hyauto.verify.liveness import certain_move, certain_paths, ending, initial_states, staying, surely_ending
 from hyauto.verify.queries import (
     ALWAYS, EVENTUALLY, LEADS_TO, POSSIBLY_ALWAYS, REACHABLE, Query, negation, parse_query,
 )
@@ -34,10 +36,13 @@ from hyauto.verify.search import deadlock_search, reach_search
 from hyauto.verify.witness import state_record, step_records
 
 EXACT_ABSTRACTIONS = ("discrete",)  # abstractions whose graph is the network's exact state graph
+TIME_ABSTRACT = ("intervals",)  # over-approximations whose certain moves and time information hold for every valuation
+CONFIRMED = {True: "on the exact state graph",
+             False: "it exists concretely: every valuation of its states can follow it"}
 STUCK_CHECKS = (DEADLOCK, TIMELOCK)
 
-OVER_APPROXIMATE = ("a candidate path rests on the over-approximation of {name} (liveness paths are confirmed "
-                    "only on an exact state graph)")
+OVER_APPROXIMATE = ("a candidate path rests on the over-approximation of {name}: not every valuation of its "
+                    "states is known to follow it")
 
 
 def check_query(net: Network, query: Query, max_states: int = DEFAULT_MAX_STATES, progress=None,
@@ -93,8 +98,16 @@ def _values(g: Graph, getter) -> tuple[set[int], set[int]]:
     return may, sure
 
 
-def _exact(g: Graph) -> bool:
-    return g.abstraction.name in EXACT_ABSTRACTIONS
+def _sure_rules(g: Graph):
+    """How to find paths that exist concretely: ``(end_of, edge_ok)`` for :func:`staying`, and
+    the paths from an initial state to each state that exist concretely; None when the
+    abstraction gives no such guarantee."""
+    name = g.abstraction.name
+    if name in EXACT_ABSTRACTIONS:
+        return (ending, None), None
+    if name in TIME_ABSTRACT:
+        return (surely_ending, certain_move), certain_paths(g)
+    return None
 
 
 def _answer(g: Graph, query: Query, answer: str, options: dict, reason: str | None = None) -> Answer:
@@ -119,7 +132,7 @@ def _with_trace(a: Answer, g: Graph, trace: str, prefix: list[int], stay) -> Ans
     a.end = stay.end
     a.end_state = state_record(g.abstraction, g.states[stay.target])
     a.confirmed = True
-    a.replay = "on the exact state graph"
+    a.replay = CONFIRMED[g.abstraction.name in EXACT_ABSTRACTIONS]
     return a
 
 
@@ -128,14 +141,13 @@ def _possibly_always(g: Graph, query: Query, getter, options: dict, found_means:
     not p (a maximal path staying in not p is its counterexample)."""
     may, sure = _values(g, getter)
     starts = initial_states(g)
-    if _exact(g):
-        found, sub, on_cycle = staying(g, sure)
-        start = next((n for n in starts if n in found), None)
+    rules = _sure_rules(g)
+    if rules is not None:
+        paths = staying(g, sure, *rules[0])
+        start = next((n for n in starts if n in paths.found), None)
         if start is not None:
-            stay = stay_from(g, start, found, sub, on_cycle)
-            return _with_trace(_answer(g, query, found_means, options), g, trace, [], stay)
-    found, _, _ = staying(g, may)
-    if not g.capped and not any(n in found for n in starts):
+            return _with_trace(_answer(g, query, found_means, options), g, trace, [], paths.stay_from(g, start))
+    if not g.capped and not any(n in staying(g, may).found for n in starts):
         return _answer(g, query, NOT_SATISFIED if found_means == SATISFIED else SATISFIED, options)
     return _undecided(g, query, options)
 
@@ -145,14 +157,17 @@ def _leads_to(g: Graph, query: Query, p, not_q, options: dict) -> Answer:
     stays where q does not hold (that state included)."""
     p_may, p_sure = _values(g, p)
     nq_may, nq_sure = _values(g, not_q)
-    if _exact(g):
-        found, sub, on_cycle = staying(g, nq_sure)
-        start = min((n for n in found if n in p_sure), default=None)
-        if start is not None:
-            stay = stay_from(g, start, found, sub, on_cycle)
-            return _with_trace(_answer(g, query, NOT_SATISFIED, options), g, "counterexample", g.path(start), stay)
-    found, _, _ = staying(g, nq_may)
-    if not g.capped and not any(n in found for n in p_may):
+    rules = _sure_rules(g)
+    if rules is not None:
+        (end_of, edge_ok), reached = rules
+        paths = staying(g, nq_sure, end_of, edge_ok)
+        starts = [n for n in sorted(paths.found & p_sure) if reached is None or n in reached]
+        if starts:
+            start = starts[0]
+            prefix = g.path(start) if reached is None else reached[start]
+            return _with_trace(_answer(g, query, NOT_SATISFIED, options), g, "counterexample", prefix,
+                               paths.stay_from(g, start))
+    if not g.capped and not staying(g, nq_may).found & p_may:
         return _answer(g, query, SATISFIED, options)
     return _undecided(g, query, options)
 

@@ -8,7 +8,7 @@
 * ``A[] not deadlock`` / ``E<> deadlock``: :func:`deadlock_search` with the deadlock and
   time-lock checks.
 * ``E[] p``, ``A<> p`` (= not ``E[] not p``) and ``p --> q`` (= ``A[] (p imply A<> q)``):
-  maximal paths over the state graph of :func:`deadlock_search` (:mod:`liveness`).  No
+  maximal paths over the state graph the searches explore (:mod:`liveness`).  No
   maximal path in the states where the predicate may hold decides the query; a path in
   the states where it surely holds is shown when it exists concretely: on an exact graph
   any path, under intervals one whose moves every valuation can take and whose end
@@ -22,6 +22,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from hyauto.errors import HyautoError, SearchLimit
+from hyauto.model import expr as E
 from hyauto.model import ir
 from hyauto.network import Network, build_network, compile_in
 from hyauto.verify import DEFAULT_MAX_STATES
@@ -30,7 +31,7 @@ from hyauto.verify.checks import DEADLOCK, TIMELOCK
 from hyauto.verify.explore import Graph
 from hyauto.verify.liveness import certain_move, certain_paths, ending, initial_states, staying, surely_ending
 from hyauto.verify.queries import (
-    ALWAYS, EVENTUALLY, LEADS_TO, POSSIBLY_ALWAYS, REACHABLE, Query, negation, parse_query,
+    ALWAYS, EVENTUALLY, POSSIBLY_ALWAYS, REACHABLE, Query, negation, parse_query,
 )
 from hyauto.verify.search import deadlock_search, reach_search
 from hyauto.verify.witness import state_record, step_records
@@ -76,7 +77,8 @@ def _decide(net: Network, query: Query, options: dict) -> Answer:
     if kind == ALWAYS:
         r = reach_search(net, compile_in(net, negation(query.p)), text, **options).report
         return Answer.from_report(text, kind, answer_of(r.verdict, NOT_SATISFIED), r, "counterexample")
-    g = deadlock_search(net, STUCK_CHECKS, **options).graph
+    # the state graph, as the searches explore it (a reach search for false checks nothing else)
+    g = reach_search(net, compile_in(net, E.BoolLit(False)), "false", **options).graph
     if kind == POSSIBLY_ALWAYS:
         return _possibly_always(g, query, compile_in(net, query.p), options, SATISFIED, "witness")
     if kind == EVENTUALLY:

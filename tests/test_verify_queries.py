@@ -171,6 +171,15 @@ def test_options_may_come_before_the_queries(capsys):
     assert "E<> lamp.Broken: inconclusive (the search stopped at --max-states 3)" in capsys.readouterr().out
 
 
+def test_stray_arguments_are_still_usage_errors(capsys):
+    # only verify takes queries after its options; elsewhere a stray argument is an error
+    for argv in (["deadlock", LAMP, "stray"], ["verify", LAMP, "E<> broken", "--bogus"], ["check", LAMP, "-x"]):
+        with pytest.raises(SystemExit) as stop:
+            main(argv)
+        assert stop.value.code == 2
+        assert "unrecognized arguments" in capsys.readouterr().err
+
+
 def test_query_file_and_json(capsys):
     assert main(["verify", LAMP, "-q", str(DATA / "lamp.q"), "--json", "--no-progress"]) == 1
     data = json.loads(capsys.readouterr().out)

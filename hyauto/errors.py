@@ -23,6 +23,13 @@ class Span:
         return f"{self.file}:{self.line}:{self.column}"
 
 
+def shown(value, width: int = 60) -> str:
+    """``value`` as an error message shows it: its repr, cut to ``width`` characters (a
+    message quotes bad input, which may be a megabyte long)."""
+    text = repr(value)
+    return text if len(text) <= width else text[:width - 3] + "..."
+
+
 class HyautoError(Exception):
     """An error in a model or in how hyauto was asked to use it.
 

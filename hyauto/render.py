@@ -25,6 +25,7 @@ from pathlib import Path
 import graphviz
 
 from hyauto.errors import HyautoError
+from hyauto.paths import write_atomic
 from hyauto.lang.printer import format_expr, format_sync
 from hyauto.model.ir import Automaton, Edge, Mode, Model
 
@@ -193,7 +194,7 @@ def write_dot(source: str, out_path: str | Path) -> Path:
     suffix = output_format(path)
     data = source.encode("utf-8") if suffix == ".dot" else _pipe(source, suffix[1:])
     try:
-        path.write_bytes(data)
+        write_atomic(path, data)
     except OSError as err:
         raise HyautoError(f"{path}: cannot write ({err.strerror})") from None
     return path

@@ -37,14 +37,19 @@ def add_param_option(parser) -> None:
                         help="override a param of the model (repeatable)")
 
 
-def output_file(path: str, option: str) -> Path:
-    """``path`` as a file to write later: its directory must exist and it must not be a
-    directory, checked before the work rather than after it (exit 2)."""
+def output_file(path: str, option: str, inputs=()) -> Path:
+    """``path`` as a file to write later, checked before the work rather than after it
+    (exit 2): its directory must exist, it must not be a directory nor one of the
+    command's ``inputs``, and it must be writable."""
+    from hyauto.paths import not_an_input, writable_file
+
     p = Path(path)
     if not path or p.is_dir():
         raise HyautoError(f"{option} {path!r}: a file to write is expected here, not a directory")
     if not p.parent.is_dir():
         raise HyautoError(f"{option} {path}: cannot write there ({p.parent} is not a directory)")
+    not_an_input(p, inputs, option)
+    writable_file(p, option)
     return p
 
 

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from hyauto import jsontext
-from hyauto.cli.common import EXIT_INCONCLUSIVE, EXIT_OK, add_param_option, param_pairs
+from hyauto.cli.common import EXIT_INCONCLUSIVE, EXIT_OK, add_param_option, output_file, param_pairs
 from hyauto.errors import HyautoError
+from hyauto.paths import write_atomic
 
 
 def register(sub) -> None:
@@ -39,6 +38,8 @@ def run(args) -> int:
     for option, cap in (("--max-modes", args.max_modes), ("--max-edges", args.max_edges)):
         if cap is not None and cap < 1:
             raise HyautoError(f"{option} must be at least 1, not {cap}")
+    if args.output is not None:  # before the product, not after it
+        output_file(args.output, "-o", inputs=[args.file])
     net = build_network(load(args.file, params=param_pairs(args.param)))
     p = product(net, max_modes=DEFAULT_MAX_MODES if args.max_modes is None else args.max_modes,
                 max_edges=DEFAULT_MAX_EDGES if args.max_edges is None else args.max_edges)
@@ -60,7 +61,7 @@ def run(args) -> int:
     if args.output and not p.truncated:
         text = format_model(to_model(p))
         try:
-            Path(args.output).write_text(text, encoding="utf-8")
+            write_atomic(args.output, text)
         except OSError as err:
             raise HyautoError(f"{args.output}: cannot write ({err.strerror})") from None
         summary["output"] = str(args.output)

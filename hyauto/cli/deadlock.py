@@ -78,9 +78,9 @@ def run_search(args, search) -> int:
     if args.output:  # before the search, not after it
         from hyauto.render import output_format
 
-        output_format(output_file(args.output, "-o"))
+        output_format(output_file(args.output, "-o", inputs=[args.file]))
     if args.witness_out:
-        output_file(args.witness_out, "--witness-out")
+        output_file(args.witness_out, "--witness-out", inputs=[args.file, args.output])
     outcomes = []
     for params in grid:
         model, net = load_network(args.file, params)

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from hyauto.cli.common import EXIT_ERROR, EXIT_FOUND, EXIT_OK, print_finding
+from hyauto.paths import write_atomic
 
 
 def register(sub) -> None:
@@ -42,7 +42,7 @@ def run(args) -> int:
         elif args.write:
             if out != text:
                 try:
-                    Path(path).write_text(out, encoding="utf-8")
+                    write_atomic(path, out)  # all of it or nothing: a failed write leaves the file as it was
                 except OSError as err:
                     print(f"{path}: error: cannot write ({err.strerror or err})", file=sys.stderr)
                     failed.append(path)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from hyauto.cli.common import EXIT_INCONCLUSIVE, EXIT_OK, add_param_option, param_pairs
+from hyauto.cli.common import EXIT_INCONCLUSIVE, EXIT_OK, add_param_option, output_file, param_pairs
 from hyauto.errors import HyautoError
 
 
@@ -28,6 +28,7 @@ def run(args) -> int:
     from hyauto import load
     from hyauto.render import model_dot, write_dot
 
+    output_file(args.output, "-o", inputs=[args.file])
     model = load(args.file, params=param_pairs(args.param))
     if args.product:
         return _product(model, args)

@@ -7,7 +7,7 @@ import sys
 
 from hyauto import jsontext
 from hyauto.cli.common import EXIT_ERROR, EXIT_FOUND, EXIT_OK, add_param_option, param_pairs
-from hyauto.paths import output_directory
+from hyauto.paths import not_an_input, output_directory
 
 # Exit codes by run status: the run found a problem (1) or could not run (2).
 EXIT_BY_STATUS = {
@@ -15,6 +15,10 @@ EXIT_BY_STATUS = {
     "deadlock": EXIT_FOUND, "livelock": EXIT_FOUND, "zeno": EXIT_FOUND, "time-lock": EXIT_FOUND,
     "error": EXIT_ERROR,
 }
+
+
+# The files a run may write into --out (snapshot_<t>.png aside): none may be an input.
+RUN_FILES = ("summary.json", "events.csv", "trace.csv", "variables.png", "modes.png", "arena.png")
 
 
 def register(sub) -> None:
@@ -84,7 +88,14 @@ def run(args) -> int:
     params = {**(witness_params(witness) if witness is not None else {}), **param_pairs(args.param)}
     model = load(args.file, params=params)
     if args.out is not None:
-        output_directory(args.out, "--out")
+        out = output_directory(args.out, "--out")
+        snapshot_files = []
+        if times is not None:
+            from hyauto.sim.snapshot import file_name
+
+            snapshot_files = [file_name(float(t)) for t in times]
+        for name in (*RUN_FILES, *snapshot_files):
+            not_an_input(out / name, [args.file, args.replay], "--out")
     if times is not None:
         from hyauto.sim.snapshot import check_options
 

@@ -20,10 +20,11 @@ from typing import Sequence
 import numpy as np
 
 from hyauto.errors import HyautoError
-from hyauto.paths import output_directory
+from hyauto.paths import file_stem, output_directory
 from hyauto.sim.trace import STATUSES
 
 STUCK = ("deadlock", "livelock")
+AXIS_LIMIT = 1e300  # the largest |value| of the swept param drawn (matplotlib's ticks overflow near 1e308)
 
 
 def _check_rows(rows) -> list[dict]:
@@ -156,6 +157,10 @@ def figures(rows: list[dict], out: str | Path, metric: str | None = None, values
     if odd is not None or any(param not in r["params"] for r in rows):
         raise HyautoError(f"the swept param '{param}' is not a number in every row ({odd!r}): "
                           f"the figures put it on an axis")
+    far = next((r["params"][param] for r in rows if not abs(r["params"][param]) <= AXIS_LIMIT), None)
+    if far is not None:
+        raise HyautoError(f"the swept param '{param}' has the value {far!r}: the figures put it on an axis, "
+                          f"which reaches {AXIS_LIMIT:g} at most")
     table = completion_table(rows, param)
     groups = by_value(rows, param)
     names = list(dict.fromkeys(name for r in rows for name in (r.get("metrics") or {})))  # declaration order
@@ -218,7 +223,7 @@ def figures(rows: list[dict], out: str | Path, metric: str | None = None, values
         ax.set_title(f"{name} vs time{title}")
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-        written += _save(fig, out, f"metric_{name}")
+        written += _save(fig, out, f"metric_{file_stem(name)}")
         plt.close(fig)
     return written
 

@@ -19,14 +19,14 @@ import inspect
 import json
 import os
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping
 
 import numpy as np
 
-from hyauto.errors import HyautoError
-from hyauto.paths import output_directory
+from hyauto.errors import HyautoError, shown
+from hyauto.paths import not_an_input, output_directory
 from hyauto.experiments.runs import Task, execute, run_key, worker_started
 from hyauto.progress import Bar
 
@@ -79,9 +79,13 @@ def load_results(out: str | Path) -> list[dict]:
     if not path.exists():
         raise HyautoError(f"{out}: no sweep results here (no runs.jsonl)")
     rows: dict[str, dict] = {}
-    with path.open(encoding="utf-8") as fh:
-        for n, line in enumerate(fh, 1):
-            line = line.strip()
+    with path.open("rb") as fh:
+        for n, raw in enumerate(fh, 1):
+            try:
+                line = raw.decode("utf-8").strip()
+            except UnicodeDecodeError as err:
+                raise HyautoError(f"{path}:{n}: not a row of hyauto sweep (byte {err.start + 1} of the line "
+                                  f"is not UTF-8 text)") from None
             if not line:
                 continue
             row = _row(line, path, n)
@@ -98,10 +102,18 @@ def read_spec(out: str | Path) -> dict:
         return {}
     try:
         spec = json.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as err:
+        raise HyautoError(f"{path}: not the JSON that hyauto sweep writes (byte {err.start + 1} is not UTF-8 "
+                          f"text)") from None
     except json.JSONDecodeError as err:
         raise HyautoError(f"{path}:{err.lineno}:{err.colno}: not the JSON that hyauto sweep writes ({err.msg})") from None
+    except RecursionError:
+        raise HyautoError(f"{path}: not the JSON that hyauto sweep writes (nested too deeply)") from None
     if not isinstance(spec, dict):
         raise HyautoError(f"{path}: not the JSON object that hyauto sweep writes")
+    grid = spec.get("grid", [])
+    if not (isinstance(grid, list) and all(isinstance(p, dict) for p in grid)):
+        raise HyautoError(f"{path}: grid is not a list of param objects, one per point (it is {shown(grid)})")
     return spec
 
 
@@ -256,18 +268,26 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
         check_params(point, "grid point")
     out = output_directory(out, "out")
     text = read_source(model)
+    for name in ("sweep.json", "runs.jsonl"):
+        not_an_input(out / name, [model], "out")
     base = loads(text, filename=str(model))
     for point in grid:
         if point:
             override_params(base, point)  # every grid point must be a valid model before anything runs
+    from hyauto.network import build_network
+
+    build_network(override_params(base, grid[0]) if grid[0] else base)  # (a system block: one network at least)
     spec = Sweep(str(model), tuple(dict(p) for p in grid), runs, float(t_end), root_seed, dict(options or {}),
                  hashlib.sha256(text.encode("utf-8")).hexdigest())
     spec_path = out / "sweep.json"
     if spec_path.exists() and resume:
-        changed = _differences(read_spec(out), json.loads(json.dumps(spec.to_json())))
+        before = read_spec(out)
+        changed = _differences(before, json.loads(json.dumps(spec.to_json())))
         if changed:
             raise HyautoError(f"{out}: --resume needs the same sweep as before; not the same: {', '.join(changed)} "
                               f"(see {spec_path})")
+        # the same numbers, as the sweep first wrote them (21 stays 21 when resumed with 21.0): one key a point
+        spec = replace(spec, grid=tuple(before["grid"]))
     elif (out / "runs.jsonl").exists() and (out / "runs.jsonl").stat().st_size and not resume:
         raise HyautoError(f"{out} already holds sweep results: pass --resume to continue them, or choose another --out")
     spec_path.write_text(json.dumps(spec.to_json(), indent=2) + "\n", encoding="utf-8")

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from hyauto.compose import Move
-from hyauto.errors import HyautoError
+from hyauto.errors import HyautoError, shown
 from hyauto.network import Network, State
 from hyauto.verify.choices import PICKS, ReplayRng
 
@@ -41,8 +41,12 @@ def read_witness(source) -> dict:
         data = json.loads(p.read_text(encoding="utf-8"))
     except OSError as err:
         raise HyautoError(f"{p}: cannot read the witness ({err.strerror})") from None
+    except UnicodeDecodeError as err:
+        raise HyautoError(f"{p}: not a JSON witness (byte {err.start} is not UTF-8 text)") from None
     except json.JSONDecodeError as err:
         raise HyautoError(f"{p}:{err.lineno}:{err.colno}: not a JSON witness ({err.msg})") from None
+    except RecursionError:
+        raise HyautoError(f"{p}: not a witness of hyauto deadlock --witness-out (JSON nested too deeply)") from None
     if not isinstance(data, dict):
         raise HyautoError(f"{p}: not a witness of hyauto deadlock --witness-out (a JSON object)")
     return data
@@ -50,7 +54,34 @@ def read_witness(source) -> dict:
 
 def witness_params(data: dict) -> dict:
     """The params the witness was found for (applied unless the caller overrides them)."""
-    return dict(data.get("params") or {})
+    params = data.get("params") or {}
+    if not isinstance(params, dict) or not all(
+            isinstance(v, (bool, int, float)) for v in params.values()):
+        raise HyautoError(f"malformed witness: params is an object of param names to numbers or bools, "
+                          f"not {shown(params)}")
+    return dict(params)
+
+
+def _state(record, where: str) -> dict:
+    """The state a witness records ({modes, values}), checked for its shape."""
+    if not isinstance(record, dict):
+        raise HyautoError(f"malformed witness: {where} is an object, not {shown(record)}")
+    modes, values = record.get("modes") or {}, record.get("values") or {}
+    if not isinstance(modes, dict) or not all(isinstance(m, str) for m in modes.values()):
+        raise HyautoError(f"malformed witness: the modes in {where} are an object of names to modes, "
+                          f"not {shown(modes)}")
+    if not isinstance(values, dict) or not all(_bound(b) for b in values.values()):
+        raise HyautoError(f"malformed witness: the values in {where} are an object of names to numbers "
+                          f"or [lo, hi], not {shown(values)}")
+    return record
+
+
+def _number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _bound(b) -> bool:
+    return _number(b) or (isinstance(b, list) and len(b) == 2 and all(map(_number, b)))
 
 
 @dataclass(frozen=True)
@@ -73,8 +104,10 @@ class Follower:
             moves = read_moves(net, data)
             records = data["steps"] + data["cycle"]
             self.initial_draws = read_draws(data["initial"]["draws"])
-            self.initial_state = data["initial"].get("state") or {}
-        except (KeyError, TypeError, ValueError) as err:
+            self.initial_state = _state(data["initial"].get("state") or {}, "the initial state")
+            for k, r in enumerate(records, 1):
+                _state(r.get("state") or {}, f"the state of step {k}")
+        except (KeyError, TypeError, ValueError, AttributeError) as err:
             raise HyautoError(f"malformed witness: {type(err).__name__} {err}") from None
         self.net = net
         self.kind = data.get("kind")

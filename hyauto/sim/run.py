@@ -50,6 +50,8 @@ STUCK_EVENTS = 1000
 NOTHING_AHEAD = "nothing can become enabled along the current flows without another move"
 GUARD_SAMPLES = 1000  # samples of a numerically checked guard over the horizon at least (see Options.guard_step)
 FEW_CHANGED = 8  # entries a step changed up to which _check_finite looks at them as Python floats
+MAX_ZERO_STEPS = 1_000_000  # the largest max_zero_steps (the run keeps the labels of twice as many steps)
+MAX_GRID = 2 ** 53  # sampling times k * dt beyond which k is not exact as a float
 
 
 @dataclass(frozen=True)
@@ -845,8 +847,13 @@ def run_options(t_end: float, rtol: float = 1e-8, atol: float = 1e-10, max_step:
     atol = _positive("atol", atol)
     max_step = _positive("max_step", max_step, allow_inf=True)
     dt = t_end / 1000 if dt is None else _positive("dt", dt, allow_zero=True)
+    if dt and t_end / dt > MAX_GRID:
+        raise HyautoError(f"dt = {dt!r} samples t_end = {t_end!r} at more than 2**53 times: "
+                          f"dt must be at least {t_end / MAX_GRID!r} (0: rows at events only)")
     if isinstance(max_zero_steps, bool) or not isinstance(max_zero_steps, (int, np.integer)) or max_zero_steps < 1:
         raise HyautoError(f"max_zero_steps must be a positive integer, not {max_zero_steps!r}")
+    if max_zero_steps > MAX_ZERO_STEPS:
+        raise HyautoError(f"max_zero_steps must be at most {MAX_ZERO_STEPS:,}, not {max_zero_steps!r}")
     return Options(t_end, rtol, atol, max_step, method, solver_class(method), dt, int(max_zero_steps),
                    bool(closed_forms), max_step if math.isfinite(max_step) else t_end / GUARD_SAMPLES)
 

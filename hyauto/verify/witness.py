@@ -16,7 +16,8 @@ import json
 from pathlib import Path
 
 from hyauto.compose import Move, Transition, channel_index, describe, edge_of, local_transitions, receivers
-from hyauto.errors import HyautoError
+from hyauto.errors import HyautoError, shown
+from hyauto.paths import write_atomic
 from hyauto.model import expr as E
 from hyauto.network import Network, State, compile_in
 from hyauto.verify.abstraction import slot_of
@@ -246,7 +247,7 @@ def witness_file(g: Graph, finding, header: dict) -> dict:
 def write_witness(data: dict, path: str | Path) -> Path:
     p = Path(path)
     try:
-        p.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+        write_atomic(p, json.dumps(data, indent=2) + "\n")
     except OSError as err:
         raise HyautoError(f"{p}: cannot write ({err.strerror})") from None
     return p
@@ -259,13 +260,26 @@ def read_moves(net: Network, data: dict) -> list[tuple[Move | None, list[tuple]]
     index = {c.name: c.index for c in net.components}
 
     def transition(r: dict) -> Transition:
-        if r["component"] not in index:
-            raise HyautoError(f"witness names component '{r['component']}', which the network does not have")
-        return Transition(index[r["component"]], int(r["edge_index"]), tuple(r["binding"]))
+        if not isinstance(r, dict):
+            raise HyautoError(f"malformed witness: a transition is an object, not {shown(r)}")
+        name, edge, binding = r["component"], r["edge_index"], r["binding"]
+        if not isinstance(name, str) or name not in index:
+            raise HyautoError(f"witness names component {shown(name)}, which the network does not have")
+        edges = len(net.components[index[name]].edges)
+        if not _integer(edge) or not 0 <= edge < edges:
+            raise HyautoError(f"malformed witness: {name} has {edges} edges, no edge_index {shown(edge)}")
+        if not isinstance(binding, list) or not all(map(_integer, binding)):
+            raise HyautoError(f"malformed witness: a binding is a list of integers, not {shown(binding)}")
+        return Transition(index[name], edge, tuple(binding))
 
+    steps, cycle = data["steps"], data["cycle"]
+    if not (isinstance(steps, list) and isinstance(cycle, list) and all(isinstance(s, dict) for s in steps + cycle)):
+        raise HyautoError("malformed witness: steps and cycle are lists of step objects")
     out = []
-    for step in data["steps"] + data["cycle"]:
+    for step in steps + cycle:
         m = step["move"]
+        if m is not None and not isinstance(m, dict):
+            raise HyautoError(f"malformed witness: a move is an object or null, not {shown(m)}")
         move = None if m is None else Move(m["kind"], transition(m["first"]),
                                            None if m["partner"] is None else transition(m["partner"]),
                                            m["channel"], m["channel_index"])
@@ -275,6 +289,8 @@ def read_moves(net: Network, data: dict) -> list[tuple[Move | None, list[tuple]]
 
 def read_draws(records: list) -> list[tuple]:
     """A replay file's draws as events: ``("int", value)`` or ``("real", lo, hi)``."""
+    if not isinstance(records, list):
+        raise HyautoError(f"malformed witness: draws are a list, not {shown(records)}")
     out = []
     for r in records:
         kind = r[0] if isinstance(r, (list, tuple)) and r else None
@@ -283,9 +299,10 @@ def read_draws(records: list) -> list[tuple]:
         elif kind == "real" and len(r) == 3 and all(_integer(x) or isinstance(x, float) for x in r[1:]):
             out.append(("real", float(r[1]), float(r[2])))
         else:
-            raise HyautoError(f"malformed witness: a draw is [\"int\", value] or [\"real\", lo, hi], not {r!r}")
+            raise HyautoError(f"malformed witness: a draw is [\"int\", value] or [\"real\", lo, hi], not {shown(r)}")
     return out
 
 
 def _integer(x) -> bool:
     return isinstance(x, int) and not isinstance(x, bool)
+

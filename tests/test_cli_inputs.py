@@ -379,3 +379,58 @@ def test_fmt_write_keeps_the_files_mode_and_its_links(tmp_path, capsys):
     assert link.is_symlink() and model.read_text() == "const c0 = 0\nconst c1 = 1\nconst c2 = 2\n"
     assert model.stat().st_mode & 0o777 == 0o640
     capsys.readouterr()
+
+
+# -- a sweep killed
+
+
+def _children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (from /proc)."""
+    out = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                stat = Path(f"/proc/{entry}/stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rpartition(")")[2].split()[1]) == pid:
+                out.append(int(entry))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    """Whether ``pid`` runs (a zombie, dead but not yet reaped by its new parent, does not)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads the process table from /proc")
+def test_the_workers_of_a_sweep_killed_with_sigkill_exit(coin, tmp_path):
+    import time
+
+    out = tmp_path / "s"
+    proc = subprocess.Popen([sys.executable, "-m", "hyauto", "sweep", str(coin), "--runs", "20000", "--t-end", "2",
+                             "--jobs", "2", "--out", str(out), "--no-progress"],
+                            env={**os.environ, "PYTHONPATH": str(ROOT)}, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    workers: list[int] = []
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not (
+                (out / "runs.jsonl").exists() and (out / "runs.jsonl").stat().st_size > 1000):
+            time.sleep(0.1)
+        workers = _children(proc.pid)
+        assert len(workers) == 2, "the sweep did not start its two workers within 60 s"
+        proc.kill()
+        proc.wait(timeout=10)
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and any(map(_alive, workers)):
+            time.sleep(0.1)
+        assert not any(map(_alive, workers)), "workers outlived their sweep by 10 s"
+    finally:
+        proc.kill()
+        for pid in workers:
+            if _alive(pid):
+                os.kill(pid, signal.SIGKILL)

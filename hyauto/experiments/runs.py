@@ -9,6 +9,8 @@ raises is a row with status ``error`` and the message; it never stops the sweep.
 from __future__ import annotations
 
 import gc
+import os
+import threading
 import time
 import traceback
 import weakref
@@ -185,11 +187,23 @@ def execute(task: Task) -> dict:
     return row
 
 
-def worker_started() -> None:
+def worker_started(parent: int | None = None) -> None:
     """Called in each worker process of a local sweep (which runs nothing but runs): from
-    then on, see ``_freeze``."""
+    then on, see ``_freeze``; and the worker ends when the process ``parent`` (the
+    sweep's, by id) is gone (see ``_watch``)."""
     global _FREEZE
     _FREEZE = True
+    if parent is not None:
+        threading.Thread(target=_watch, args=(parent,), name="hyauto-parent-watch", daemon=True).start()
+
+
+def _watch(parent: int) -> None:
+    """End this worker process once its parent is not ``parent`` any more: the sweep was
+    killed (SIGKILL, the out-of-memory killer), which nothing else tells a worker, and
+    re-parented it would run on to the end of its queue, or wait for work forever."""
+    while os.getppid() == parent:
+        time.sleep(PARENT_POLL)
+    os._exit(ORPHAN_EXIT)
 
 
 def _freeze(model) -> None:
@@ -220,6 +234,8 @@ def _kept(model) -> list[str]:
 
 _KEPT: dict[int, tuple[Any, list[str]]] = {}
 _FREEZE = False  # see worker_started
+PARENT_POLL = 0.2  # seconds between a worker's looks at its parent (see _watch)
+ORPHAN_EXIT = 70  # the exit status of a worker whose sweep is gone
 _FROZEN: "weakref.WeakSet[Any]" = weakref.WeakSet()  # the points' models after whose first run _freeze ran
 _POINTS: dict[tuple, Any] = {}
 POINT_CACHE = 16

@@ -187,7 +187,8 @@ def _local(tasks: list[Task], jobs: int) -> Iterable[dict]:
     import multiprocessing
 
     ctx = multiprocessing.get_context("spawn" if sys.platform == "darwin" else "fork")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=worker_started) as pool:
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=worker_started,
+                             initargs=(os.getpid(),)) as pool:
         futures = [pool.submit(execute, t) for t in tasks]
         try:
             for f in as_completed(futures):
@@ -196,28 +197,6 @@ def _local(tasks: list[Task], jobs: int) -> Iterable[dict]:
             for f in futures:
                 f.cancel()
             raise
-
-
-def _dask(tasks: list[Task], scheduler: str | Any) -> Iterable[dict]:
-    try:
-        from distributed import Client, as_completed
-    except ImportError:
-        raise HyautoError("the Dask executor needs dask[distributed]: pip install 'hyauto[dask]'") from None
-    if isinstance(scheduler, str):
-        try:
-            client = Client(scheduler, timeout=10)
-        except (OSError, ValueError, TimeoutError) as err:
-            raise HyautoError(f"cannot reach the Dask scheduler at {scheduler}: {err}") from None
-        close = True
-    else:
-        client, close = scheduler, False
-    try:
-        futures = client.map(execute, tasks, pure=False)
-        for f in as_completed(futures):
-            yield f.result()
-    finally:
-        if close:
-            client.close()
 
 
 def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str | Path,
@@ -295,7 +274,12 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
     todo = [t for t in spec.tasks(text) if t.key not in done]
     bar = Bar(len(spec.grid) * runs, "runs", enabled=progress)
     bar.update(len(done))
-    source = _local(todo, jobs) if executor == "local" else _dask(todo, scheduler)
+    if executor == "local":
+        source = _local(todo, jobs)
+    else:
+        from hyauto.experiments.cluster import rows as source_rows
+
+        source = source_rows(todo, scheduler)
     results = out / "runs.jsonl"
     if results.exists() and results.stat().st_size and not results.read_bytes().endswith(b"\n"):
         with results.open("a", encoding="utf-8") as fh:

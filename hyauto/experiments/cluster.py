@@ -1,0 +1,105 @@
+"""The Dask executor of a sweep: reach the scheduler, wait for a worker, gather the rows.
+
+Everything that can go wrong with a cluster is a :class:`~hyauto.errors.HyautoError`
+naming the scheduler, in bounded time: an address where no Dask scheduler answers (a web
+server, a silent port: checked with a raw socket before Dask reads a message length from
+it and tries to allocate that much), a cluster with no worker (waited for at most
+``WORKER_WAIT`` seconds), a scheduler lost mid-sweep (the rows already written stay;
+``--resume`` continues).
+"""
+
+from __future__ import annotations
+
+import socket
+import struct
+from typing import Any, Iterable
+
+from hyauto.errors import HyautoError
+from hyauto.experiments.runs import Task, execute
+
+PROBE_SECONDS = 10.0  # how long a scheduler may take to greet a new connection
+WORKER_WAIT = 60.0  # how long a sweep waits for the cluster's first worker
+GREETING_BYTES = 1 << 20  # a scheduler's first message (its handshake) is a few hundred bytes
+
+
+def probe(address: str) -> None:
+    """Check that a Dask scheduler speaks at ``address`` (a ``tcp://`` one, or one
+    without a scheme; other transports are left to Dask): on a new connection it sends
+    its handshake at once, an 8-byte length then the message.  A port that says nothing
+    within ``PROBE_SECONDS``, closes, or sends a length no handshake has, is not one."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    try:
+        scheme, location = parse_address(address)
+        if scheme != "tcp":
+            return
+        host, port = parse_host_port(location, default_port=8786)
+    except (ValueError, TypeError) as err:
+        raise HyautoError(f"--scheduler {address!r}: not the address of a Dask scheduler ({err})") from None
+    try:
+        with socket.create_connection((host, int(port)), timeout=PROBE_SECONDS) as conn:
+            head = _read(conn, 8)
+    except socket.timeout:
+        raise HyautoError(f"no Dask scheduler at {address}: it said nothing within {PROBE_SECONDS:g} s") from None
+    except OSError as err:
+        raise HyautoError(f"cannot reach the Dask scheduler at {address}: {err.strerror or err}") from None
+    if len(head) < 8:
+        raise HyautoError(f"no Dask scheduler at {address}: it closed the connection without a greeting")
+    (length,) = struct.unpack("<Q", head)
+    if not 0 < length <= GREETING_BYTES:
+        raise HyautoError(f"no Dask scheduler at {address}: it answered {head!r}, which is not Dask's protocol")
+
+
+def _read(conn: socket.socket, n: int) -> bytes:
+    data = b""
+    while len(data) < n:
+        chunk = conn.recv(n - len(data))
+        if not chunk:
+            break
+        data += chunk
+    return data
+
+
+def connect(scheduler: str):
+    """A Client of the scheduler at ``scheduler``, once it has a worker."""
+    from distributed import Client
+
+    probe(scheduler)
+    try:
+        client = Client(scheduler, timeout=PROBE_SECONDS)
+    except (OSError, ValueError, TimeoutError) as err:
+        raise HyautoError(f"cannot reach the Dask scheduler at {scheduler}: {err}") from None
+    try:
+        client.wait_for_workers(1, timeout=WORKER_WAIT)
+    except (OSError, TimeoutError):
+        client.close()
+        raise HyautoError(f"the Dask scheduler at {scheduler} has no worker: none joined within "
+                          f"{WORKER_WAIT:g} s (start one: dask worker {scheduler})") from None
+    return client
+
+
+def rows(tasks: list[Task], scheduler: str | Any) -> Iterable[dict]:
+    """The rows of ``tasks`` run on the cluster (``scheduler``: an address, or a Client,
+    which is left open), as they finish."""
+    try:
+        from distributed import KilledWorker, as_completed
+        from distributed.client import FutureCancelledError
+    except ImportError:
+        raise HyautoError("the Dask executor needs dask[distributed]: pip install 'hyauto[dask]'") from None
+    if isinstance(scheduler, str):
+        client, close, name = connect(scheduler), True, f"at {scheduler}"
+    else:
+        client, close, name = scheduler, False, "of the Client"
+    try:
+        futures = client.map(execute, tasks, pure=False)
+        for f in as_completed(futures):
+            try:
+                row = f.result()
+            except (FutureCancelledError, KilledWorker, OSError) as err:
+                reason = getattr(err, "reason", None) or type(err).__name__
+                raise HyautoError(f"the Dask cluster {name} stopped the sweep ({reason}): the rows written "
+                                  f"so far are kept; --resume continues") from None
+            yield row
+    finally:
+        if close:
+            client.close()

@@ -216,6 +216,20 @@ def test_a_sweep_of_a_model_without_a_system_is_refused_before_any_run(tmp_path,
     assert not (out / "runs.jsonl").exists()
 
 
+def test_a_sweep_of_10_to_the_20_runs_or_100000_jobs_is_refused_at_once(coin, tmp_path, capsys):
+    # (a task per run was built first: memory ran out; 100,000 jobs would fork as many processes)
+    out = tmp_path / "s"
+    assert main(["sweep", str(coin), "--runs", str(10 ** 20), "--t-end", "1", "--out", str(out), "--no-progress"]) == 2
+    one_line_error(capsys, f"{10 ** 20:,} runs at 1 grid point: more than 1,000,000 runs")
+    assert main(["sweep", str(coin), "--runs", "1001", "--param", "tau=0:0.999:0.001", "--t-end", "1",
+                 "--out", str(out), "--no-progress"]) == 2
+    one_line_error(capsys, "1,001 runs at 1,000 grid points: more than 1,000,000 runs")
+    assert main(["sweep", str(coin), "--runs", "1", "--jobs", "100000", "--t-end", "1", "--out", str(out),
+                 "--no-progress"]) == 2
+    one_line_error(capsys, "jobs must be at most 256, not 100000")
+    assert not (out / "runs.jsonl").exists()
+
+
 @pytest.fixture
 def results(coin, tmp_path):
     out = tmp_path / "s"

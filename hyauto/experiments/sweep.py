@@ -31,6 +31,8 @@ from hyauto.experiments.runs import Task, execute, run_key, worker_started
 from hyauto.progress import Bar
 
 EXECUTORS = ("local", "dask")
+MAX_RUNS = 1_000_000  # runs in one sweep (each is a task held in memory, and has its seed derived)
+MAX_JOBS = 256  # local worker processes
 
 
 @dataclass(frozen=True)
@@ -222,6 +224,8 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
         if count < 1:
             raise HyautoError(f"{name} must be at least 1, not {count}")
     runs, jobs = int(runs), int(jobs)
+    if jobs > MAX_JOBS:
+        raise HyautoError(f"jobs must be at most {MAX_JOBS}, not {jobs}")
     if executor not in EXECUTORS:
         raise HyautoError(f"unknown executor '{executor}': use {' or '.join(EXECUTORS)}")
     if on_row is not None and not callable(on_row):
@@ -240,6 +244,9 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
     grid = list(grid)
     if not grid:
         raise HyautoError("grid is empty: give at least one point ([{}] runs the model's own params)")
+    if runs * len(grid) > MAX_RUNS:
+        raise HyautoError(f"{runs:,} runs at {len(grid):,} grid point{'s' if len(grid) > 1 else ''}: more than "
+                          f"{MAX_RUNS:,} runs in one sweep")
     for point in grid:
         if not isinstance(point, Mapping):
             raise HyautoError(f"grid takes a list of param dicts, one per point, not a list holding "
@@ -275,7 +282,7 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
     bar = Bar(len(spec.grid) * runs, "runs", enabled=progress)
     bar.update(len(done))
     if executor == "local":
-        source = _local(todo, jobs)
+        source = _local(todo, min(jobs, len(todo)))
     else:
         from hyauto.experiments.cluster import rows as source_rows
 

@@ -117,6 +117,21 @@ def test_the_witness_itself_replays(witness, tmp_path, capsys):
     assert "replay: confirmed" in capsys.readouterr().out
 
 
+def test_a_witness_recording_a_bool_and_an_int_replays(tmp_path, capsys):
+    # the shape check takes every value a witness records: bools and ints as well as intervals
+    model = tmp_path / "flag.ha"
+    model.write_text("automaton A {\n    clock c = 0\n    discrete bool done = false\n    discrete int k = 3\n"
+                     "    initial mode S { invariant c <= 1 }\n    mode T {}\n"
+                     "    edge S -> T when c >= 1 do done := true, k := 4\n}\nsystem { a: A() }\n")
+    path = tmp_path / "w.json"
+    assert main(["deadlock", str(model), "--witness-out", str(path), "--no-progress"]) == 1
+    recorded = json.loads(path.read_text())["steps"][-1]["state"]["values"]
+    assert recorded["a.done"] is True and recorded["a.k"] == 4
+    capsys.readouterr()
+    assert main(["simulate", str(model), "--t-end", "5", "--replay", str(path), "--no-progress"]) == 1
+    assert "replay: confirmed" in capsys.readouterr().out
+
+
 def test_a_binary_file_is_not_a_witness(tmp_path, capsys):
     path = tmp_path / "w.json"
     path.write_bytes(b'{"format": "\xd0\x00\xff"}')

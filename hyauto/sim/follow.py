@@ -71,17 +71,17 @@ def _state(record, where: str) -> dict:
         raise HyautoError(f"malformed witness: the modes in {where} are an object of names to modes, "
                           f"not {shown(modes)}")
     if not isinstance(values, dict) or not all(_bound(b) for b in values.values()):
-        raise HyautoError(f"malformed witness: the values in {where} are an object of names to numbers "
-                          f"or [lo, hi], not {shown(values)}")
+        raise HyautoError(f"malformed witness: the values in {where} are an object of names to numbers, "
+                          f"bools or [lo, hi], not {shown(values)}")
     return record
 
 
-def _number(x) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool)
+def _value(x) -> bool:
+    return isinstance(x, (int, float))  # (bools included: a bool variable's value)
 
 
 def _bound(b) -> bool:
-    return _number(b) or (isinstance(b, list) and len(b) == 2 and all(map(_number, b)))
+    return _value(b) or (isinstance(b, list) and len(b) == 2 and all(map(_value, b)))
 
 
 @dataclass(frozen=True)

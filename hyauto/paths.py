@@ -73,10 +73,15 @@ def writable_file(path, what: str) -> None:
 def write_atomic(path, data: str | bytes) -> Path:
     """Write ``data`` to ``path`` through a temporary file in the same directory, renamed
     over it once complete: a write that fails (a full disk) leaves the old file as it was.
-    A symbolic link is followed (the file it names is replaced); the file keeps its mode."""
+    A symbolic link is followed (the file it names is replaced); the file keeps its mode
+    (and its owner, where the process may give it); a read-only file is refused, as a
+    write in place would be."""
+    import errno
     import tempfile
 
     target = Path(path).resolve()
+    if target.exists() and not os.access(target, os.W_OK):
+        raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(path))
     raw = data.encode("utf-8") if isinstance(data, str) else data
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
     try:
@@ -85,7 +90,13 @@ def write_atomic(path, data: str | bytes) -> Path:
             fh.flush()
             os.fsync(fh.fileno())
         if target.exists():
-            os.chmod(tmp, target.stat().st_mode & 0o7777)
+            st = target.stat()
+            os.chmod(tmp, st.st_mode & 0o7777)
+            if (st.st_uid, st.st_gid) != (os.geteuid(), os.getegid()):
+                try:
+                    os.chown(tmp, st.st_uid, st.st_gid)
+                except PermissionError:  # (only root may give a file away: it is then the writer's)
+                    pass
         else:
             umask = os.umask(0)
             os.umask(umask)

@@ -463,3 +463,24 @@ def test_the_workers_of_a_sweep_killed_with_sigkill_exit(coin, tmp_path):
         for pid in workers:
             if _alive(pid):
                 os.kill(pid, signal.SIGKILL)
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root may write a read-only file")
+def test_fmt_write_refuses_a_read_only_file_as_writing_in_place_did(tmp_path, capsys):
+    model = tmp_path / "m.ha"
+    _ugly_model(model, 3)
+    model.chmod(0o444)
+    before = model.read_bytes()
+    assert main(["fmt", "--write", str(model)]) == 2
+    assert "cannot write" in capsys.readouterr().err and model.read_bytes() == before
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="only root may give a file to another user")
+def test_fmt_write_keeps_the_files_owner(tmp_path, capsys):
+    model = tmp_path / "m.ha"
+    _ugly_model(model, 3)
+    os.chown(model, 12345, 23456)
+    assert main(["fmt", "--write", str(model)]) == 0
+    assert (model.stat().st_uid, model.stat().st_gid) == (12345, 23456)
+    assert model.read_text() == "const c0 = 0\nconst c1 = 1\nconst c2 = 2\n"
+    capsys.readouterr()

@@ -42,7 +42,7 @@ def read_witness(source) -> dict:
     except OSError as err:
         raise HyautoError(f"{p}: cannot read the witness ({err.strerror})") from None
     except UnicodeDecodeError as err:
-        raise HyautoError(f"{p}: not a JSON witness (byte {err.start} is not UTF-8 text)") from None
+        raise HyautoError(f"{p}: not a JSON witness (byte {err.start + 1} is not UTF-8 text)") from None
     except json.JSONDecodeError as err:
         raise HyautoError(f"{p}:{err.lineno}:{err.colno}: not a JSON witness ({err.msg})") from None
     except RecursionError:

@@ -264,6 +264,14 @@ def test_a_non_utf8_byte_in_the_results_is_named(results, coin, tmp_path, capsys
     one_line_error(capsys, f"{results / 'runs.jsonl'}:5:")
 
 
+def test_a_row_nested_100000_deep_is_named(results, tmp_path, capsys):
+    capsys.readouterr()
+    with (results / "runs.jsonl").open("a") as fh:
+        fh.write("[" * 100_000 + "]" * 100_000 + "\n")
+    assert main(["figures", str(results), "-o", str(tmp_path / "f")]) == 2
+    one_line_error(capsys, f"{results / 'runs.jsonl'}:5: not a row of hyauto sweep (JSON nested too deeply)")
+
+
 @pytest.mark.parametrize("grid", [5, [1], "tau"])
 def test_a_grid_that_is_not_a_list_of_points_is_named(results, tmp_path, capsys, grid):
     capsys.readouterr()

@@ -126,6 +126,8 @@ def _row(line: str, path: Path, n: int) -> dict | None:
         row = json.loads(line)
     except json.JSONDecodeError:
         return None
+    except RecursionError:
+        raise HyautoError(f"{path}:{n}: not a row of hyauto sweep (JSON nested too deeply)") from None
     if not (isinstance(row, dict) and isinstance(row.get("key"), str) and isinstance(row.get("params"), dict)
             and isinstance(row.get("run"), int) and isinstance(row.get("status"), str)):
         raise HyautoError(f"{path}:{n}: not a row of hyauto sweep (a JSON object with key, params, run and status)")

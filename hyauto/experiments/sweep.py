@@ -19,18 +19,20 @@ import inspect
 import json
 import os
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping
 
 import numpy as np
 
-from hyauto.errors import HyautoError
-from hyauto.paths import output_directory
+from hyauto.errors import HyautoError, shown
+from hyauto.paths import not_an_input, output_directory
 from hyauto.experiments.runs import Task, execute, run_key, worker_started
 from hyauto.progress import Bar
 
 EXECUTORS = ("local", "dask")
+MAX_RUNS = 1_000_000  # runs in one sweep (each is a task held in memory, and has its seed derived)
+MAX_JOBS = 256  # local worker processes
 
 
 @dataclass(frozen=True)
@@ -79,9 +81,13 @@ def load_results(out: str | Path) -> list[dict]:
     if not path.exists():
         raise HyautoError(f"{out}: no sweep results here (no runs.jsonl)")
     rows: dict[str, dict] = {}
-    with path.open(encoding="utf-8") as fh:
-        for n, line in enumerate(fh, 1):
-            line = line.strip()
+    with path.open("rb") as fh:
+        for n, raw in enumerate(fh, 1):
+            try:
+                line = raw.decode("utf-8").strip()
+            except UnicodeDecodeError as err:
+                raise HyautoError(f"{path}:{n}: not a row of hyauto sweep (byte {err.start + 1} of the line "
+                                  f"is not UTF-8 text)") from None
             if not line:
                 continue
             row = _row(line, path, n)
@@ -98,10 +104,18 @@ def read_spec(out: str | Path) -> dict:
         return {}
     try:
         spec = json.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as err:
+        raise HyautoError(f"{path}: not the JSON that hyauto sweep writes (byte {err.start + 1} is not UTF-8 "
+                          f"text)") from None
     except json.JSONDecodeError as err:
         raise HyautoError(f"{path}:{err.lineno}:{err.colno}: not the JSON that hyauto sweep writes ({err.msg})") from None
+    except RecursionError:
+        raise HyautoError(f"{path}: not the JSON that hyauto sweep writes (nested too deeply)") from None
     if not isinstance(spec, dict):
         raise HyautoError(f"{path}: not the JSON object that hyauto sweep writes")
+    grid = spec.get("grid", [])
+    if not (isinstance(grid, list) and all(isinstance(p, dict) for p in grid)):
+        raise HyautoError(f"{path}: grid is not a list of param objects, one per point (it is {shown(grid)})")
     return spec
 
 
@@ -112,6 +126,8 @@ def _row(line: str, path: Path, n: int) -> dict | None:
         row = json.loads(line)
     except json.JSONDecodeError:
         return None
+    except RecursionError:
+        raise HyautoError(f"{path}:{n}: not a row of hyauto sweep (JSON nested too deeply)") from None
     if not (isinstance(row, dict) and isinstance(row.get("key"), str) and isinstance(row.get("params"), dict)
             and isinstance(row.get("run"), int) and isinstance(row.get("status"), str)):
         raise HyautoError(f"{path}:{n}: not a row of hyauto sweep (a JSON object with key, params, run and status)")
@@ -175,7 +191,8 @@ def _local(tasks: list[Task], jobs: int) -> Iterable[dict]:
     import multiprocessing
 
     ctx = multiprocessing.get_context("spawn" if sys.platform == "darwin" else "fork")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=worker_started) as pool:
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=worker_started,
+                             initargs=(os.getpid(),)) as pool:
         futures = [pool.submit(execute, t) for t in tasks]
         try:
             for f in as_completed(futures):
@@ -184,28 +201,6 @@ def _local(tasks: list[Task], jobs: int) -> Iterable[dict]:
             for f in futures:
                 f.cancel()
             raise
-
-
-def _dask(tasks: list[Task], scheduler: str | Any) -> Iterable[dict]:
-    try:
-        from distributed import Client, as_completed
-    except ImportError:
-        raise HyautoError("the Dask executor needs dask[distributed]: pip install 'hyauto[dask]'") from None
-    if isinstance(scheduler, str):
-        try:
-            client = Client(scheduler, timeout=10)
-        except (OSError, ValueError, TimeoutError) as err:
-            raise HyautoError(f"cannot reach the Dask scheduler at {scheduler}: {err}") from None
-        close = True
-    else:
-        client, close = scheduler, False
-    try:
-        futures = client.map(execute, tasks, pure=False)
-        for f in as_completed(futures):
-            yield f.result()
-    finally:
-        if close:
-            client.close()
 
 
 def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str | Path,
@@ -231,6 +226,8 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
         if count < 1:
             raise HyautoError(f"{name} must be at least 1, not {count}")
     runs, jobs = int(runs), int(jobs)
+    if jobs > MAX_JOBS:
+        raise HyautoError(f"jobs must be at most {MAX_JOBS}, not {jobs}")
     if executor not in EXECUTORS:
         raise HyautoError(f"unknown executor '{executor}': use {' or '.join(EXECUTORS)}")
     if on_row is not None and not callable(on_row):
@@ -249,6 +246,9 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
     grid = list(grid)
     if not grid:
         raise HyautoError("grid is empty: give at least one point ([{}] runs the model's own params)")
+    if runs * len(grid) > MAX_RUNS:
+        raise HyautoError(f"{runs:,} runs at {len(grid):,} grid point{'s' if len(grid) > 1 else ''}: more than "
+                          f"{MAX_RUNS:,} runs in one sweep")
     for point in grid:
         if not isinstance(point, Mapping):
             raise HyautoError(f"grid takes a list of param dicts, one per point, not a list holding "
@@ -256,18 +256,26 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
         check_params(point, "grid point")
     out = output_directory(out, "out")
     text = read_source(model)
+    for name in ("sweep.json", "runs.jsonl"):
+        not_an_input(out / name, [model], "out")
     base = loads(text, filename=str(model))
     for point in grid:
         if point:
             override_params(base, point)  # every grid point must be a valid model before anything runs
+    from hyauto.network import build_network
+
+    build_network(override_params(base, grid[0]) if grid[0] else base)  # (a system block: one network at least)
     spec = Sweep(str(model), tuple(dict(p) for p in grid), runs, float(t_end), root_seed, dict(options or {}),
                  hashlib.sha256(text.encode("utf-8")).hexdigest())
     spec_path = out / "sweep.json"
     if spec_path.exists() and resume:
-        changed = _differences(read_spec(out), json.loads(json.dumps(spec.to_json())))
+        before = read_spec(out)
+        changed = _differences(before, json.loads(json.dumps(spec.to_json())))
         if changed:
             raise HyautoError(f"{out}: --resume needs the same sweep as before; not the same: {', '.join(changed)} "
                               f"(see {spec_path})")
+        # the same numbers, as the sweep first wrote them (21 stays 21 when resumed with 21.0): one key a point
+        spec = replace(spec, grid=tuple(before["grid"]))
     elif (out / "runs.jsonl").exists() and (out / "runs.jsonl").stat().st_size and not resume:
         raise HyautoError(f"{out} already holds sweep results: pass --resume to continue them, or choose another --out")
     spec_path.write_text(json.dumps(spec.to_json(), indent=2) + "\n", encoding="utf-8")
@@ -275,7 +283,12 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
     todo = [t for t in spec.tasks(text) if t.key not in done]
     bar = Bar(len(spec.grid) * runs, "runs", enabled=progress)
     bar.update(len(done))
-    source = _local(todo, jobs) if executor == "local" else _dask(todo, scheduler)
+    if executor == "local":
+        source = _local(todo, min(jobs, len(todo)))
+    else:
+        from hyauto.experiments.cluster import rows as source_rows
+
+        source = source_rows(todo, scheduler)
     results = out / "runs.jsonl"
     if results.exists() and results.stat().st_size and not results.read_bytes().endswith(b"\n"):
         with results.open("a", encoding="utf-8") as fh:

@@ -216,8 +216,8 @@ def tparam(name: str, default=None, *, within=None) -> ir.TemplateParam:
 # ---------------------------------------------------------------- automata
 
 def mode(name: str, *, flow: Mapping[str, object] | None = None, invariant=None,
-         initial: bool = False, final: bool = False, urgent: bool = False) -> ir.Mode:
-    """``initial final urgent mode name { flow x' = rhs, ...  invariant inv }``."""
+         initial: bool = False, final: bool = False, urgent: bool = False, committed: bool = False) -> ir.Mode:
+    """``initial final urgent committed mode name { flow x' = rhs, ...  invariant inv }``."""
     _name(name, "mode")
     flows = tuple(
         ir.Flow(lvalue(target, f"<mode {name}, flow>"), value(rhs, f"<mode {name}, flow {target}'>"))
@@ -225,7 +225,8 @@ def mode(name: str, *, flow: Mapping[str, object] | None = None, invariant=None,
     )
     return ir.Mode(name, flows, _optional(invariant, f"<mode {name}, invariant>"),
                    initial=_flag(initial, f"<mode {name}>", "initial"), final=_flag(final, f"<mode {name}>", "final"),
-                   urgent=_flag(urgent, f"<mode {name}>", "urgent"))
+                   urgent=_flag(urgent, f"<mode {name}>", "urgent"),
+                   committed=_flag(committed, f"<mode {name}>", "committed"))
 
 
 def edge(source: str, target: str, *, name: str | None = None, select: Mapping[str, tuple] | None = None,

@@ -15,6 +15,16 @@ verifier and the product construction all call it.
 
 Channel arrays match when the sender's and the receiver's index evaluate equal; a
 receiver's ``select`` binding is chosen to make them equal.
+
+**Committed modes** (UPPAAL's): while a component is in a committed mode, time cannot
+pass and only the moves that involve a component in a committed mode are enabled
+(``enabled_moves`` leaves the others out).
+
+**The invariant rule** (UPPAAL's): a move whose post-state violates the invariant of any
+component is not enabled.  ``landing`` says whether a fired move's post-state meets the
+invariants, ``admit`` fires a move under the rule; each comparison of an invariant that
+reads a clock or a continuous variable holds within a slack of ``SLACK``·max(1, |lhs|,
+|rhs|), as in the simulator (docs/semantics.md).
 """
 
 from __future__ import annotations
@@ -26,7 +36,11 @@ from typing import NamedTuple
 import numpy as np
 
 from hyauto.errors import HyautoError
-from hyauto.network import CompiledEdge, Env, Network, State, check_value
+from hyauto.model import expr as E
+from hyauto.network import CompiledEdge, Env, Network, State, check_value, compile_in
+
+SLACK = 1e-9  # the relative slack of an invariant's comparisons over flowing values (as sim/events.SLACK)
+_FLIPPED = {"<": ">=", "<=": ">", ">": "<=", ">=": "<", "==": "!=", "!=": "=="}
 
 
 class Transition(NamedTuple):
@@ -176,6 +190,7 @@ def enabled_moves(net: Network, state: State, components=None, edges: dict | Non
     """
     moves: list[Move] = []
     edges = edges or {}
+    committed = committed_components(net, state)
     for ci in range(len(net.components)) if components is None else components:
         for t in local_transitions(net, state, ci, skip_receivers=True, edges=edges.get(ci)):
             e = edge_of(net, t)
@@ -188,7 +203,33 @@ def enabled_moves(net: Network, state: State, components=None, edges: dict | Non
                 else:
                     for r in receivers(net, state, e.sync_channel, idx, ci):
                         moves.append(Move("binary", t, r, e.sync_channel, idx))
+    if committed:
+        return [m for m in moves if involves(net, state, m, committed)]
     return moves
+
+
+def committed_components(net: Network, state: State) -> list[int]:
+    """The components in a committed mode (while there is one, time cannot pass and the
+    next move must involve one of them)."""
+    with_committed = net.derived("committed", lambda: tuple(c.index for c in net.components if c.committed))
+    return [ci for ci in with_committed if state.modes[ci] in net.components[ci].committed]
+
+
+def involves(net: Network, state: State, move: Move, components) -> bool:
+    """Whether one of ``components`` takes part in ``move``: its local edge or sender, its
+    binary receiver, or a receiver a broadcast takes (as ``fire`` takes them; where the
+    broadcast's resets may draw at random, a listener whose guard holds before the move)."""
+    if move.first.component in components or (move.partner is not None and move.partner.component in components):
+        return True
+    if move.kind != "broadcast":
+        return False
+    listeners = [t for t in listening(net, state, move.channel, move.channel_index, move.first.component)
+                 if t.component in components]
+    if not listeners:
+        return False
+    if draws(net, move):
+        return any(guard_holds(net, state, t) for t in listeners)
+    return any(t.component in components for t in fire(net, state, move).transitions[1:])
 
 
 def _apply(net: Network, state: State, t: Transition, rng, v: np.ndarray, modes: list[int]) -> bool:
@@ -235,6 +276,126 @@ def fire(net: Network, state: State, move: Move, rng: np.random.Generator | None
             current = State(tuple(modes), v2)
             taken.append(t)
     return Fired(current, tuple(taken), draws)
+
+
+# ---- the invariant rule
+
+def _flowing(net: Network, component: int, e: E.Expr) -> bool:
+    """Whether ``e`` reads a clock or a continuous variable (through its functions too)."""
+    comp = net.components[component]
+    functions = {f.name: f for f in net.model.functions}
+    for name in E.free_names(e) | E.read_by_calls(e, functions):
+        slot = None if name in comp.params else (comp.slots.get(name) or net.shared.get(name))
+        if slot is not None and slot.var.kind in ("continuous", "clock"):
+            return True
+    return False
+
+
+def _within(op: str, lhs, rhs):
+    """``lhs op rhs`` for an ordering ``op``, closed and with the slack."""
+    def holds(env) -> bool:
+        a, b = float(lhs(env)), float(rhs(env))
+        eps = SLACK * max(1.0, abs(a), abs(b))
+        return a - b <= eps if op in ("<", "<=") else b - a <= eps
+    return holds
+
+
+def _holds(net: Network, component: int, e: E.Expr, negated: bool = False):
+    """A predicate ``env -> bool`` for ``e`` (its negation when ``negated``): ``not`` pushed
+    into the comparisons, the ordering ones over flowing values read with the slack."""
+    if isinstance(e, E.Unary) and e.op == "not":
+        return _holds(net, component, e.operand, not negated)
+    if isinstance(e, E.Binary) and e.op in E.LOGICAL:
+        left, right = _holds(net, component, e.left, negated), _holds(net, component, e.right, negated)
+        if (e.op == "and") != negated:
+            return lambda env: left(env) and right(env)
+        return lambda env: left(env) or right(env)
+    if isinstance(e, E.Binary) and e.op in ("<", "<=", ">", ">=") and _flowing(net, component, e):
+        op = _FLIPPED[e.op] if negated else e.op
+        return _within(op, compile_in(net, e.left, component), compile_in(net, e.right, component))
+    getter = compile_in(net, e, component)
+    if negated:
+        return lambda env: not getter(env)
+    return lambda env: bool(getter(env))
+
+
+class _Rule:
+    """The invariant rule's parts for one network: per component and mode its invariant as a
+    predicate (None: true), and per shared valuation entry the components whose invariants read it."""
+
+    def __init__(self, net: Network):
+        self.invariants = tuple(
+            tuple(None if m.invariant is None else _holds(net, c.index, m.invariant) for m in c.template.modes)
+            for c in net.components)
+        self.any = any(p is not None for ps in self.invariants for p in ps)
+        functions = {f.name: f for f in net.model.functions}
+        readers: dict[int, set[int]] = {}
+        for c in net.components:
+            names: set[str] = set()
+            for m in c.template.modes:
+                if m.invariant is not None:
+                    names |= E.free_names(m.invariant) | E.read_by_calls(m.invariant, functions)
+            for name in names:
+                slot = None if name in c.params or name in c.slots else net.shared.get(name)
+                if slot is not None:
+                    for i in range(slot.start, slot.stop):
+                        readers.setdefault(i, set()).add(c.index)
+        self.readers = readers
+        self.shared_stop = max((s.stop for s in net.shared.values()), default=0)
+
+
+def _rule(net: Network) -> _Rule:
+    return net.derived("invariant rule", lambda: _Rule(net))
+
+
+def broken_invariant(net: Network, state: State, components=None) -> int | None:
+    """The first component (of ``components``, default every one) whose invariant does not
+    hold in ``state``; None when they all hold."""
+    rule = _rule(net)
+    for ci in range(len(net.components)) if components is None else sorted(components):
+        holds = rule.invariants[ci][state.modes[ci]]
+        if holds is not None and not holds(Env(state.v, state.modes, (), None, ci)):
+            return ci
+    return None
+
+
+def landing(net: Network, before: State, fired: Fired) -> int | None:
+    """The component whose invariant the post-state of a move fired from ``before`` violates
+    (None: the move lands).  Only the components the move touched are asked: those that
+    took a transition, and those whose invariants read a shared entry the move changed."""
+    rule = _rule(net)
+    if not rule.any:
+        return None
+    touched = {t.component for t in fired.transitions}
+    if rule.readers:
+        stop = rule.shared_stop
+        for i in np.flatnonzero(before.v[:stop] != fired.state.v[:stop]).tolist():
+            touched |= rule.readers.get(i, set())
+    return broken_invariant(net, fired.state, touched)
+
+
+def draws(net: Network, move: Move) -> bool:
+    """Whether firing ``move`` may draw random values (a random reset of its edges, or of a
+    receiver on its broadcast channel)."""
+    edges, channels = net.derived("random edges", lambda: _random_edges(net))
+    return (move.first.component, move.first.edge) in edges or (
+        move.partner is not None and (move.partner.component, move.partner.edge) in edges) or (
+        move.kind == "broadcast" and move.channel in channels)
+
+
+def _random_edges(net: Network) -> tuple[frozenset, frozenset]:
+    """The (component, edge) pairs with a random reset, and the channels such an edge receives on."""
+    edges = frozenset((c.index, e.index) for c in net.components for e in c.edges if any(r.random for r in e.resets))
+    channels = frozenset(net.components[ci].edges[k].sync_channel for ci, k in edges
+                         if net.components[ci].edges[k].sync_dir == "?")
+    return edges, channels
+
+
+def admit(net: Network, state: State, move: Move, rng: np.random.Generator | None = None, receiving=None) -> Fired | None:
+    """``fire`` under the invariant rule: the firing, or None when its post-state violates an
+    invariant (the move is not enabled).  A move that draws at random is judged by its draws."""
+    fired = fire(net, state, move, rng, receiving)
+    return fired if landing(net, state, fired) is None else None
 
 
 def describe(net: Network, t: Transition) -> dict:

@@ -94,6 +94,7 @@ class Component:
     initial_mode: int
     final: frozenset[int]
     urgent: frozenset[int]
+    committed: frozenset[int]
     slots: dict[str, Slot]
     flows: tuple[tuple[tuple[Getter, Getter, str], ...], ...]  # per mode: (target position, rhs, text)
     invariants: tuple[Getter | None, ...]
@@ -470,6 +471,7 @@ class _Builder:
             modes=modes, initial_mode=mode_index[a.initial_mode.name],
             final=frozenset(k for k, m in enumerate(a.modes) if m.final),
             urgent=frozenset(k for k, m in enumerate(a.modes) if m.urgent),
+            committed=frozenset(k for k, m in enumerate(a.modes) if m.committed),
             slots=slots, flows=flows, invariants=invariants, edges=edges, edges_from=edges_from, clocks=clocks,
         )
 

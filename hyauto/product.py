@@ -241,7 +241,17 @@ class _Explorer:
         return tuple(out)
 
     def edges(self, q: tuple[int, ...]):
-        """Every product edge out of ``q``, in the order of :func:`hyauto.compose.enabled_moves`."""
+        """Every product edge out of ``q``, in the order of :func:`hyauto.compose.enabled_moves`;
+        where a composed component is in a committed mode, only those that involve one
+        (as ``enabled_moves`` filters them)."""
+        net = self.net
+        held = {ci for pos, ci in enumerate(self.f.group) if q[pos] in net.components[ci].committed}
+        for e in self.every_edge(q):
+            if not held or any(t.component in held for t in e.transitions):
+                yield e
+
+    def every_edge(self, q: tuple[int, ...]):
+        """Every product edge out of ``q``, committed modes aside."""
         f, net = self.f, self.net
         for pos, ci in enumerate(f.group):
             comp = net.components[ci]
@@ -437,7 +447,7 @@ def product_graph(p: Product) -> nx.DiGraph:
     """The product as a DiGraph: nodes are tuples of mode names, each edge lists its moves.
 
     Node attributes: ``name`` (the flattened mode's name), ``initial``, ``final``,
-    ``urgent``, ``complete`` (False where a cap cut successors off), ``deadend``.
+    ``urgent``, ``committed``, ``complete`` (False where a cap cut successors off), ``deadend``.
     Edge attributes: ``moves``, a list of {kind, transitions, label, exact} per product edge.
     """
     g = nx.DiGraph(components=tuple(p.net.components[ci].name for ci in p.components),
@@ -449,6 +459,7 @@ def product_graph(p: Product) -> nx.DiGraph:
         g.add_node(p.mode_names(q), name=names[q], initial=q == p.modes[0],
                    final=all(m in c.final for m, c in zip(q, comps)),
                    urgent=any(m in c.urgent for m, c in zip(q, comps)),
+                   committed=any(m in c.committed for m, c in zip(q, comps)),
                    complete=q not in p.incomplete, deadend=q in dead)
     for e in p.edges:
         u, v = p.mode_names(e.source), p.mode_names(e.target)
@@ -541,7 +552,7 @@ def _product_mode(p: Product, q: tuple[int, ...], name: str) -> ir.Mode:
     flows: list[ir.Flow] = []
     owner: dict[E.Expr, str] = {}
     invariants = []
-    final, urgent = True, False
+    final, urgent, committed = True, False, False
     for ci, m in zip(p.components, q):
         c = p.net.components[ci]
         mode = c.template.modes[m]
@@ -559,9 +570,10 @@ def _product_mode(p: Product, q: tuple[int, ...], name: str) -> ir.Mode:
             invariants.append(f.inst(ci, mode.invariant))
         final &= mode.final
         urgent |= mode.urgent
+        committed |= mode.committed
     invariant = conj(*invariants) if invariants else TRUE
     return ir.Mode(name, tuple(flows), None if invariant == TRUE else invariant,
-                   initial=q == p.modes[0], final=final, urgent=urgent)
+                   initial=q == p.modes[0], final=final, urgent=urgent, committed=committed)
 
 
 class _Members:

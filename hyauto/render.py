@@ -4,7 +4,8 @@ Drawing conventions (also in ``docs/cli.md``):
 
 * a mode is a rounded box; the initial mode has an entry arrow from a small point;
   a final mode has a double border (``peripheries=2``); an urgent mode has a bold
-  border and ``(U)`` after its name;
+  border and ``(U)`` after its name, a committed mode a bold border, a grey fill and
+  ``(C)`` after its name (``(U, C)`` when it is both);
 * an edge is labelled, one line each, with its name, its ``select`` variables
   (``j:``), its guard in brackets (``[h <= 0]``), its sync (``offer[j]?``) and its
   resets (``v := -e * v``); each part is cut to :data:`ABBREVIATE` characters with
@@ -75,8 +76,12 @@ def edge_lines(edge: Edge, detail: bool) -> list[str]:
 def _draw(graph: graphviz.Digraph, automaton: Automaton, detail: bool, prefix: str) -> None:
     for mode in automaton.modes:
         node = prefix + mode.name
-        title = f"{mode.name} (U)" if mode.urgent else mode.name
-        attrs = {"shape": "box", "style": "rounded,bold" if mode.urgent else "rounded"}
+        marks = ", ".join(m for m, on in (("U", mode.urgent), ("C", mode.committed)) if on)
+        title = f"{mode.name} ({marks})" if marks else mode.name
+        attrs = {"shape": "box", "style": "rounded,bold" if marks else "rounded"}
+        if mode.committed:
+            attrs["style"] += ",filled"
+            attrs["fillcolor"] = "lightgrey"
         if mode.final:
             attrs["peripheries"] = "2"
         graph.node(node, label=_label(title, mode_lines(mode, detail)), **attrs)
@@ -133,17 +138,23 @@ def product_dot(graph, name: str = "product") -> str:
     """The DOT source of a product mode graph (a DiGraph of :func:`hyauto.product.product_graph`).
 
     A box per product mode labelled with its component modes; the initial one has an
-    entry arrow, final ones a double border, urgent ones a bold one, modes without
+    entry arrow, final ones a double border, urgent ones a bold one, committed ones a bold
+    one with a grey fill and a ``(C)`` after their modes, modes without
     outgoing edges a red one, and modes whose successors a cap cut off a dashed one.
     An edge lists its moves, one a line, in the line style of the first move's kind.
     """
     dot = _digraph(name)
     for modes, attrs in graph.nodes(data=True):
-        style = ",".join(["rounded"] + ["bold"] * attrs["urgent"] + ["dashed"] * (not attrs["complete"]))
+        committed = attrs["committed"]
+        style = ",".join(["rounded"] + ["bold"] * (attrs["urgent"] or committed) + ["filled"] * committed
+                         + ["dashed"] * (not attrs["complete"]))
         extra = {"peripheries": "2"} if attrs["final"] else {}
+        if committed:
+            extra["fillcolor"] = "lightgrey"
         if attrs["deadend"]:
             extra["color"] = "red"
-        dot.node(attrs["name"], label=_label(", ".join(modes), []), shape="box", style=style, **extra)
+        title = ", ".join(modes) + (" (C)" if committed else "")
+        dot.node(attrs["name"], label=_label(title, []), shape="box", style=style, **extra)
         if attrs["initial"]:
             entry = f"{attrs['name']} entry"  # a space: never the name of a mode
             dot.node(entry, label="", shape="point", width="0.08")

@@ -84,10 +84,11 @@ automaton Robot(id in 0..N - 1) {
         invariant c <= turn_period and x >= 0 and x <= W and y >= 0 and y <= W
     }
 
-    // The leader waits by its object and broadcasts offers until enough robots are committed.
-    mode AttachLead {
-        invariant c <= offer_period or committed[target] >= k[target]
-    }
+    // The leader waits by its object and broadcasts offers until enough robots are
+    // committed.  (No invariant: `c <= offer_period or committed[target] >= k[target]`
+    // would refuse, by the invariant rule, every move that gives a place back while the
+    // leader waits with c > offer_period; the offer edge fires as soon as it can.)
+    mode AttachLead {}
 
     mode Approach {
         flow x' = speed * cos(heading), y' = speed * sin(heading)

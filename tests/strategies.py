@@ -44,10 +44,13 @@ def _usable(name: str) -> bool:
 _FIRST = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz_"
 _REST = _FIRST + "0123456789"
 # Names, some of them a keyword with more after it ('counter', 'modes', 'in_x'): the
-# lexer must read those as names wherever they stand.
+# lexer must read those as names wherever they stand; and 'committed', a mode marker
+# before 'mode' only, a name everywhere else.
 identifiers = st.one_of(
     st.builds(lambda first, rest: first + rest, st.sampled_from(_FIRST), st.text(_REST, max_size=7)),
-    st.builds(lambda word, rest: word + rest, st.sampled_from(sorted(KEYWORDS)), st.text(_REST, min_size=1, max_size=3)),
+    st.builds(lambda word, rest: word + rest, st.sampled_from(sorted(KEYWORDS | {"committed"})),
+              st.text(_REST, min_size=1, max_size=3)),
+    st.just("committed"),
 ).filter(_usable)
 
 
@@ -577,7 +580,8 @@ def _mode(draw, names: Names, scope: Scope, continuous, initial: bool):
             seen.add(target)
             flows.append(ir.Flow(target, draw(expressions(scope, NUM, 2))))
     invariant = draw(st.none() | expressions(scope, BOOL, 2))
-    return ir.Mode(name, tuple(flows), invariant, initial=initial, final=draw(st.booleans()), urgent=draw(st.booleans()))
+    return ir.Mode(name, tuple(flows), invariant, initial=initial, final=draw(st.booleans()), urgent=draw(st.booleans()),
+                   committed=draw(st.booleans()))
 
 
 @st.composite

@@ -393,6 +393,17 @@ SEMANTIC = [
     ("fractional-int-reset", A_HEAD + "discrete int t = 0\ninitial mode X {}\nedge X -> X do t := 1 / 2\n}\n" + SYSTEM,
      "int 't' cannot take the value 0.5", 7, 21),
     ("int-with-interval", "shared int k in [0, 1) = 0\n", "int 'k' takes a range 'lo..hi'", 1, 17),
+    # (issue #21.5: a closed interval on an int was accepted, as if it were 0..3)
+    ("int-with-closed-interval", "shared int n in [0, 3] = 0\n",
+     "int 'n' takes a range 'lo..hi' (both ends included), not an interval: write 'in 0..3'", 1, 17),
+    ("int-with-open-interval", "shared int m in (0, 3) = 1\n",
+     "int 'm' takes a range 'lo..hi' (both ends included), not an interval", 1, 17),
+    # (issue #21.5: an instance named like a template's variable was accepted)
+    ("instance-named-like-a-template-variable", "automaton A {\nclock x = 0\ninitial mode M {}\n}\nsystem {\nx: A()\n}\n",
+     "instance 'x' has the name of variable 'x' of 'A' at line 2, column 7: rename one", 6, 1),
+    ("instance-named-like-a-select-variable",
+     "automaton A {\ninitial mode M {}\nedge M -> M select j in 0..1\n}\nsystem {\nj: A()\n}\n",
+     "instance 'j' has the name of select variable 'j' of 'A'", 6, 1),
     ("bool-with-domain", "shared bool b in 0..1 = false\n", "bool variable 'b' cannot have a domain", 1, 18),
     ("clock-with-domain", "automaton A {\nclock c in [0, 1] = 0\ninitial mode X {}\n}\n" + SYSTEM,
      "clock 'c' cannot have a domain: a clock grows at rate 1 (bound it with an invariant)", 2, 12),

@@ -353,7 +353,7 @@ def test_variable_atoms_read_their_sides_directly(monkeypatch):
     monkeypatch.setattr(Engine, "_closed_sides1", both)
     monkeypatch.setattr(Engine, "_plan1", lambda self, cond: None)
     simulate(model, t_end=300, seed=1, dt=0)
-    assert {"x <= 0", "y >= W", "c >= turn_period", "c <= offer_period", "c >= trip"} <= {text for text, _, _ in seen}
+    assert {"x <= 0", "y >= W", "c >= turn_period", "c <= trip", "c >= trip"} <= {text for text, _, _ in seen}
     assert all(fast == slow for _, fast, slow in seen)
 
 

@@ -116,5 +116,16 @@ def test_conditions_know_their_or_of_conjunctions():
     modes = {m.name: robot.modes[k] for k, m in enumerate(robot.template.modes)}
     walls = [cg for cg in modes["Explore"].guards if robot.template.edges[cg.edge].name == "wall_x"]
     assert walls[0].cond.groups == ((0, 1), (2, 3))  # x <= 0 and cos < 0, x >= W and cos > 0
-    assert modes["AttachLead"].invariant.groups == ((0,), (1,))  # c <= offer_period or committed >= k
     assert modes["Explore"].invariant.groups is None  # a conjunction
+    # (the model's leaders have no invariant: "c <= offer_period or committed >= k", as it was)
+    waiting = build_network(hyauto.loads("""
+shared int committed in 0..4 = 0
+automaton L {
+    clock c = 0
+    initial mode Wait { invariant c <= 5 or committed >= 2 }
+    edge Wait -> Wait when c >= 5 do c := 0
+}
+system { l: L[2] }
+"""))
+    (fam,) = families(waiting, True)[0]
+    assert fam.modes[0].invariant.groups == ((0,), (1,))

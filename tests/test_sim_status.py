@@ -50,7 +50,22 @@ def test_guard_on_the_invariant_boundary_fires_instead_of_a_time_lock():
     assert tr.event_times("tank") == pytest.approx([2.5], rel=1e-12)
 
 
-def test_invariant_false_on_entry_is_a_time_lock():
+def test_invariant_false_in_the_initial_state_is_a_time_lock():
+    tr = run("""
+automaton A {
+    continuous x = 9
+    initial mode Low { invariant x <= 5 }
+    mode Start {}
+    edge Low -> Start when x <= 0
+}
+system { a: A() }
+""")
+    assert tr.status == "time-lock"
+    assert tr.t_final == 0 and "does not hold" in tr.reason and "x = 9" in tr.reason
+
+
+def test_a_move_into_a_false_invariant_is_not_enabled():
+    # the invariant rule (docs/semantics.md): Start -> Low never fires, and nothing else can
     tr = run("""
 automaton A {
     continuous x = 9
@@ -60,8 +75,8 @@ automaton A {
 }
 system { a: A() }
 """)
-    assert tr.status == "time-lock"
-    assert tr.t_final == 0 and "does not hold" in tr.reason and "x = 9" in tr.reason
+    assert tr.status == "deadlock"
+    assert tr.t_final == 0 and tr.events == []
 
 
 def test_urgent_mode_without_an_enabled_edge_is_a_time_lock():

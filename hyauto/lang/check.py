@@ -508,6 +508,8 @@ class Checker:
             self.error(f"automaton '{a.name}' has {len(initials)} initial modes ({', '.join(m.name for m in initials)}); mark exactly one", _name_span(initials[1]))
         for m in a.modes:
             self.check_mode(m, table)
+            if m.invariant is not None:
+                self.warn_empty_invariant(a, m, table)
 
         names = {}
         for e in a.edges:
@@ -546,6 +548,52 @@ class Checker:
             flowed[key] = fl.span
         if m.invariant is not None:
             self.check_expr(m.invariant, table, where="invariant", want=BOOL)
+
+    def warn_empty_invariant(self, a: ir.Automaton, m: ir.Mode, table) -> None:
+        """An invariant whose conjuncts bound one variable to an empty set (``x <= 1 and x >= 2``,
+        ``c <= -1`` for a clock that is never negative, a bound outside the variable's domain):
+        no move can enter the mode (the invariant rule, docs/semantics.md)."""
+        bounds: dict[str, list[tuple[float, bool, float, bool]]] = {}  # name -> [(lo, strict, hi, strict)]
+        for c in E.conjuncts(m.invariant):
+            if not (isinstance(c, E.Binary) and c.op in ("<", "<=", ">", ">=", "==")):
+                continue
+            op, name, k = c.op, c.left, self.constant(c.right)
+            if not isinstance(name, E.Name):
+                op, name, k = {"<": ">", "<=": ">=", ">": "<", ">=": "<=", "==": "=="}[op], c.right, self.constant(c.left)
+            entry = table.get(name.id) if isinstance(name, E.Name) else None
+            if entry is None or entry.var is None or entry.var.size is not None or not _number(k):
+                continue
+            lo, lo_strict, hi, hi_strict = -math.inf, False, math.inf, False
+            if op in (">", ">=", "=="):
+                lo, lo_strict = k, op == ">"
+            if op in ("<", "<=", "=="):
+                hi, hi_strict = k, op == "<"
+            bounds.setdefault(name.id, []).append((lo, lo_strict, hi, hi_strict))
+        for name, found in bounds.items():
+            known = self._known_bounds(a, table[name].var)
+            if _empty(found):
+                why = f"its bounds on '{name}' leave no value"
+            elif known is not None and _empty(found + [known[0]]):
+                why = f"'{name}' is {known[1]}"
+            else:
+                continue
+            self.warn(f"the invariant of mode '{m.name}' of '{a.name}' can never hold: {why} "
+                      f"(no move can enter the mode)", m.invariant.span)
+            return
+
+    def _known_bounds(self, a: ir.Automaton, v: ir.Variable):
+        """What the declaration of ``v`` says about its values: ((lo, strict, hi, strict), in
+        words), or None; a local clock that starts and is reset only at constants >= 0 is >= 0."""
+        if v.domain is not None:
+            lo, hi = self.constant(v.domain.lo), self.constant(v.domain.hi)
+            if _number(lo) and _number(hi):
+                return (lo, not v.domain.lo_closed, hi, not v.domain.hi_closed), "in its domain, which the bounds miss"
+        if v.kind == "clock" and not v.shared:
+            values = [v.init] + [r.value for e in a.edges for r in e.resets
+                                 if isinstance(r.target, E.Name) and r.target.id == v.name]
+            if all(x is None or (_number(self.constant(x)) and self.constant(x) >= 0) for x in values):
+                return (0.0, False, math.inf, False), "a clock that is never negative"
+        return None
 
     def check_lvalue_index(self, target: ir.LValue, v: ir.Variable, table, where: str) -> None:
         if isinstance(target, E.Index):
@@ -704,6 +752,8 @@ class Checker:
             prev = self.named(inst.name, table)
             if prev is not None:
                 self.error(f"'{inst.name}' is already declared as {_a(prev.kind)}{_where(prev.span)}", _name_span(inst))
+            else:
+                self.instance_name_is_free(inst)
             if inst.name not in table:  # (beside a channel or a function of its name, as in declare)
                 table[inst.name] = Entry(INSTANCE, ANY, inst.span, instance=inst)
         if not system.instances:
@@ -722,6 +772,19 @@ class Checker:
                            f"{_where(_name_span(seen[m.name]))}", _name_span(m))
             seen[m.name] = m
             self.check_expr(m.expr, table, where="metric", want=NUM)
+
+    def instance_name_is_free(self, inst: ir.Instance) -> None:
+        """An instance is in the global namespace: no template's parameter, variable or
+        select variable may have its name (docs/language.md, "Names and scopes")."""
+        for a in self.model.automata:
+            local = [("parameter", p.name, p.span) for p in a.params] + \
+                    [("variable", v.name, v.span) for v in a.variables] + \
+                    [("select variable", sel.var, sel.span) for e in a.edges for sel in e.selects]
+            for what, name, span in local:
+                if name == inst.name:
+                    self.error(f"instance '{inst.name}' has the name of {what} '{name}' of '{a.name}'{_where(span)}: "
+                               f"rename one (an instance's name is global)", _name_span(inst))
+                    return
 
     def check_instance(self, inst: ir.Instance, a: ir.Automaton) -> None:
         params = {p.name: p for p in a.params}
@@ -1087,6 +1150,13 @@ def _loop(cycle: list[str], first: str) -> list[str]:
 
 def _count(n: int, noun: str) -> str:
     return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
+def _empty(bounds: list[tuple[float, bool, float, bool]]) -> bool:
+    """Whether the intersection of intervals (lo, lo strict, hi, hi strict) is empty."""
+    lo = max(bounds, key=lambda b: (b[0], b[1]))
+    hi = min(bounds, key=lambda b: (b[2], not b[3]))
+    return lo[0] > hi[2] or (lo[0] == hi[2] and (lo[1] or hi[3]))
 
 
 def _number(x) -> bool:

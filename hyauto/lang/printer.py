@@ -276,7 +276,8 @@ class _Layout:
         return [head, *body, _Line(0, "}", close=self.close_of(a.span))]
 
     def mode(self, m: ir.Mode, depth: int = 1) -> list[_Line]:
-        markers = [w for w, on in (("initial", m.initial), ("final", m.final), ("urgent", m.urgent)) if on]
+        markers = [w for w, on in (("initial", m.initial), ("final", m.final), ("urgent", m.urgent),
+                                             ("committed", m.committed)) if on]
         head = " ".join(markers + ["mode", m.name])
         anchors = self.at(m.span, m.name_span)
         close = self.close_of(m.span)

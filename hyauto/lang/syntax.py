@@ -44,6 +44,11 @@ class _ModeItem:
         self.kind, self.value, self.span = kind, value, span
 
 
+class _Range(ir.Domain):
+    """A domain written ``lo..hi`` (an int's), told apart from ``[lo, hi]`` until the
+    declaration is lowered."""
+
+
 @v_args(meta=True)
 class ToModel(Transformer):
     def __init__(self, filename: str, source: str):
@@ -172,7 +177,7 @@ class ToModel(Transformer):
 
     def int_range(self, meta, children):
         lo, hi = children
-        return ir.Domain(lo, hi, True, True, self._span(meta))
+        return _Range(lo, hi, True, True, self._span(meta))
 
     def declarator(self, meta, children):
         name, size, domain, init = children
@@ -180,10 +185,19 @@ class ToModel(Transformer):
 
     def _variables(self, children, shared: bool):
         (kind, vtype), *decls = children
-        return [
-            ir.Variable(n, kind, vtype, size, dom, init, shared, span)
-            for n, size, dom, init, span in decls
-        ]
+        out = []
+        for n, size, dom, init, span in decls:
+            if vtype == "int" and dom is not None and not isinstance(dom, _Range):
+                numbers = isinstance(dom.lo, E.Num) and isinstance(dom.hi, E.Num) and dom.lo_closed and dom.hi_closed
+                hint = f": write 'in {dom.lo.value}..{dom.hi.value}'" if numbers else ""
+                self._problem(f"int '{n}' takes a range 'lo..hi' (both ends included), not an interval{hint}",
+                              dom.span)
+            if dom is not None and vtype == "int" or isinstance(dom, _Range):
+                # a real's lo..hi is its closed interval [lo, hi]; an int's interval, reported
+                # above, is read as its range (the checker does not report it again)
+                dom = ir.Domain(dom.lo, dom.hi, True, True, dom.span)
+            out.append(ir.Variable(n, kind, vtype, size, dom, init, shared, span))
+        return out
 
     def shared_decl(self, meta, children):
         return self._variables(children, shared=True)
@@ -222,7 +236,7 @@ class ToModel(Transformer):
         return _ModeItem("invariant", children[0], self._span(meta))
 
     def mode(self, meta, children):
-        marker_tokens = [c for c in children if isinstance(c, Token) and c.type in ("INITIAL", "FINAL", "URGENT")]
+        marker_tokens = [c for c in children if isinstance(c, Token) and c.type in ("INITIAL", "FINAL", "URGENT", "COMMITTED")]
         markers = [str(c) for c in marker_tokens]
         name = next(c for c in children if isinstance(c, Token) and c.type == "NAME")
         span = self._span(meta)
@@ -243,6 +257,7 @@ class ToModel(Transformer):
         return ir.Mode(
             str(name), tuple(flows), invariant,
             initial="initial" in markers, final="final" in markers, urgent="urgent" in markers,
+            committed="committed" in markers,
             span=span, name_span=self._tok(name),
         )
 

@@ -119,6 +119,7 @@ class Mode:
     initial: bool = False
     final: bool = False
     urgent: bool = False
+    committed: bool = False  # time cannot pass, and the next move must involve a committed component
     span: Span | None = _span()
     name_span: Span | None = _span()
 

@@ -111,8 +111,10 @@ class Run:
         self.stretch_start = 0
         self.eng: Engine | None = None
         self.urgent = [c for c in net.components if c.urgent]
+        self.committed = [c for c in net.components if c.committed]
         self.changed: set[int] = set()  # valuation entries written by the discrete steps at this time
         self.described: dict[compose.Transition, tuple] = {}  # see _record
+        self.landed: dict[compose.Move, compose.Fired] = {}  # the firings _admissible made, in the current state
         self.receiver_reads: dict[tuple[int, int], frozenset[int]] = net.derived("receiver reads", dict)
         # entries that may not be infinite (a discrete real may hold inf)
         self.flowing = np.array([k in ("continuous", "clock") for k in net.kinds], dtype=bool)
@@ -191,7 +193,7 @@ class Run:
                     self.recorder.row(self.t, self.j, self.modes, self.v)
                     raise Stop("timeout", f"t_end = {self.opts.t_end:g} reached after {self.j} discrete steps")
                 ask = self._ask(ev.candidates)
-                moves = compose.enabled_moves(net, State(self.modes, self.v), ask, self._edges(ask, ev))
+                moves = self._admissible(compose.enabled_moves(net, State(self.modes, self.v), ask, self._edges(ask, ev)))
                 if self._following():
                     moves = [m for m in moves if m == self.follow.next_move()]
                 if moves:
@@ -223,7 +225,8 @@ class Run:
         while True:
             if moves is None:
                 ask = self._ask(None if candidates is None else sorted(candidates))
-                moves = compose.enabled_moves(net, State(self.modes, self.v), ask, self._fresh_edges(ask))
+                moves = self._admissible(compose.enabled_moves(net, State(self.modes, self.v), ask,
+                                                               self._fresh_edges(ask)))
             if not moves:
                 return dirty, stale
             following = self._following()
@@ -234,8 +237,15 @@ class Run:
                 move, tie = self._choose(moves)
             if move is None:
                 return dirty, stale
+            held = bool(self.committed) and bool(compose.committed_components(net, State(self.modes, self.v)))
+            fired = self.landed.get(move)
+            if fired is None:  # a move that draws at random: judged by its draws (compose.admit)
+                fired = compose.admit(net, State(self.modes, self.v), move, self.rng, self.receiving)
+                if fired is None:
+                    moves = [m for m in moves if m != move]
+                    continue
+            self.landed = {}
             self.recorder.row(self.t, self.j, self.modes, self.v)
-            fired = compose.fire(net, State(self.modes, self.v), move, self.rng, self.receiving)
             old, before = self.v, self.modes
             self.v, self.modes = fired.state.v, fired.state.modes
             self.j += 1
@@ -255,7 +265,8 @@ class Run:
                              moved={t.component for t in fired.transitions})
             dirty |= step
             stale -= step
-            candidates = None if self.follow is not None else \
+            # (after a move out of a committed mode, the moves it held back are asked again)
+            candidates = None if self.follow is not None or held else \
                 {m.first.component for m in moves} | step | self._senders_to(step, before, changed)
             moves = None
 
@@ -267,6 +278,10 @@ class Run:
             if self.modes[c.index] in c.urgent:
                 raise Stop("time-lock", f"{_at(self.t)}: {c.name} is in urgent mode {c.modes[self.modes[c.index]]}: "
                                         f"time cannot pass and no edge is enabled")
+        for c in self.committed:
+            if self.modes[c.index] in c.committed:
+                raise Stop("time-lock", f"{_at(self.t)}: {c.name} is in committed mode {c.modes[self.modes[c.index]]}: "
+                                        f"time cannot pass and no move involving a committed component is enabled")
         if eng.violated.any():
             c = net.components[int(np.flatnonzero(eng.violated)[0])]
             inv = c.template.modes[self.modes[c.index]].invariant
@@ -326,8 +341,27 @@ class Run:
         if not self._following():
             return False
         self.follow.give_up(self.t, why)
-        self.released = compose.enabled_moves(self.net, State(self.modes, self.v)) or None
+        self.released = self._admissible(compose.enabled_moves(self.net, State(self.modes, self.v))) or None
         return self.released is not None
+
+    def _admissible(self, moves: list) -> list:
+        """``moves`` under the invariant rule (``compose.admit``): those whose post-state
+        violates an invariant are left out.  Each is fired once here and the firing kept for
+        ``_settle``; a move that draws at random is judged when it fires, by its draws."""
+        self.landed = {}
+        if not moves:
+            return moves
+        state = State(self.modes, self.v)
+        out = []
+        for m in moves:
+            if compose.draws(self.net, m):
+                out.append(m)
+                continue
+            fired = compose.admit(self.net, state, m, None, self.receiving)
+            if fired is not None:
+                self.landed[m] = fired
+                out.append(m)
+        return out
 
     # -- can a move become enabled along the current flows?
 
@@ -568,8 +602,9 @@ class Run:
             raise Stop("error", f"{_at(self.t)}: {self.net.names[i]} is {self.v[i]} in {self._where(i)}")
 
     def _urgent_now(self) -> bool:
-        """Whether a component is in an urgent mode."""
-        return any(self.modes[c.index] in c.urgent for c in self.urgent)
+        """Whether a component is in an urgent or a committed mode."""
+        return any(self.modes[c.index] in c.urgent for c in self.urgent) or \
+            any(self.modes[c.index] in c.committed for c in self.committed)
 
     def _leaving(self, exits) -> str | None:
         """Which component is about to leave its invariant, in words (None: none is)."""

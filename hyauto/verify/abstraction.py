@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from hyauto.compose import Move, Transition, edge_of, enabled_moves, fire
+from hyauto.compose import Move, Transition, edge_of, enabled_moves, fire, landing
 from hyauto.errors import HyautoError
 from hyauto.model import expr as E
 from hyauto.network import Env, Network, Slot, State, compile_in
@@ -95,7 +95,7 @@ class Abstraction:
             tuple(_conjuncts(net, c.index, m.invariant, ()) for m in c.template.modes) for c in net.components
         )
         self.with_invariants = tuple(c.index for c in net.components if any(self.invariants[c.index]))
-        self.with_urgent = tuple(c.index for c in net.components if c.urgent)
+        self.with_urgent = tuple(c.index for c in net.components if c.urgent or c.committed)
         self.with_final = all(c.final for c in net.components)
         # where random draws can happen: edges with a random reset, channels with such a receiver
         self.drawing = {(c.index, e.index) for c in net.components for e in c.edges if any(r.random for r in e.resets)}
@@ -145,8 +145,10 @@ class Abstraction:
         return False if g is None else g
 
     def urgent(self, state: State) -> list[int]:
-        """Components in an urgent mode (time cannot pass while there is one)."""
-        return [ci for ci in self.with_urgent if state.modes[ci] in self.net.components[ci].urgent]
+        """Components in an urgent or a committed mode (time cannot pass while there is one;
+        compose's ``enabled_moves`` applies the committed modes' filter of moves)."""
+        comps = self.net.components
+        return [ci for ci in self.with_urgent if state.modes[ci] in comps[ci].urgent or state.modes[ci] in comps[ci].committed]
 
     # ---- the interface the explorer uses
     def key(self, state: State):
@@ -188,18 +190,18 @@ class Abstraction:
         return state
 
     def successors(self, state: State) -> list[Successor]:
+        """The moves' post-states, under compose's invariant rule (``compose.landing``)."""
         out = []
-        check = bool(self.with_invariants)
         urgent = bool(self.with_urgent)
         for move in self.moves(state):
             if not self.drawing or not self.draws(move):
                 fired = fire(self.net, state, move)
-                if not (check and self.invariant(fired.state)[0] is False):
+                if landing(self.net, state, fired) is None:
                     instant = urgent and bool(self.urgent(fired.state))
                     out.append(Successor(Step(move, fired.transitions), fired.state, instant=instant))
                 continue
             for fired, script, _ in self.fire_all(state, move):
-                if check and self.invariant(fired.state)[0] is False:
+                if landing(self.net, state, fired) is not None:
                     continue
                 instant = urgent and bool(self.urgent(fired.state))
                 out.append(Successor(Step(move, fired.transitions, tuple(script.events)), fired.state, instant=instant))

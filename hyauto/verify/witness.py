@@ -15,7 +15,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from hyauto.compose import Move, Transition, channel_index, describe, edge_of, local_transitions, receivers
+from hyauto.compose import (Move, Transition, channel_index, committed_components, describe, edge_of, local_transitions,
+                            receivers)
 from hyauto.errors import HyautoError
 from hyauto.model import expr as E
 from hyauto.network import Network, State, compile_in
@@ -134,6 +135,11 @@ def why_not(abst, state: State, t: Transition, moves: list[Move]) -> str:
         shown = reads(abst, state, t.component, conj.expr, e.select_names, t.binding)
         return f"guard false: {conj.text}" + (f" ({', '.join(shown)})" if shown else "")
     involved = [m for m in moves if t in (m.first, m.partner)]
+    committed = committed_components(enet, state)
+    receiving = e.sync_dir == "?" and net.channels[e.sync_channel].broadcast  # (joins whatever broadcast is held)
+    if committed and not involved and t.component not in committed and not receiving:
+        held = net.components[committed[0]]
+        return f"held back: {held.name} is in committed mode {held.modes[state.modes[held.index]]}"
     if e.sync_channel is not None:
         label = _channel_label(enet, state, t)
         broadcast = net.channels[e.sync_channel].broadcast
@@ -188,7 +194,8 @@ def time_note(abst, state: State) -> str:
     urgent = abst.urgent(state)
     if urgent:
         c = abst.net.components[urgent[0]]
-        return f"time cannot pass: {c.name} is in urgent mode {c.modes[state.modes[c.index]]}"
+        kind = "committed" if state.modes[c.index] in c.committed else "urgent"
+        return f"time cannot pass: {c.name} is in {kind} mode {c.modes[state.modes[c.index]]}"
     if not abst.timed:
         return "time can pass for ever; it changes nothing"
     info = abst.time(state)

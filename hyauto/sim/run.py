@@ -115,6 +115,7 @@ class Run:
         self.changed: set[int] = set()  # valuation entries written by the discrete steps at this time
         self.described: dict[compose.Transition, tuple] = {}  # see _record
         self.landed: dict[compose.Move, compose.Fired] = {}  # the firings _admissible made, in the current state
+        self.refused: set[int] = set()  # components with a move the invariant rule refused, to ask after a step
         self.receiver_reads: dict[tuple[int, int], frozenset[int]] = net.derived("receiver reads", dict)
         # entries that may not be infinite (a discrete real may hold inf)
         self.flowing = np.array([k in ("continuous", "clock") for k in net.kinds], dtype=bool)
@@ -242,6 +243,7 @@ class Run:
             if fired is None:  # a move that draws at random: judged by its draws (compose.admit)
                 fired = compose.admit(net, State(self.modes, self.v), move, self.rng, self.receiving)
                 if fired is None:
+                    self.refused.add(move.first.component)
                     moves = [m for m in moves if m != move]
                     continue
             self.landed = {}
@@ -267,7 +269,8 @@ class Run:
             stale -= step
             # (after a move out of a committed mode, the moves it held back are asked again)
             candidates = None if self.follow is not None or held else \
-                {m.first.component for m in moves} | step | self._senders_to(step, before, changed)
+                {m.first.component for m in moves} | step | self._senders_to(step, before, changed) | self.refused
+            self.refused = set()
             moves = None
 
     def _begin(self, previous: Phase | None, dirty: set[int]) -> Phase:
@@ -346,7 +349,8 @@ class Run:
 
     def _admissible(self, moves: list) -> list:
         """``moves`` under the invariant rule (``compose.admit``): those whose post-state
-        violates an invariant are left out.  Each is fired once here and the firing kept for
+        violates an invariant are left out (their components are asked again after the next
+        step, which may make them land).  Each is fired once here and the firing kept for
         ``_settle``; a move that draws at random is judged when it fires, by its draws."""
         self.landed = {}
         if not moves:
@@ -361,6 +365,8 @@ class Run:
             if fired is not None:
                 self.landed[m] = fired
                 out.append(m)
+            else:
+                self.refused.add(m.first.component)
         return out
 
     # -- can a move become enabled along the current flows?

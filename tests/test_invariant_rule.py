@@ -59,6 +59,7 @@ def test_simulator_and_deadlock_agree_on_a_target_invariant():
     assert tr.status == "time-lock"
     assert tr.t_final == pytest.approx(1.0, abs=2e-9)
     assert tr.events == []
+    assert "no edge is enabled (a.S->T would violate the invariant of a in T)" in tr.reason
     r = deadlock_search(_net(text)).report
     assert (r.verdict, r.kind, r.confirmed) == ("found", "time-lock", True)
     assert r.end_state["modes"] == {"a": "S"}

@@ -626,7 +626,23 @@ class Run:
             comp = self.net.components[c]
             inv = comp.template.modes[self.modes[c]].invariant
             raise Stop("time-lock", f"{_at(self.t)}: {self._leaving(exits)} ({self._text(inv)}) and no edge is "
-                                    f"enabled; {self._values(comp)}")
+                                    f"enabled{self._refusal(c)}; {self._values(comp)}")
+
+    def _refusal(self, c: int) -> str:
+        """Why a move of component ``c`` whose guards hold is not enabled, when the invariant
+        rule refuses it (``compose.landing``), in words; else ''."""
+        state = State(self.modes, self.v)
+        for m in compose.enabled_moves(self.net, state, [c]):
+            if compose.draws(self.net, m):
+                continue
+            fired = compose.fire(self.net, state, m)
+            broken = compose.landing(self.net, state, fired)
+            if broken is not None:
+                comp = self.net.components[broken]
+                label = f"{self.net.components[c].name}.{compose.edge_of(self.net, m.first).label}"
+                return (f" ({label} would violate the invariant of {comp.name} in "
+                        f"{comp.modes[fired.state.modes[broken]]})")
+        return ""
 
     def _left(self, exits) -> int | None:
         """The first component of ``exits`` whose invariant is about to be left."""

@@ -43,7 +43,7 @@ class Grid:
         top = (n * _c_max(n) + 2) * self.s
         axis = np.arange(0, top + 1, 2)  # the grid: even numbers at scale s
         self.points = np.array(list(itertools.product(axis, repeat=n)), dtype=np.int64).reshape(-1, n)
-        self.delays = np.arange(0, top + self.s + 1)  # the refined grid, a step past the top
+        self.delays = np.arange(0, top + (_c_max(n) + 1) * self.s + 1)  # the refined grid, past the top
 
     def holds(self, pts: np.ndarray, atoms) -> np.ndarray:
         xs = np.concatenate([np.zeros((len(pts), 1), dtype=np.int64), pts], axis=1)
@@ -206,14 +206,31 @@ def test_lu_extrapolation_drops_what_no_guard_reads():
     assert e == dbm.universe(n)
 
 
-def test_difference_constraints_are_kept_by_the_split_normalisation():
-    # x - y == 3 with y >= 5, and the network compares x - y <= 1: past the maximal
-    # constant 2, Extra_M alone drops x - y == 3 and lets x - y <= 1 hold (the classical
-    # false positive); the split normalisation keeps x - y > 1
-    n = 2
-    d = build(n, [(1, 2, 3, False), (2, 1, -3, False), (0, 2, -5, False)])
-    g = (1, 2, dbm.bound(1, False))
-    assert dbm.constrain(dbm.extra_m(d, n, [0, 2, 2]), n, *g) is not None
-    parts = dbm.split_diagonals(d, n, [0, 2, 2], [g])
-    assert len(parts) == 1 and dbm.includes(parts[0], d)
-    assert dbm.constrain(parts[0], n, *g) is None
+@settings(max_examples=40, deadline=None)
+@given(systems(3), st.lists(st.tuples(st.sampled_from([(1, 2), (2, 1), (1, 3), (3, 2)]), st.integers(-2, 2),
+                                      st.booleans()), min_size=1, max_size=3))
+def test_the_split_normalisation_decides_every_difference_constraint(system, diagonals):
+    # Extra_M alone can make a difference constraint satisfiable that no reachable
+    # valuation satisfies (Bouyer 2004); each part of the split normalisation decides
+    # every compared difference constraint, the same way as the part of the zone it came from
+    n, atoms = system
+    d = build(n, atoms)
+    if d is None:
+        return
+    gs = [(i, j, dbm.bound(c, s)) for (i, j), c, s in diagonals]
+    m = [0, 2, 2, 2]
+    parts = dbm.split_diagonals(d, n, m, gs)
+    grid = GRIDS[n]
+    covered = np.zeros(len(grid.points), dtype=bool)
+    for p in parts:
+        covered |= grid.members(p)
+        origin = d
+        for g in gs:
+            holds = dbm.constrain(p, n, *g)
+            fails = dbm.constrain(p, n, g[1], g[0], dbm.negate(g[2]))
+            assert holds is None or fails is None  # decided
+            side = g if fails is None else (g[1], g[0], dbm.negate(g[2]))
+            origin = dbm.constrain(origin, n, *side)
+        assert origin is not None  # the zone has valuations on the same sides
+        assert dbm.includes(p, origin)
+    assert np.all(covered | ~grid.members(d))  # nothing of the zone is lost

@@ -176,7 +176,7 @@ def test_a_picked_point_lies_in_the_zone_at_a_fine_enough_scale(system):
     if d is None:
         return
     for factor in (1, 2, 4, 8, 16):
-        point = dbm.pick(dbm.scale(d, factor), n)
+        point = dbm.pick(dbm.scale(d, factor), n, factor)
         if point is not None:
             assert dbm.contains(dbm.scale(d, factor), n, point)
             return

@@ -171,11 +171,11 @@ system { a: A() }
 """
 
 
-def found(tmp_path, name: str, text: str) -> tuple[str, dict]:
+def found(tmp_path, name: str, text: str, *options: str) -> tuple[str, dict]:
     """The model written to a file, and the witness of ``hyauto deadlock`` on it."""
     model, path = tmp_path / f"{name}.ha", tmp_path / f"{name}.json"
     model.write_text(text)
-    assert main(["deadlock", str(model), "--no-progress", "--witness-out", str(path)]) == 1
+    assert main(["deadlock", str(model), "--no-progress", "--witness-out", str(path), *options]) == 1
     return str(model), json.loads(path.read_text())
 
 
@@ -202,8 +202,18 @@ def test_a_witness_at_the_initial_state_of_another_kind_is_refuted(tmp_path):
                          "reason": "after the witness's 0 steps the run ended time-lock, not deadlock"}
 
 
-def test_a_delay_witness_replays_by_letting_time_pass(tmp_path):
+def test_a_zone_witness_of_a_time_lock_replays_by_letting_time_pass(tmp_path):
+    # zones: no delay step; the witness ends 5 time units after the initial state
     model, w = found(tmp_path, "door", DOOR.replace("{need}", "10"))
+    assert (w["abstraction"], w["steps"], w["end_wait"]) == ("zones", [], 5.0)
+    tr = simulate(model, t_end=20, replay=w)
+    assert tr.status == "time-lock" and tr.transitions == 0
+    assert tr.t_final == pytest.approx(5, abs=1e-6)
+    assert tr.replay["confirmed"] is True
+
+
+def test_a_delay_witness_replays_by_letting_time_pass(tmp_path):
+    model, w = found(tmp_path, "door", DOOR.replace("{need}", "10"), "--abstraction", "intervals")
     assert [(s["delay"], s["move"]) for s in w["steps"]] == [("to-bound", None)]
     tr = simulate(model, t_end=20, replay=w)
     assert tr.status == "time-lock" and tr.transitions == 0

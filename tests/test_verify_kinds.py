@@ -18,9 +18,9 @@ from hyauto.verify.replay import replay
 from hyauto.verify.search import deadlock_search
 
 
-def search(text: str, **params):
+def search(text: str, abstraction=None, **params):
     net = build_network(hyauto.loads(text, params=params or None))
-    return net, deadlock_search(net)
+    return net, deadlock_search(net, abstraction=abstraction)
 
 
 def modes_of(net, state) -> dict:
@@ -81,10 +81,21 @@ system { a: A() }
 
 
 def test_clock_time_lock():
-    net, outcome = search(CLOCK)
+    net, outcome = search(CLOCK, "intervals")
     r = outcome.report
     assert (r.verdict, r.kind, r.abstraction_name) == ("found", "time-lock", "intervals")
     assert len(r.witness) == 1 and r.witness[0].get("delay")
+    assert r.time == "time cannot pass: a.c is at its bound 5"
+    end = concrete_end(outcome)
+    assert read(net, end, "a.c") == 5.0 and enabled_moves(net, end) == []
+
+
+def test_clock_time_lock_under_zones():
+    # zones: no delay step, the witness ends with the concrete delay 5 into the bound
+    net, outcome = search(CLOCK)
+    r = outcome.report
+    assert (r.verdict, r.kind, r.abstraction_name) == ("found", "time-lock", "zones")
+    assert r.witness == [] and r.end_wait == 5.0
     assert r.time == "time cannot pass: a.c is at its bound 5"
     end = concrete_end(outcome)
     assert read(net, end, "a.c") == 5.0 and enabled_moves(net, end) == []
@@ -153,13 +164,52 @@ system { a: A() }
 
 
 def test_clock_zeno_cycle():
-    net, outcome = search(CLOCK_LOOP)
+    net, outcome = search(CLOCK_LOOP, "intervals")
     r = outcome.report
     assert (r.verdict, r.kind) == ("found", "zeno")
     assert len(r.witness) == 1 and len(r.cycle) == 1
     assert r.end_state["values"]["a.c"] == 2.0
-    fixed = search(CLOCK_LOOP.replace("when c >= 2", "when c >= 2 do c := 0"))[1].report
+    fixed = search(CLOCK_LOOP.replace("when c >= 2", "when c >= 2 do c := 0"), "intervals")[1].report
     assert fixed.verdict == "free"
+
+
+def test_clock_zeno_cycle_under_zones():
+    # the zone of Go, c in [0, 2], includes the loop's c = 2: the cycle starts there,
+    # after the concrete delay 2
+    net, outcome = search(CLOCK_LOOP)
+    r = outcome.report
+    assert (r.verdict, r.kind, r.abstraction_name) == ("found", "zeno", "zones")
+    assert r.witness == [] and len(r.cycle) == 1
+    assert concrete_end(outcome).v.tolist() == [2.0]
+    fixed = search(CLOCK_LOOP.replace("when c >= 2", "when c >= 2 do c := 0"))[1].report
+    assert (fixed.verdict, fixed.abstraction_name) == ("free", "zones")
+
+
+# Each turn of the cycle Go -> Back -> Go resets x and needs x >= 1: it takes a time unit,
+# not a Zeno cycle, although every move of it may land where y is at its bound 5 (where
+# time cannot pass).  With x >= 0 the turns can all happen at y = 5, at one instant.
+STRONGLY_NON_ZENO = """\
+automaton A {
+    clock x = 0
+    clock y = 0
+    initial mode Go { invariant y <= 5 }
+    mode Back { invariant y <= 5 }
+    edge out: Go -> Back when x >= 1 do x := 0
+    edge back: Back -> Go
+}
+system { a: A() }
+"""
+
+
+def test_a_cycle_that_resets_a_clock_and_bounds_it_below_is_not_zeno():
+    g = search(STRONGLY_NON_ZENO)[1].graph
+    assert sum(g.instant) == g.transitions > 0  # every move may land at y = 5
+    r = search(STRONGLY_NON_ZENO)[1].report
+    assert (r.abstraction_name, r.checks["zeno"]) == ("zones", "free")
+    # with x >= 0 the cycle stays a candidate (its replay, which does not look for the
+    # instant y = 5 to start from, does not confirm it: inconclusive, not free)
+    weak = search(STRONGLY_NON_ZENO.replace("x >= 1", "x >= 0"))[1].report
+    assert weak.checks["zeno"] == "inconclusive"
 
 
 # ---- non-progress
@@ -226,9 +276,11 @@ system { l: Leader()  f: Follower[2]  goal: f[0].Busy and f[1].Busy }
 
 
 def test_timed_offers():
-    r = search(TIMED_OFFERS)[1].report
-    assert (r.verdict, r.kind, r.abstraction_name) == ("found", "non-progress", "intervals")
-    assert search(TIMED_OFFERS, tau=1)[1].report.verdict == "free"
+    for abstraction in ("intervals", "zones"):
+        r = search(TIMED_OFFERS, abstraction)[1].report
+        assert (r.verdict, r.kind, r.abstraction_name) == ("found", "non-progress", abstraction)
+        assert search(TIMED_OFFERS, abstraction, tau=1)[1].report.verdict == "free"
+    assert search(TIMED_OFFERS)[1].report.abstraction_name == "zones"
 
 
 # The follower joins when its drawn x exceeds 5: for half the draws the leader offers for

@@ -11,6 +11,7 @@ from hyauto.errors import HyautoError, SearchLimit
 from hyauto.verify import DEFAULT_MAX_STATES
 
 CHECK_NAMES = ("deadlock", "time-lock", "zeno", "non-progress")
+ABSTRACTIONS = ("discrete", "zones", "intervals")  # hyauto.verify.abstraction.ABSTRACTIONS (not imported at start-up)
 
 
 def add_search_options(p) -> None:
@@ -27,6 +28,9 @@ def add_search_options(p) -> None:
     p.add_argument("-o", "--output", metavar="OUT",
                    help="draw the witness over the explored state graph (.svg .png .pdf .dot)")
     p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+    p.add_argument("--abstraction", choices=ABSTRACTIONS, default=None,
+                   help="explore under this abstraction instead of the most exact one that applies "
+                        "(discrete, else zones, else intervals); an error where it does not apply")
 
 
 def register(sub) -> None:
@@ -60,7 +64,7 @@ def run(args) -> int:
 
     checks = checks_of(args.check)
     return run_search(args, lambda model, net, params, progress: deadlock_search(
-        net, checks, args.max_states, progress, model=args.file, params=params))
+        net, checks, args.max_states, progress, model=args.file, params=params, abstraction=args.abstraction))
 
 
 def run_search(args, search) -> int:
@@ -120,8 +124,9 @@ def _write_outputs(args, outcome) -> None:
         r = outcome.report
         header = {"model": args.file, "params": r.params, "search": r.search, "kind": r.kind,
                   "predicate": r.predicate, "abstraction": r.abstraction_name, "real_draws": r.real_draws}
-        print(f"witness written to {write_witness(witness_file(outcome.graph, outcome.finding, header), args.witness_out)}",
-              file=sys.stderr)
+        waits = [step.get("wait") for step in r.witness + r.cycle]
+        data = witness_file(outcome.graph, outcome.finding, header, waits, r.end_wait)
+        print(f"witness written to {write_witness(data, args.witness_out)}", file=sys.stderr)
     if args.output:
         from hyauto.render import write_dot
         from hyauto.verify.draw import witness_dot

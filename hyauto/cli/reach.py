@@ -23,4 +23,5 @@ def run(args) -> int:
     from hyauto.verify.search import predicate, reach_search
 
     return run_search(args, lambda model, net, params, progress: reach_search(
-        net, predicate(model, net, args.pred), args.pred, args.max_states, progress, model=args.file, params=params))
+        net, predicate(model, net, args.pred), args.pred, args.max_states, progress, model=args.file, params=params,
+        abstraction=args.abstraction))

@@ -85,6 +85,8 @@ class Abstraction:
     name = "discrete"
     description = DISCRETE
     timed = False  # whether states carry intervals closed under time elapse
+    zoned = False  # whether states carry zones (exact clocks)
+    subsumes = False  # whether a state may stand for another of the same key (zone inclusion)
 
     def __init__(self, net: Network):
         self.net = net
@@ -288,13 +290,38 @@ def needs_intervals(net: Network) -> bool:
     return any(isinstance(n, E.Call) and n.func in REAL_DRAWS for x in exprs if x is not None for n in E.walk(x))
 
 
-def abstraction_for(net: Network) -> Abstraction:
-    """The abstraction a network is explored under: exact when everything is discrete."""
-    if needs_intervals(net):
-        from hyauto.verify.boxes import Intervals
-
-        return Intervals(net)
-    return Abstraction(net)
+ABSTRACTIONS = ("discrete", "zones", "intervals")
 
 
-__all__ = ["Abstraction", "Expansion", "Step", "Successor", "abstraction_for", "conjoin", "describe_move", "slot_of"]
+def abstraction_for(net: Network, forced: str | None = None, deadlock: bool = True, predicates=()) -> Abstraction:
+    """The abstraction a network is explored under: the most exact one that applies
+    (discrete, else zones, else intervals), or ``forced`` (one of :data:`ABSTRACTIONS`;
+    an error where it does not apply).  ``deadlock`` tells the zone abstraction which
+    extrapolation to use (Extra_M keeps deadlocks; Extra+_LU only reachability);
+    ``predicates`` are ``(what, expr, getter)`` of the predicates the search decides
+    (the goal, ``hyauto reach``'s), whose clock constraints zones must keep exact."""
+    if forced is not None and forced not in ABSTRACTIONS:
+        raise HyautoError(f"unknown abstraction '{forced}'; the abstractions are {', '.join(ABSTRACTIONS)}")
+    exact = not needs_intervals(net)
+    if forced == "discrete" and not exact:
+        raise HyautoError("the discrete abstraction does not apply: the network has clocks, continuous variables "
+                          "or real random draws (use zones or intervals)")
+    if forced == "discrete" or (forced is None and exact):
+        return Abstraction(net)
+    from hyauto.verify.boxes import Intervals
+    from hyauto.verify.zones import Zones, applies
+
+    why = None
+    if forced in (None, "zones"):
+        why = applies(net, predicates)
+        if why is None:
+            return Zones(net, deadlock, predicates)
+        if forced == "zones":
+            raise HyautoError(f"the zone abstraction does not apply: {why}")
+    intervals = Intervals(net)
+    if why is not None:
+        intervals.description = f"{intervals.description}; zones do not apply: {why}"
+    return intervals
+
+
+__all__ = ["ABSTRACTIONS", "Abstraction", "Expansion", "Step", "Successor", "abstraction_for", "conjoin", "describe_move", "slot_of"]

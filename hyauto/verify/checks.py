@@ -88,14 +88,50 @@ def zeno(g: Graph) -> list[Finding]:
         return []
     sub = g.digraph(where=lambda e: g.instant[e])
     out = []
-    for scc in nx.strongly_connected_components(sub):
+    for scc, inside in _zeno_components(g, sub):
         n = min(scc)
-        if not _with_cycle(sub, scc):
-            continue
-        cycle = _cycle_through(sub.subgraph(scc), n)
+        cycle = _cycle_through(inside, n)
         path = g.path(n)
         out.append(Finding(ZENO, n, path, cycle, frozenset(scc), may=_rests_on_may(g, path + cycle)))
     return sorted(out, key=lambda f: f.target)
+
+
+def _zeno_components(g: Graph, sub: nx.DiGraph) -> list[tuple[set, nx.DiGraph]]:
+    """The strongly connected components with a cycle that may take no time, each with
+    the subgraph its cycles live in.  Under zones a cycle that resets a clock and has a
+    guard bounding that clock below by a positive constant must let time pass; such
+    cycles are left out: a component where some clock is both reset and bounded below
+    is split into its part without the resets and its part without the bounds (every
+    zero-time cycle lies in one of them), and so on for each clock."""
+    marks = getattr(g.abstraction, "progress_marks", None)
+    out, seen = [], set()
+    todo = [sub]
+    while todo:
+        h = todo.pop()
+        for scc in nx.strongly_connected_components(h):
+            if not _with_cycle(h, scc):
+                continue
+            inside = h.subgraph(scc)
+            split = None
+            if marks is not None:
+                resets, lower = {}, {}
+                for a, b, data in inside.edges(data=True):
+                    r, lo = marks(g.steps[data["edge"]])
+                    for x in r:
+                        resets.setdefault(x, []).append((a, b))
+                    for x in lo:
+                        lower.setdefault(x, []).append((a, b))
+                split = next((x for x in resets if x in lower), None)
+            if split is None:
+                if frozenset(scc) not in seen:
+                    seen.add(frozenset(scc))
+                    out.append((scc, inside))
+                continue
+            for cut in (resets[split], lower[split]):
+                part = nx.DiGraph(inside)
+                part.remove_edges_from(cut)
+                todo.append(part)
+    return out
 
 
 def _with_cycle(sub: nx.DiGraph, comp: set) -> bool:

@@ -19,6 +19,8 @@ changes its argument.  An empty zone is returned as ``None``.
 
 from __future__ import annotations
 
+from operator import le as _le
+
 INF = 1 << 62
 LE0 = 1  # (0, <=)
 LT0 = 0  # (0, <)
@@ -72,21 +74,24 @@ def point(values: list[int]) -> list[int]:
 
 
 def close(d: list[int], n: int) -> list[int] | None:
-    """The canonical form (Floyd–Warshall), or None when the zone is empty."""
+    """The canonical form (Floyd–Warshall), or None when the zone is empty.  The sum of
+    two raw bounds is ``a + b - ((a | b) & 1)`` (``<=`` only if both are), inlined."""
     d = list(d)
     size = n + 1
+    inf = INF
     for k in range(size):
         rk = k * size
+        row_k = d[rk:rk + size]
         for i in range(size):
             ri = i * size
             dik = d[ri + k]
-            if dik >= INF:
+            if dik >= inf:
                 continue
             for j in range(size):
-                dkj = d[rk + j]
-                if dkj >= INF:
+                dkj = row_k[j]
+                if dkj >= inf:
                     continue
-                s = add(dik, dkj)
+                s = dik + dkj - ((dik | dkj) & 1)
                 if s < d[ri + j]:
                     d[ri + j] = s
         if d[rk + k] < LE0:
@@ -108,14 +113,19 @@ def constrain(d: list[int] | None, n: int, i: int, j: int, raw: int) -> list[int
         return None
     d = list(d)
     d[i * size + j] = raw
+    inf = INF
+    row_j = d[j * size:(j + 1) * size]
     for a in range(size):
         ra = a * size
         dai = d[ra + i]
-        if dai >= INF:
+        if dai >= inf:
             continue
-        via = add(dai, raw)
+        via = dai + raw - ((dai | raw) & 1)
         for b in range(size):
-            s = add(via, d[j * size + b])
+            djb = row_j[b]
+            if djb >= inf:
+                continue
+            s = via + djb - ((via | djb) & 1)
             if s < d[ra + b]:
                 d[ra + b] = s
     return d
@@ -197,7 +207,7 @@ def includes(big: list[int] | None, small: list[int] | None) -> bool:
         return True
     if big is None:
         return False
-    return all(s <= b for s, b in zip(small, big))
+    return all(map(_le, small, big))
 
 
 def subtract(a: list[int] | None, b: list[int] | None, n: int) -> list[list[int]]:
@@ -232,21 +242,24 @@ def interval_of(d: list[int], n: int, i: int) -> tuple[int, int]:
     return d[i], d[i * (n + 1)]
 
 
-def pick(d: list[int], n: int, prefer_low: bool = True) -> list[int] | None:
-    """An integer valuation in ``d``, clock by clock (the lowest integer each may take
-    given those fixed before it), or None when ``d`` has no integer point (the caller
-    doubles the scale and asks again)."""
+def pick(d: list[int] | None, n: int, slack: int = 1) -> list[int] | None:
+    """An integer valuation in ``d``, clock by clock given those fixed before it: the
+    middle of each clock's integer range, or ``slack`` above its lowest value when it has
+    no upper bound; None when there is none (the caller doubles the scale and the slack,
+    and asks again: a nonempty zone has an integer point at a fine enough scale)."""
+    if d is None:
+        return None
     values = []
     for i in range(1, n + 1):
         lower, upper = interval_of(d, n, i)
         lo = -value(lower) + (1 if is_strict(lower) else 0)
         if upper >= INF:
-            x = lo if prefer_low else lo + 1
+            x = lo + slack
         else:
             hi = value(upper) - (1 if is_strict(upper) else 0)
             if lo > hi:
                 return None
-            x = lo if prefer_low else (lo + hi) // 2
+            x = (lo + hi) // 2
         d = constrain(constrain(d, n, i, 0, bound(x, False)), n, 0, i, bound(-x, False))
         if d is None:
             return None
@@ -304,7 +317,7 @@ def extra_m(d: list[int], n: int, m: list[int]) -> list[int]:
                 out[k] = INF
             elif raw < bound(-m[j], True):
                 out[k] = bound(-m[j], True)
-    return close(out, n)
+    return d if out == d else close(out, n)
 
 
 def extra_lu_plus(d: list[int], n: int, lower: list[int], upper: list[int]) -> list[int]:
@@ -316,8 +329,8 @@ def extra_lu_plus(d: list[int], n: int, lower: list[int], upper: list[int]) -> l
     size = n + 1
     out = list(d)
     # past[i]: the lower bound of x_i in d is above L(x_i); beyond[j]: above U(x_j)
-    past = [False] + [lower[i] == NO_BOUND or d[i] < bound(-lower[i], True) for i in range(1, size)]
-    beyond = [False] + [upper[j] == NO_BOUND or d[j] < bound(-upper[j], True) for j in range(1, size)]
+    past = [False] + [lower[i] == NO_BOUND or d[i] < bound(-lower[i], False) for i in range(1, size)]
+    beyond = [False] + [upper[j] == NO_BOUND or d[j] < bound(-upper[j], False) for j in range(1, size)]
     for i in range(size):
         li = -INF if i == 0 or lower[i] == NO_BOUND else bound(lower[i], False)
         for j in range(size):
@@ -329,7 +342,7 @@ def extra_lu_plus(d: list[int], n: int, lower: list[int], upper: list[int]) -> l
                 out[k] = INF
             elif i == 0 and beyond[j]:
                 out[k] = LE0 if upper[j] == NO_BOUND else min(LE0, bound(-upper[j], True))
-    return close(out, n)
+    return d if out == d else close(out, n)
 
 
 def split_diagonals(d: list[int], n: int, m: list[int], diagonals) -> list[list[int]]:

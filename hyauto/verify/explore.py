@@ -13,6 +13,7 @@ import time
 from dataclasses import dataclass, field
 
 import networkx as nx
+import numpy as np
 
 from hyauto.network import State
 from hyauto.verify import DEFAULT_MAX_STATES
@@ -42,6 +43,8 @@ class Graph:
     instant: list[bool] = field(default_factory=list)  # time may be unable to pass right after the edge
     capped: bool = False
     seconds: float = 0.0
+    _exact: dict = field(default_factory=dict, repr=False)  # (key, zone) -> state, under subsumption
+    _zones: dict = field(default_factory=dict, repr=False)  # key -> (key, the zones of its states as rows)
     _out: dict = field(default_factory=dict, repr=False)
     _out_size: int = field(default=-1, repr=False)
 
@@ -55,7 +58,12 @@ class Graph:
 
     def add_state(self, state: State, key, depth: int, parent: int) -> int:
         n = len(self.states)
-        self.index[key] = n
+        if self.abstraction.subsumes:
+            self.index.setdefault(key, []).append(n)
+            self._exact[(key, state.zone)] = n
+            self._store_zone(key, state.zone)
+        else:
+            self.index[key] = n
         self.states.append(state)
         self.depth.append(depth)
         self.parent.append(parent)
@@ -74,6 +82,33 @@ class Graph:
         self.instant.append(instant)
         if step.move is not None:
             self.moves_out[i] += 1
+
+    def _store_zone(self, key, zone: tuple) -> None:
+        """Append ``zone`` to the rows of ``key`` (a numpy array grown by doubling)."""
+        count = len(self.index[key])
+        stored = self._zones.get(key)
+        if stored is None or count > len(stored[1]):
+            rows = np.empty((max(4, 2 * count), len(zone)), dtype=np.int64)
+            if stored is not None:
+                rows[:count - 1] = stored[1][:count - 1]
+            stored = self._zones[key] = (key, rows)
+        stored[1][count - 1] = zone
+
+    def find(self, state: State, key) -> int | None:
+        """The stored state that stands for ``state``: the one with its key, or under an
+        abstraction with subsumption (zones) the first of the same key whose zone includes
+        it (canonical DBMs: every bound at least as loose, one numpy comparison per key)."""
+        if not self.abstraction.subsumes:
+            return self.index.get(key)
+        j = self._exact.get((key, state.zone))
+        if j is not None:
+            return j
+        stored = self._zones.get(key)
+        if stored is None:
+            return None
+        rows = stored[1][:len(self.index[key])]
+        hit = np.flatnonzero((rows >= np.array(state.zone, dtype=np.int64)).all(axis=1))
+        return self.index[key][hit[0]] if len(hit) else None
 
     def path(self, n: int) -> list[int]:
         """The edges of a shortest path from an initial state to state ``n``."""
@@ -125,7 +160,7 @@ def explore(abstraction: Abstraction, max_states: int = DEFAULT_MAX_STATES, prog
     key = abstraction.key
     for state, events in abstraction.initial_states():
         k = key(state)
-        if k not in g.index:
+        if g.find(state, k) is None:
             g.initial_events[g.add_state(state, k, 0, -1)] = events
     i = 0
     try:
@@ -133,8 +168,7 @@ def explore(abstraction: Abstraction, max_states: int = DEFAULT_MAX_STATES, prog
             exp = abstraction.expand(g.states[i])
             found = exp.successors + exp.probes
             keys = [key(s.state) for s in found]
-            if len(g.states) + len(keys) > max_states and len(g.states) + len(
-                    {k for k in keys if k not in g.index}) > max_states:
+            if len(g.states) + len(keys) > max_states and len(g.states) + _new(g, found, keys) > max_states:
                 g.capped = True
                 break
             g.status[i] = EXPANDED
@@ -143,7 +177,7 @@ def explore(abstraction: Abstraction, max_states: int = DEFAULT_MAX_STATES, prog
             g.sure[i] = exp.sure
             d = g.depth[i] + 1
             for s, k in zip(found, keys):
-                j = g.index.get(k)
+                j = g.find(s.state, k)
                 if j is None:
                     j = g.add_state(s.state, k, d, len(g.steps))
                 g.add_edge(i, j, s.step, s.sure, s.instant)
@@ -157,3 +191,10 @@ def explore(abstraction: Abstraction, max_states: int = DEFAULT_MAX_STATES, prog
             progress.close()
     g.seconds = time.perf_counter() - start
     return g
+
+
+def _new(g: Graph, found, keys) -> int:
+    """How many of the successors ``found`` the graph does not hold yet (at most)."""
+    if not g.abstraction.subsumes:
+        return len({k for k in keys if k not in g.index})
+    return sum(1 for s, k in zip(found, keys) if g.find(s.state, k) is None)

@@ -11,7 +11,9 @@ found that makes it true: the replay's last state is then the one after that del
 
 Delays are exact for clocks and for flows whose rate reads no clock or continuous
 variable (piecewise-constant rates); a witness that needs another flow to run is left
-unconfirmed here (the simulator's replay can follow it).
+unconfirmed here (the simulator's replay can follow it).  Under zones the delays are the
+abstraction's (:meth:`~hyauto.verify.zones.Zones.timing`, back-propagated through the
+zones of the path) and the end state is checked by the zone machinery on its point.
 """
 
 from __future__ import annotations
@@ -38,6 +40,8 @@ class Replay:
     reason: str
     states: list[State] = field(default_factory=list)  # the concrete state after each step
     pick: str = PICKS[0]  # where in their ranges the real draws were taken (choices.PICKS)
+    waits: list[float] = field(default_factory=list)  # the delay before each step's move
+    end_wait: float = 0.0  # the delay after the last step (zones: into the stuck or the predicate's valuations)
 
 
 class _Refuted(Exception):
@@ -125,7 +129,9 @@ def _longest_delay(abst, c: State) -> State | None:
     return None if best is None else _advance(abst, c, best[0], (best[1], best[2]))
 
 
-def _step(abst, g: Graph, e: int, c: State, number: int, pick: str) -> State:
+def _step(abst, g: Graph, e: int, c: State, number: int, pick: str, wait: float | None = None) -> tuple[State, float]:
+    """The concrete state after edge ``e`` from ``c``, and the delay taken before its
+    move (``wait`` when the abstraction chose it: zones)."""
     step = g.steps[e]
     source, target = g.states[g.src[e]], g.states[g.dst[e]]
     net = abst.net
@@ -133,9 +139,11 @@ def _step(abst, g: Graph, e: int, c: State, number: int, pick: str) -> State:
         later = _longest_delay(abst, c)
         if later is None:
             raise _Refuted("time does not reach an invariant's bound")
-        return later
+        return later, 0.0
     candidates = [0.0]
-    if abst.timed:
+    if wait is not None:
+        candidates = [wait]
+    elif abst.timed:
         box = abst.firing_box(source, step.move)
         candidates = _delays(abst, c, box) if box is not None else []
     for d in candidates:
@@ -146,7 +154,7 @@ def _step(abst, g: Graph, e: int, c: State, number: int, pick: str) -> State:
         if abst.invariant(abst.lift(fired.state))[0] is not True:
             continue
         if abst.covers(target, fired.state):
-            return fired.state
+            return fired.state, d
     raise _Refuted(f"step {number}: the move cannot be taken concretely")
 
 
@@ -155,6 +163,13 @@ def _stuck(abst, c: State, kind: str) -> str | None:
     lifted = abst.lift(c)
     if abst.accepted(lifted) is not False:
         return "the end state is accepted (goal or all final)"
+    if abst.zoned:
+        stuck, bounded, can_delay = abst.concrete(c)
+        if not stuck:
+            return "a move is enabled in the end state, now or after a delay"
+        if kind == TIMELOCK:
+            return "time can still pass in the end state" if can_delay else None
+        return "time is bounded in the end state" if bounded else None
     if not abst.timed:
         if abst.successors(c):
             return "a move is enabled in the end state"
@@ -197,22 +212,48 @@ def _replay(g: Graph, finding: Finding, predicate, pick: str) -> Replay:
     root = g.root(finding.target)
     c = net.initial_state(ReplayRng(g.initial_events.get(root, ()), pick))
     states = [c]
+    waits: list[float] = []
+    end_wait = 0.0
     try:
         if not abst.covers(g.states[root], c):
             raise _Refuted("the initial state differs")
-        for e in finding.path:
-            c = _step(abst, g, e, c, len(states), pick)
+        chosen = [None] * (len(finding.path) + len(finding.cycle))
+        end = 0.0
+        if abst.zoned:
+            timing = abst.timing(g, finding, predicate)
+            if timing is None:
+                raise _Refuted("no concrete delays were found in the zones along the witness")
+            chosen, end = [float(w) for w in timing[0]], float(timing[1])
+        for k, e in enumerate(finding.path):
+            c, d = _step(abst, g, e, c, len(states), pick, chosen[k])
             states.append(c)
+            waits.append(d)
+        if abst.zoned and end > 0 and finding.kind in (DEADLOCK, TIMELOCK, REACHABLE):
+            later = _advance(abst, c, end)
+            if later is None:
+                raise _Refuted("the last delay leaves the invariants")
+            c, end_wait = later, end
+            states[-1] = c
         why = None
         if finding.kind in (DEADLOCK, TIMELOCK):
             why = _stuck(abst, c, finding.kind)
         elif finding.kind == ZENO:
+            first = len(finding.path)
+            if abst.zoned and chosen[first]:
+                # under zones the cycle's first state may stand for more (subsumption): wait
+                # into the valuation the cycle repeats from
+                later = _advance(abst, c, chosen[first])
+                if later is None:
+                    raise _Refuted("the delay into the cycle leaves the invariants")
+                c, chosen[first] = later, 0.0
+                states[-1] = c
             start = c
-            for e in finding.cycle:
+            for k, e in enumerate(finding.cycle, len(finding.path)):
                 if not _frozen(abst, c):
                     raise _Refuted("time can pass on the cycle")
-                c = _step(abst, g, e, c, len(states), pick)
+                c, d = _step(abst, g, e, c, len(states), pick, chosen[k])
                 states.append(c)
+                waits.append(d)
             if c.modes != start.modes or not np.allclose(c.v, start.v):
                 why = "the cycle does not come back to the same state"
         elif finding.kind == NON_PROGRESS:
@@ -227,10 +268,10 @@ def _replay(g: Graph, finding: Finding, predicate, pick: str) -> Replay:
             else:
                 states[-1] = reached
         if why is not None:
-            return Replay(False, why, states, pick)
+            return Replay(False, why, states, pick, waits, end_wait)
     except _Refuted as err:
-        return Replay(False, str(err), states, pick)
-    return Replay(True, "confirmed by concrete replay", states, pick)
+        return Replay(False, str(err), states, pick, waits, end_wait)
+    return Replay(True, "confirmed by concrete replay", states, pick, waits, end_wait)
 
 
 def _frozen(abst, c: State) -> bool:

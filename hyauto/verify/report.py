@@ -50,6 +50,7 @@ class Report:
     replay: str | None = None
     real_draws: str | None = None  # where the confirming replay took its real draws (middle, low, high)
     unconfirmed: int = 0
+    end_wait: float | None = None  # zones: the delay after the last step (into the end state)
 
     @property
     def exit_code(self) -> int:
@@ -67,7 +68,7 @@ class Report:
             "confirmed": self.confirmed, "replay": self.replay, "real_draws": self.real_draws,
             "unconfirmed": self.unconfirmed,
             "witness": self.witness, "cycle": self.cycle, "explanation": self.explanation,
-            "time": self.time, "end_state": self.end_state,
+            "time": self.time, "end_state": self.end_state, "end_wait": self.end_wait,
         }
 
 
@@ -95,16 +96,21 @@ def _table(rows: list[list[str]], indent: str) -> list[str]:
 
 
 def step_table(steps: list[dict], indent: str = "    ") -> list[str]:
-    rows = [["step", "component", "edge", "modes", "sync", "resets"]]
+    """The witness table; with a ``wait`` column (the delay before each move) when the
+    steps carry concrete delays (zones)."""
+    waits = any("wait" in s for s in steps)
+    rows = [["step"] + (["wait"] if waits else []) + ["component", "edge", "modes", "sync", "resets"]]
     for s in steps:
+        wait = [_show(s["wait"]) if "wait" in s else ""] if waits else []
         if s.get("delay"):
-            rows.append([str(s["step"]), "(time)", "delay up to the bound", "", "", ""])
+            rows.append([str(s["step"])] + wait + ["(time)", "delay up to the bound", "", "", ""])
             continue
         for k, m in enumerate(s["moves"]):
             binding = "".join(f" {n}={v}" for n, v in m["binding"].items())
-            rows.append([str(s["step"]) + ("?" if s.get("may") else "") if k == 0 else "", m["component"],
-                         m["edge"] + binding, f"{m['source']} -> {m['target']}", m["sync"] or "-",
-                         ", ".join(m["resets"]) or "-"])
+            rows.append([str(s["step"]) + ("?" if s.get("may") else "") if k == 0 else ""]
+                        + (wait if k == 0 else [""] * len(wait))
+                        + [m["component"], m["edge"] + binding, f"{m['source']} -> {m['target']}", m["sync"] or "-",
+                           ", ".join(m["resets"]) or "-"])
     return _table(rows, indent)
 
 
@@ -147,6 +153,8 @@ def format_text(r: Report) -> str:
     if r.cycle:
         lines.append("  then, repeating for ever:")
         lines += step_table(r.cycle)
+    if r.end_wait:
+        lines.append(f"  then time passes {_show(r.end_wait)}")
     if r.end_state is not None:
         lines.append(f"  {END_STATE.get(r.kind, 'end state')}:")
         lines += _state_lines(r.end_state, "    ")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, replace
 from typing import Iterable, Mapping
 
@@ -60,6 +61,10 @@ def _with_witness(report: Report, g: Graph, f: Finding, r: Replay) -> Report:
     report.cycle = step_records(g, f.cycle, len(f.path) + 1)
     for record, c in zip(report.witness + report.cycle, concrete[1:]):
         record["concrete"] = abst.values(c)
+    if abst.zoned:
+        for record, wait in zip(report.witness + report.cycle, r.waits):
+            record["wait"] = wait
+        report.end_wait = r.end_wait
     end = concrete[len(f.path)]
     target = end if f.kind in STUCK_KINDS or f.kind == REACHABLE else g.states[f.target]
     report.end_state = state_record(abst, target)
@@ -92,8 +97,14 @@ def _arguments(search: str, net, max_states, progress, model, params) -> Bar | N
     return progress
 
 
+def _goal(net: Network) -> list:
+    system = net.model.system
+    return [] if net.goal is None or system is None or system.goal is None else [("the goal", system.goal, net.goal)]
+
+
 def deadlock_search(net: Network, checks=CHECKS, max_states: int = DEFAULT_MAX_STATES,
-                    progress: Bar | bool | None = None, model: str = "", params: dict | None = None) -> Outcome:
+                    progress: Bar | bool | None = None, model: str = "", params: dict | None = None,
+                    abstraction: str | None = None) -> Outcome:
     """Explore ``net`` (a :class:`~hyauto.network.Network`: ``build_network(model)``) and run
     ``checks``, a list of check names out of ``deadlock``, ``time-lock``, ``zeno`` and
     ``non-progress`` (default: all four); return an :class:`Outcome` (``.report``,
@@ -102,7 +113,8 @@ def deadlock_search(net: Network, checks=CHECKS, max_states: int = DEFAULT_MAX_S
     ``max_states`` caps the states stored (a search that hits it is ``inconclusive``
     unless it found a witness); ``progress`` (True, or a :class:`~hyauto.progress.Bar`)
     draws a progress line on stderr when it is a terminal.  ``model`` and ``params`` only
-    label the report (its ``model`` and ``params`` fields).
+    label the report (its ``model`` and ``params`` fields).  ``abstraction`` forces one of
+    ``discrete``, ``zones`` or ``intervals`` (default: the most exact that applies).
     """
     progress = _arguments("deadlock_search", net, max_states, progress, model, params)
     if isinstance(checks, str) or not isinstance(checks, Iterable):
@@ -115,7 +127,7 @@ def deadlock_search(net: Network, checks=CHECKS, max_states: int = DEFAULT_MAX_S
         raise HyautoError(f"unknown check '{unknown[0]}'; the checks are {', '.join(CHECKS)}")
     if not checks:
         raise HyautoError(f"checks is empty: name at least one of {', '.join(CHECKS)}")
-    g = explore(abstraction_for(net), max_states, progress)
+    g = explore(abstraction_for(net, abstraction, deadlock=True, predicates=_goal(net)), max_states, progress)
     found_stuck = stuck(g) if set(checks) & set(STUCK_KINDS) else []
     finders = {
         DEADLOCK: lambda: [f for f in found_stuck if f.kind == DEADLOCK],
@@ -150,14 +162,15 @@ def deadlock_search(net: Network, checks=CHECKS, max_states: int = DEFAULT_MAX_S
 
 
 def reach_search(net: Network, predicate, text: str, max_states: int = DEFAULT_MAX_STATES,
-                 progress: Bar | bool | None = None, model: str = "", params: dict | None = None) -> Outcome:
+                 progress: Bar | bool | None = None, model: str = "", params: dict | None = None,
+                 abstraction: str | None = None) -> Outcome:
     """Explore ``net`` and look for a reachable state where ``predicate`` holds; return an
     :class:`Outcome` (verdict ``found`` with the shortest witness, ``free`` or
     ``inconclusive``).
 
     ``predicate`` is the compiled predicate of :func:`predicate(model, net, text)
     <predicate>`, ``text`` its text (for the report).  ``max_states``, ``progress``,
-    ``model`` and ``params`` are those of :func:`deadlock_search`.
+    ``model``, ``params`` and ``abstraction`` are those of :func:`deadlock_search`.
     """
     progress = _arguments("reach_search", net, max_states, progress, model, params)
     if not callable(predicate):
@@ -165,7 +178,9 @@ def reach_search(net: Network, predicate, text: str, max_states: int = DEFAULT_M
                           f"make it with predicate(model, net, text)")
     if not isinstance(text, str):
         raise HyautoError(f"text (the predicate's text, for the report) must be a str, not {text!r}")
-    g = explore(abstraction_for(net), max_states, progress)
+    predicates = _goal(net) + [(f"the predicate {text}", expr, predicate) for expr in [_expr_of(net, predicate)]
+                               if expr is not None]
+    g = explore(abstraction_for(net, abstraction, deadlock=False, predicates=predicates), max_states, progress)
     candidates = reachable(g, predicate)
     f, r = _confirm(g, candidates, predicate)
     verdict = FOUND if f is not None else (INCONCLUSIVE if (candidates or g.capped) else FREE)
@@ -175,6 +190,16 @@ def reach_search(net: Network, predicate, text: str, max_states: int = DEFAULT_M
     if f is not None:
         _with_witness(report, g, f, r)
     return Outcome(report, g, f)
+
+
+_EXPRS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # compiled predicate -> its expression (for zones)
+
+
+def _expr_of(net: Network, getter):
+    for prop in net.model.system.properties if net.model.system else ():
+        if net.properties.get(prop.name) is getter:
+            return prop.expr
+    return _EXPRS.get(getter)
 
 
 def predicate(model: ir.Model, net: Network, text: str):
@@ -209,7 +234,9 @@ def predicate(model: ir.Model, net: Network, text: str):
               if f.severity == "error" and f.span is not None and f.span.file == PREDICATE_FILE]
     if errors:
         raise errors[0] if len(errors) == 1 else ModelErrors(errors)
-    return compile_in(net, expr)
+    getter = compile_in(net, expr)
+    _EXPRS[getter] = expr
+    return getter
 
 
 def load_network(path: str, params: dict | None = None) -> tuple[ir.Model, Network]:

@@ -216,12 +216,14 @@ def _move_record(net: Network, move: Move) -> dict:
             "partner": None if move.partner is None else _transition_record(net, move.partner)}
 
 
-def _file_steps(g: Graph, edges: list[int], first: int) -> list[dict]:
+def _file_steps(g: Graph, edges: list[int], first: int, waits=()) -> list[dict]:
     net = g.abstraction.net
     out = []
+    waits = list(waits) + [None] * len(edges)
     for k, e in enumerate(edges, first):
         step = g.steps[e]
-        out.append({
+        wait = {} if waits[k - first] is None else {"wait": waits[k - first]}
+        out.append({**wait,
             "step": k,
             "delay": "to-bound" if step.move is None else "any",
             "move": None if step.move is None else _move_record(net, step.move),
@@ -232,14 +234,19 @@ def _file_steps(g: Graph, edges: list[int], first: int) -> list[dict]:
     return out
 
 
-def witness_file(g: Graph, finding, header: dict) -> dict:
-    """The replay file of a finding: header (model, params, kind...) plus the steps."""
+def witness_file(g: Graph, finding, header: dict, waits=None, end_wait=None) -> dict:
+    """The replay file of a finding: header (model, params, kind...) plus the steps; with
+    ``waits`` (zones: the concrete delay before each move, path then cycle) each step has
+    its ``wait``, and ``end_wait`` is the delay after the last one."""
     root = g.root(finding.target)
+    waits = list(waits or [])
     data = {"format": FORMAT, "version": VERSION, **header,
             "initial": {"draws": [list(ev) for ev in g.initial_events.get(root, ())],
                         "state": state_record(g.abstraction, g.states[root])},
-            "steps": _file_steps(g, finding.path, 1),
-            "cycle": _file_steps(g, finding.cycle, len(finding.path) + 1)}
+            "steps": _file_steps(g, finding.path, 1, waits[:len(finding.path)]),
+            "cycle": _file_steps(g, finding.cycle, len(finding.path) + 1, waits[len(finding.path):])}
+    if end_wait is not None:
+        data["end_wait"] = end_wait
     return data
 
 

@@ -5,21 +5,39 @@
 // processes meet in cs.  Queries: models/fischer.q.
 param N = 3
 param k = 2
+
 shared int id in 0..N = 0
 
 automaton P(pid in 0..N - 1) {
     clock x = 0
 
     initial mode A {}
-    mode req { invariant x <= k }
+
+    mode req {
+        invariant x <= k
+    }
+
     mode wait {}
+
     mode cs {}
 
-    edge try: A -> req when id == 0 do x := 0
-    edge set: req -> wait when x <= k do x := 0, id := pid + 1
-    edge retry: wait -> req when id == 0 do x := 0
-    edge enter: wait -> cs when x > k and id == pid + 1
-    edge leave: cs -> A do id := 0
+    edge try: A -> req
+        when id == 0
+        do x := 0
+
+    edge set: req -> wait
+        when x <= k
+        do x := 0, id := pid + 1
+
+    edge retry: wait -> req
+        when id == 0
+        do x := 0
+
+    edge enter: wait -> cs
+        when x > k and id == pid + 1
+
+    edge leave: cs -> A
+        do id := 0
 }
 
 system {

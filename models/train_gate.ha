@@ -1,0 +1,99 @@
+// The train-gate controller of the UPPAAL tutorial (Behrmann, David and Larsen, "A
+// tutorial on Uppaal", 2004): N trains share one crossing; a train that approaches tells
+// the gate, which lets it cross when the crossing is free and otherwise stops it (within
+// 10 time units of its approach) and queues it, sending the first train of the queue on
+// when the crossing is left.  The tutorial's committed location (the gate stopping the
+// train it just queued) is an urgent mode here.  Queries: models/train_gate.q.
+param N = 3
+
+// The queue: a ring buffer of train ids, len of them from q[head] on.
+shared int q[N] in 0..N - 1 = 0
+shared int head in 0..N - 1 = 0
+shared int len in 0..N = 0
+
+channel appr[N]
+channel stop[N]
+channel go[N]
+channel leave[N]
+
+automaton Train(id in 0..N - 1) {
+    clock x = 0
+
+    initial mode Safe {}
+
+    mode Appr {
+        invariant x <= 20
+    }
+
+    mode Stop {}
+
+    mode Start {
+        invariant x <= 15
+    }
+
+    mode Cross {
+        invariant x <= 5
+    }
+
+    edge approach: Safe -> Appr
+        on appr[id]!
+        do x := 0
+
+    edge cross: Appr -> Cross
+        when x >= 10
+        do x := 0
+
+    edge halt: Appr -> Stop
+        when x <= 10
+        on stop[id]?
+
+    edge start: Stop -> Start
+        on go[id]?
+        do x := 0
+
+    edge resume: Start -> Cross
+        when x >= 7
+        do x := 0
+
+    edge leave: Cross -> Safe
+        when x >= 3
+        on leave[id]!
+}
+
+automaton Gate {
+    initial mode Free {}
+
+    mode Occ {}
+
+    urgent mode Stopping {}
+
+    edge admit: Free -> Occ
+        select e in 0..N - 1
+        when len == 0
+        on appr[e]?
+        do q[(head + len) % N] := e, len := len + 1
+
+    edge send: Free -> Occ
+        when len > 0
+        on go[q[head]]!
+
+    edge queue: Occ -> Stopping
+        select e in 0..N - 1
+        on appr[e]?
+        do q[(head + len) % N] := e, len := len + 1
+
+    edge hold: Stopping -> Occ
+        on stop[q[(head + len - 1) % N]]!
+
+    edge release: Occ -> Free
+        select e in 0..N - 1
+        when q[head] == e
+        on leave[e]?
+        do q[head] := 0, head := (head + 1) % N, len := len - 1
+}
+
+system {
+    trains: Train[N]
+    gate: Gate()
+    property one_crossing: (count i in 0..N - 1: trains[i].Cross) <= 1
+}

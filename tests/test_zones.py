@@ -14,6 +14,7 @@ value in B, where 'early' needs it <= 4.6 and 'late' >= 4.8; waiting changes not
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -25,12 +26,15 @@ from hyauto.verify.explore import explore
 from hyauto.verify.search import deadlock_search, predicate, reach_search
 from hyauto.verify.zones import Zones, applies
 
+MODELS = Path(__file__).resolve().parents[1] / "models"
+FISCHER = (MODELS / "fischer.ha").read_text()
+TRAIN_GATE = (MODELS / "train_gate.ha").read_text()
 TWO_IN_CS = "(count i in 0..N - 1: p[i].cs) >= 2"
 TWO_CROSSING = "(count i in 0..N - 1: trains[i].Cross) >= 2"
 
 
 def fischer(n: int, weak: bool = False):
-    text = open("models/fischer.ha").read()
+    text = FISCHER
     if weak:
         assert "when x > k and id == pid + 1" in text
         text = text.replace("when x > k and id == pid + 1", "when x >= 0 and id == pid + 1")
@@ -80,7 +84,7 @@ def test_fischer_with_the_entry_guard_weakened_violates_mutex_with_a_concrete_wi
 
 
 def test_the_weakened_fischer_witness_replays_in_the_simulator(tmp_path):
-    text = open("models/fischer.ha").read().replace("when x > k and id", "when x >= 0 and id")
+    text = FISCHER.replace("when x > k and id", "when x >= 0 and id")
     path, out = tmp_path / "weak.ha", tmp_path / "weak.json"
     path.write_text(text)
     assert main(["reach", str(path), TWO_IN_CS, "--no-progress", "--witness-out", str(out)]) == 1
@@ -139,7 +143,7 @@ def test_rational_constants_are_scaled_to_integers():
 
 
 def train_gate(n: int, text: str | None = None):
-    model = hyauto.loads(text or open("models/train_gate.ha").read(), params={"N": n})
+    model = hyauto.loads(text or TRAIN_GATE, params={"N": n})
     return model, build_network(model)
 
 
@@ -154,7 +158,7 @@ def test_train_gate_lets_at_most_one_train_cross_and_never_blocks(n):
 
 
 def test_a_train_that_may_cross_at_once_meets_another_on_the_crossing():
-    text = open("models/train_gate.ha").read()
+    text = TRAIN_GATE
     assert "when x >= 10" in text
     model, net = train_gate(3, text.replace("when x >= 10", "when x >= 0"))
     r = reach(model, net, TWO_CROSSING)
@@ -165,7 +169,7 @@ def test_a_train_that_may_cross_at_once_meets_another_on_the_crossing():
 
 
 def test_the_report_says_why_zones_do_not_apply():
-    net = build_network(hyauto.load("models/bouncing_ball.ha"))
+    net = build_network(hyauto.load(str(MODELS / "bouncing_ball.ha")))
     assert applies(net) == "ball.h is a continuous variable that is not a clock (its rate is not 1 in every mode)"
     assert abstraction_for(net).description.endswith("zones do not apply: " + applies(net))
 
@@ -206,8 +210,8 @@ system { d: D() }
 """
 
 
-@pytest.mark.parametrize("text", [WINDOW, DIAGONAL, open("models/fischer.ha").read(),
-                                  open("models/train_gate.ha").read()])
+@pytest.mark.parametrize("text", [WINDOW, DIAGONAL, FISCHER,
+                                  TRAIN_GATE])
 def test_extrapolation_never_removes_a_reachable_discrete_state(text):
     net = build_network(hyauto.loads(text, params={"N": 3} if "param N" in text else None))
     for deadlock in (True, False):

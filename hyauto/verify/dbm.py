@@ -331,18 +331,22 @@ def extra_lu_plus(d: list[int], n: int, lower: list[int], upper: list[int]) -> l
     # past[i]: the lower bound of x_i in d is above L(x_i); beyond[j]: above U(x_j)
     past = [False] + [lower[i] == NO_BOUND or d[i] < bound(-lower[i], False) for i in range(1, size)]
     beyond = [False] + [upper[j] == NO_BOUND or d[j] < bound(-upper[j], False) for j in range(1, size)]
-    for i in range(size):
-        li = -INF if i == 0 or lower[i] == NO_BOUND else bound(lower[i], False)
+    changed = False
+    for i in range(1, size):
+        ri = i * size
+        li = INF if past[i] else bound(lower[i], False)
         for j in range(size):
-            k = i * size + j
-            raw = d[k]
-            if i == j or raw >= INF:
-                continue
-            if i > 0 and (raw > li or past[i] or beyond[j]):
-                out[k] = INF
-            elif i == 0 and beyond[j]:
-                out[k] = LE0 if upper[j] == NO_BOUND else min(LE0, bound(-upper[j], True))
-    return d if out == d else close(out, n)
+            raw = d[ri + j]
+            if j != i and raw < INF and (past[i] or raw > li or beyond[j]):
+                out[ri + j] = INF
+                changed = True
+    for j in range(1, size):
+        if beyond[j]:
+            new = LE0 if upper[j] == NO_BOUND else min(LE0, bound(-upper[j], True))
+            if out[j] != new:
+                out[j] = new
+                changed = True
+    return close(out, n) if changed else d
 
 
 def split_diagonals(d: list[int], n: int, m: list[int], diagonals) -> list[list[int]]:

@@ -75,8 +75,23 @@ def _with_witness(report: Report, g: Graph, f: Finding, r: Replay) -> Report:
         # a deadlock holds after any delay: explain it over the state closed under time
         stuck_state = abst.close(target) if f.kind == DEADLOCK and abst.timed else target
         report.explanation = explain(abst, stuck_state)
+        if abst.zoned and stuck_state is not target:
+            report.explanation = _sharpened(report.explanation, explain(abst, target))
         report.time = time_note(abst, stuck_state)
     return report
+
+
+def _sharpened(closed: list[dict], point: list[dict]) -> list[dict]:
+    """A deadlock's explanation over the state closed under time elapse, where it leaves
+    an edge undecided ("enabled": its guard reads clock differences, which intervals
+    lose), completed by the reason at the stuck point itself (a difference of clocks keeps
+    its value while time passes)."""
+    out = []
+    for c, p in zip(closed, point):
+        if len(c["edges"]) == len(p["edges"]):
+            c = {**c, "edges": [p_e if c_e["reason"] == "enabled" else c_e for c_e, p_e in zip(c["edges"], p["edges"])]}
+        out.append(c)
+    return out
 
 
 def _arguments(search: str, net, max_states, progress, model, params) -> Bar | None:

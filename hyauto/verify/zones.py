@@ -23,19 +23,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from fractions import Fraction
-from functools import lru_cache
 
 import numpy as np
 
+from hyauto.compose import fire
 from hyauto.errors import HyautoError
 from hyauto.model import expr as E
-from hyauto.network import Env, Network, State
+from hyauto.network import Env, Network, State, compile_in
 from hyauto.verify import dbm
-from hyauto.compose import fire
 from hyauto.verify.abstraction import NO_DRAWS, REAL_DRAWS, Expansion, Step, Successor, slot_of
 from hyauto.verify.boxes import Intervals
 from hyauto.verify.choices import ReplayRng, every_run
-from hyauto.verify.intervals import interval
+from hyauto.verify.intervals import Interval
 
 MAX_DOUBLINGS = 40  # finer scales tried when choosing a witness's delays
 _OPS = {"<", "<=", ">", ">=", "=="}
@@ -102,8 +101,6 @@ class _Scope:
     def constant(self, e: E.Expr, what: str):
         if not (E.free_names(e) <= self.static and E.calls(e) <= set(E.MATH_FUNCTIONS)):
             raise NotZones(f"{what} is not a constant expression")
-        from hyauto.network import compile_in
-
         try:
             return compile_in(self.net, e, self.ci)(Env(np.zeros(0)))
         except HyautoError as err:
@@ -338,8 +335,6 @@ class _SystemScope(_Scope):
         return e is not None and any(self._position(n) in self.index for n in E.walk(e))
 
     def constant(self, e, what):
-        from hyauto.network import compile_in
-
         if not E.free_names(e) <= self.static:
             raise NotZones(f"{what} is not a constant expression")
         return compile_in(self.net, e, None)(Env(np.zeros(0)))
@@ -389,6 +384,7 @@ class Zones(Intervals):
         self.n = a.n
         self.scale = a.scale
         self.deadlock = deadlock
+        self._tables: dict[int, _Tables] = {}
         self.discrete = np.array([i for i in range(net.size) if i not in a.index], dtype=int)
         self.tables = self.at_scale(self.scale)
         # whether an invariant has conjuncts other than clock bounds (decided on the discrete part)
@@ -436,8 +432,13 @@ class Zones(Intervals):
                           if a.i == 0 and a.j and -a.c > 0)
         return resets, lower
 
-    @lru_cache(maxsize=8)
     def at_scale(self, scale: int) -> _Tables:
+        """The analysis at ``scale`` (a multiple of :attr:`scale`), made once per scale."""
+        if scale not in self._tables:
+            self._tables[scale] = self._make_tables(scale)
+        return self._tables[scale]
+
+    def _make_tables(self, scale: int) -> _Tables:
         a = self.analysis
         edges = [[tuple(_raw(x, scale) for x in e.guard) for e in comp] for comp in a.edges]
         resets = [[tuple((k, int(v * scale)) for k, v in e.resets) for e in comp] for comp in a.edges]
@@ -471,13 +472,14 @@ class Zones(Intervals):
     def _state(self, modes: tuple, v: np.ndarray, zone, scale: int | None = None) -> ZoneState:
         """A ZoneState whose ``v`` holds each clock's interval in ``zone``."""
         scale = scale or self.scale
-        w = np.empty(len(v), dtype=object)
-        w[:] = list(v)
+        w = np.array(v, dtype=object)
         size = self.n + 1
+        inf = dbm.INF
         for p, k in self.analysis.index.items():
             lo = -(zone[k] >> 1) / scale
             up = zone[k * size]
-            w[p] = interval(lo, math.inf if up >= dbm.INF else (up >> 1) / scale)
+            hi = math.inf if up >= inf else (up >> 1) / scale
+            w[p] = lo if lo == hi else Interval(lo, hi)
         return ZoneState(modes, w, tuple(zone))
 
     def _invariant_zone(self, z, modes: tuple, T: _Tables):
@@ -583,7 +585,7 @@ class Zones(Intervals):
                     certain = not dbm.subtract(zone, reach, self.n)
                 modes = fired.state.modes
                 closed = self._close(entry, modes, T)
-                instant = self._instant(entry, modes, T)
+                instant = self.deadlock and self._instant(entry, modes, T)  # only the zeno check reads it
                 step = Step(move, fired.transitions, tuple(script.events), False)
                 for z in (self._extrapolate(closed, modes) if extrapolate else [closed]):
                     out.append(Successor(step, self._state(modes, fired.state.v, z, T.scale), sure=certain,

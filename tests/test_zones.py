@@ -236,3 +236,22 @@ def test_difference_constraints_are_decided_exactly():
     assert reach(model, net, "d.C").verdict == "found"
     never = hyauto.loads(DIAGONAL.replace("y - x >= 4", "y - x >= 10"))
     assert reach(never, build_network(never), "d.C").verdict == "free"
+
+
+def test_the_command_line_offers_the_abstractions_the_verifier_has():
+    from hyauto.cli.deadlock import ABSTRACTIONS as OFFERED
+    from hyauto.verify.abstraction import ABSTRACTIONS
+
+    assert OFFERED == ABSTRACTIONS
+
+
+def test_a_predicate_over_a_clock_difference_is_reached_with_concrete_delays():
+    # p[1] wrote id and waits; p[0] read id == 0 earlier and is still in req, its clock
+    # at most k = 2: p[1].x - p[0].x > 1.5 needs p[0] to have entered req well after p[1]
+    # (the split on the difference constraint: the replay stays in the part of the path)
+    model, net = fischer(2)
+    text = "p[0].req and p[1].wait and p[1].x - p[0].x > 1.5"
+    r = reach(model, net, text)
+    assert (r.verdict, r.confirmed) == ("found", True)
+    values = r.end_state["values"]
+    assert values["p[1].x"] - values["p[0].x"] > 1.5 and values["p[0].x"] <= 2

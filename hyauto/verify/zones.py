@@ -657,8 +657,17 @@ class Zones(Intervals):
         T = self.at_scale(scale)
         root = g.root(finding.target)
         concrete = self.net.initial_state(ReplayRng(g.initial_events.get(root, ())))
-        entry = self._invariant_zone(dbm.point(list(T.inits)), concrete.modes, T)
-        entries, closes, pres, resets = [entry], [self._close(entry, concrete.modes, T)], [], []
+        factor = scale // self.scale
+
+        def inside(z, state):
+            # within the graph's zone of the state (split on difference constraints, the
+            # concrete run must stay in the part the path goes through)
+            return dbm.intersect(z, dbm.scale(list(state.zone), factor), n) if z is not None else None
+
+        entry = inside(self._invariant_zone(dbm.point(list(T.inits)), concrete.modes, T), g.states[root])
+        if entry is None:
+            return None
+        entries, closes, pres, resets = [entry], [inside(self._close(entry, concrete.modes, T), g.states[root])], [], []
         for e in edges:
             step = g.steps[e]
             modes = g.states[g.dst[e]].modes
@@ -673,13 +682,13 @@ class Zones(Intervals):
                 for k, c in T.resets[t.component][t.edge]:
                     z = dbm.reset(z, n, k, c)
                     reset.add(k)
-            z = self._invariant_zone(z, modes, T)
+            z = inside(self._invariant_zone(z, modes, T), g.states[g.dst[e]])
             if z is None:
                 return None
             pres.append(pre)
             resets.append(reset)
             entries.append(z)
-            closes.append(self._close(z, modes, T))
+            closes.append(inside(self._close(z, modes, T), g.states[g.dst[e]]))
         targets = [dbm.constrain_all(closes[-1], n, T.predicates.get(predicate, ()))]
         if stuck_kind:
             last = g.states[finding.target]

@@ -94,6 +94,9 @@ demo: setup
 	@# A deadlock is the expected answer for the philosophers (exit 1); the ordered ones are free (exit 0).
 	$(HYAUTO) deadlock models/dining_philosophers.ha --param N=3 -o $(DEMO_OUT)/philosophers_witness.$(RENDER_EXT) || test $$? -eq 1
 	$(HYAUTO) deadlock models/dining_philosophers_ordered.ha --param N=3
+	@# Timed automata under zones: Fischer's protocol is mutually exclusive (unreachable: exit 0), train-gate deadlock-free.
+	$(HYAUTO) reach models/fischer.ha '(count i in 0..N - 1: p[i].cs) >= 2' --param N=4 --no-progress
+	$(HYAUTO) deadlock models/train_gate.ha --param N=3 --no-progress
 	$(HYAUTO) sweep models/cooperative_transport.ha --param tau=0,4,8 --runs 4 --t-end 20000 --jobs 2 --out $(DEMO_OUT)/sweep --resume
 	$(HYAUTO) figures $(DEMO_OUT)/sweep -o $(DEMO_OUT)/figures
 	@echo

@@ -255,3 +255,15 @@ def test_a_predicate_over_a_clock_difference_is_reached_with_concrete_delays():
     assert (r.verdict, r.confirmed) == ("found", True)
     values = r.end_state["values"]
     assert values["p[1].x"] - values["p[0].x"] > 1.5 and values["p[0].x"] <= 2
+
+
+def test_a_predicate_compiled_elsewhere_gives_its_expression_to_zones():
+    from hyauto.lang.parser import parse_tree
+    from hyauto.lang.syntax import to_expr
+    from hyauto.network import compile_in
+
+    model, net = fischer(2)
+    text = "p[0].req and p[1].wait and p[1].x - p[0].x > 1.5"
+    expr = to_expr(parse_tree(text, "<q>", start="expr"), "<q>", text)
+    r = reach_search(net, compile_in(net, expr), text, expr=expr).report
+    assert (r.verdict, r.confirmed, r.abstraction_name) == ("found", True, "zones")

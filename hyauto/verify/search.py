@@ -178,7 +178,7 @@ def deadlock_search(net: Network, checks=CHECKS, max_states: int = DEFAULT_MAX_S
 
 def reach_search(net: Network, predicate, text: str, max_states: int = DEFAULT_MAX_STATES,
                  progress: Bar | bool | None = None, model: str = "", params: dict | None = None,
-                 abstraction: str | None = None) -> Outcome:
+                 abstraction: str | None = None, expr: ir.Expr | None = None) -> Outcome:
     """Explore ``net`` and look for a reachable state where ``predicate`` holds; return an
     :class:`Outcome` (verdict ``found`` with the shortest witness, ``free`` or
     ``inconclusive``).
@@ -186,6 +186,9 @@ def reach_search(net: Network, predicate, text: str, max_states: int = DEFAULT_M
     ``predicate`` is the compiled predicate of :func:`predicate(model, net, text)
     <predicate>`, ``text`` its text (for the report).  ``max_states``, ``progress``,
     ``model``, ``params`` and ``abstraction`` are those of :func:`deadlock_search`.
+    ``expr`` is the predicate's expression when ``predicate`` was compiled otherwise than
+    by :func:`predicate` (which remembers it): zones decide its clock constraints exactly
+    and extrapolate with its constants; without it they are decided over the zone's bounds.
     """
     progress = _arguments("reach_search", net, max_states, progress, model, params)
     if not callable(predicate):
@@ -193,8 +196,8 @@ def reach_search(net: Network, predicate, text: str, max_states: int = DEFAULT_M
                           f"make it with predicate(model, net, text)")
     if not isinstance(text, str):
         raise HyautoError(f"text (the predicate's text, for the report) must be a str, not {text!r}")
-    predicates = _goal(net) + [(f"the predicate {text}", expr, predicate) for expr in [_expr_of(net, predicate)]
-                               if expr is not None]
+    expr = expr if expr is not None else _expr_of(net, predicate)
+    predicates = _goal(net) + ([(f"the predicate {text}", expr, predicate)] if expr is not None else [])
     g = explore(abstraction_for(net, abstraction, deadlock=False, predicates=predicates), max_states, progress)
     candidates = reachable(g, predicate)
     f, r = _confirm(g, candidates, predicate)

@@ -466,9 +466,6 @@ class Zones(Intervals):
     def key(self, state: State):
         return (state.modes, tuple(state.v[self.discrete].tolist()))
 
-    def includes(self, big: ZoneState, small: ZoneState) -> bool:
-        return dbm.includes(big.zone, small.zone)
-
     def _state(self, modes: tuple, v: np.ndarray, zone, scale: int | None = None) -> ZoneState:
         """A ZoneState whose ``v`` holds each clock's interval in ``zone``."""
         scale = scale or self.scale

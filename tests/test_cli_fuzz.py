@@ -51,7 +51,7 @@ PARAMS = ["=1", "N", "N=", "N=2:inf:1", "N=-inf:0:1", "N=1e308", "N=-1", "N=nan"
 
 # Documented exit codes of each command (docs/cli.md); 130 (interrupted) cannot happen here.
 EXITS = {"check": {0, 2}, "fmt": {0, 1, 2}, "render": {0, 2, 3}, "compose": {0, 2, 3}, "simulate": {0, 1, 2},
-         "deadlock": {0, 1, 2, 3}, "reach": {0, 1, 2, 3}, "sweep": {0, 2}, "figures": {0, 2}}
+         "deadlock": {0, 1, 2, 3}, "reach": {0, 1, 2, 3}, "verify": {0, 1, 2, 3}, "sweep": {0, 2}, "figures": {0, 2}}
 
 
 def base(command: str, paths: dict) -> list[str]:
@@ -65,6 +65,7 @@ def base(command: str, paths: dict) -> list[str]:
         "simulate": ["simulate", coin, "--t-end", "2", "--no-progress"],
         "deadlock": ["deadlock", phil, "--param", "N=2", "--no-progress"],
         "reach": ["reach", phil, "phil[0].Eat", "--param", "N=2", "--no-progress"],
+        "verify": ["verify", phil, "A[] not deadlock", "--param", "N=2", "--no-progress"],
         "sweep": ["sweep", coin, "--t-end", "2", "--runs", "1", "--out", f"{paths['dir']}/s", "--no-progress"],
         "figures": ["figures", paths["results"], "-o", f"{paths['dir']}/f"],
     }[command]
@@ -98,7 +99,7 @@ def argv(command: str, name: str, takes_value: bool, value: str, paths: dict) ->
     args = base(command, paths)
     value = value.format(**paths)
     if not name.startswith("-"):
-        positionals = {"files": 1, "file": 1, "results": 1, "pred": 2}
+        positionals = {"files": 1, "file": 1, "results": 1, "pred": 2, "queries": 2}
         args[positionals[name]] = value
         return args
     if not takes_value:

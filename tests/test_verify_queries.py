@@ -92,13 +92,15 @@ def test_a_cycle_witnesses_e_box(tmp_path):
     assert verify(str(path), "A[] not deadlock").answer == "satisfied"
 
 
-def test_liveness_under_intervals():
-    # the invariant c <= 5 forces ring: no maximal path stays in Wait, even over-approximated
+@pytest.mark.parametrize("abstraction", ["intervals", "zones", None])
+def test_liveness_under_intervals_and_zones(abstraction):
+    # the invariant c <= 5 forces ring: no maximal path stays in Wait, even over-approximated;
+    # the timer is a timed automaton, so zones are the most exact abstraction that applies
     for query, answer in [("A<> t.Ring", "satisfied"), ("E[] t.Wait", "not satisfied"),
                           ("t.Wait --> t.Ring", "satisfied"), ("A[] t.c <= 5", "not satisfied"),
                           ("E<> t.c > 5", "satisfied"), ("A[] not deadlock", "not satisfied")]:
-        a = verify(TIMER, query)
-        assert (a.answer, a.abstraction_name) == (answer, "intervals"), query
+        a = verify(TIMER, query, abstraction=abstraction)
+        assert (a.answer, a.abstraction_name) == (answer, abstraction or "zones"), query
 
 
 def test_liveness_paths_under_intervals(tmp_path):
@@ -108,11 +110,11 @@ def test_liveness_paths_under_intervals(tmp_path):
     for query, answer, trace in [("A<> t.Ring", "not satisfied", "counterexample"),
                                  ("E[] t.Wait", "satisfied", "witness"),
                                  ("t.Wait --> t.Ring", "not satisfied", "counterexample")]:
-        a = verify(str(path), query)
+        a = verify(str(path), query, abstraction="intervals")
         assert (a.answer, a.trace, a.steps, a.end, a.confirmed) == (answer, trace, [], "idle", True), query
     # E[] c >= 0 holds (Ring is stayed in for ever), but ring's guard is undecided on Wait's
     # interval [0, 5]: not every valuation takes it, so the path is not confirmed
-    a = verify(TIMER, "E[] t.c >= 0")
+    a = verify(TIMER, "E[] t.c >= 0", abstraction="intervals")
     assert a.answer == "inconclusive" and "over-approximation" in a.reason and a.steps == []
     # the philosophers may think for ever; philosopher 0 is not forced to eat
     phils = str(MODELS / "dining_philosophers.ha")

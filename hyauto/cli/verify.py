@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from hyauto import jsontext
 from hyauto.cli.common import param_pairs
+from hyauto.cli.deadlock import ABSTRACTIONS
 from hyauto.errors import HyautoError
 from hyauto.verify import DEFAULT_MAX_STATES
 
@@ -26,6 +27,9 @@ def register(sub) -> None:
     p.add_argument("--max-states", type=int, default=DEFAULT_MAX_STATES, metavar="N",
                    help=f"store at most N states per query (default {DEFAULT_MAX_STATES:,}); a search that hits "
                         "the cap answers only what the explored states prove, else inconclusive")
+    p.add_argument("--abstraction", choices=ABSTRACTIONS, default=None,
+                   help="answer every query under this abstraction instead of the most exact one that applies "
+                        "(an error where it does not apply)")
     p.add_argument("--json", action="store_true",
                    help="print a JSON list, one object per query: {query, kind, answer, states, abstraction, "
                         "witness, ...}")
@@ -64,7 +68,8 @@ def run(args) -> int:
     answers = []
     for query, line in zip(queries, lines):
         progress = None if args.no_progress else Bar(None, "exploring", counts=False)
-        a = check_query(net, query, args.max_states, progress, model=args.file, params=params)
+        a = check_query(net, query, args.max_states, progress, model=args.file, params=params,
+                        abstraction=args.abstraction)
         a.line = line
         answers.append(a)
         if not args.json:

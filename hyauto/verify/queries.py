@@ -169,10 +169,22 @@ def inline(e: E.Expr, names: dict[str, E.Expr], bound: frozenset[str] = frozense
     return replace(e, **changes) if changes else e
 
 
+_FLIPPED = {"<": ">=", "<=": ">", ">": "<=", ">=": "<", "==": "!=", "!=": "=="}
+
+
 def negation(e: E.Expr) -> E.Expr:
-    """``not e`` (``e`` itself when it is a negation already)."""
+    """``not e``, with the negation pushed through ``and``, ``or`` and ``not`` down to the
+    comparisons (``not (c <= 5)`` is ``c > 5``), so that the clock constraints of a negated
+    predicate keep the forms zones decide exactly.  (States hold no NaN: a comparison and
+    its flipped one are each other's negations there.)"""
     if isinstance(e, E.Unary) and e.op == "not":
         return e.operand
+    if isinstance(e, E.BoolLit):
+        return E.BoolLit(not e.value, e.span)
+    if isinstance(e, E.Binary) and e.op in ("and", "or"):
+        return E.Binary("or" if e.op == "and" else "and", negation(e.left), negation(e.right), e.span)
+    if isinstance(e, E.Binary) and e.op in _FLIPPED:
+        return E.Binary(_FLIPPED[e.op], e.left, e.right, e.span)
     return E.Unary("not", e, e.span)
 
 

@@ -47,15 +47,15 @@ OVER_APPROXIMATE = ("a candidate path rests on the over-approximation of {name}:
 
 
 def check_query(net: Network, query: Query, max_states: int = DEFAULT_MAX_STATES, progress=None,
-                model: str = "", params: dict | None = None) -> Answer:
+                model: str = "", params: dict | None = None, abstraction: str | None = None) -> Answer:
     """Answer ``query`` (parsed against ``net``'s model) on ``net``: an :class:`Answer`.
 
-    ``max_states``, ``progress``, ``model`` and ``params`` are those of the searches
-    (:func:`~hyauto.verify.search.deadlock_search`).  A search that cannot go on within
+    ``max_states``, ``progress``, ``model``, ``params`` and ``abstraction`` (None: the most
+    exact that applies) are those of the searches (:func:`~hyauto.verify.search.deadlock_search`).  A search that cannot go on within
     its limits (:class:`~hyauto.errors.SearchLimit`) gives an inconclusive answer saying why."""
     if not isinstance(query, Query):
         raise HyautoError(f"check_query() takes a parsed Query (parse_query(text, model)), not {query!r}")
-    options = dict(max_states=max_states, progress=progress, model=model, params=params)
+    options = dict(max_states=max_states, progress=progress, model=model, params=params, abstraction=abstraction)
     try:
         return _decide(net, query, options)
     except SearchLimit as err:
@@ -72,13 +72,14 @@ def _decide(net: Network, query: Query, options: dict) -> Answer:
         return Answer.from_report(text, kind, answer_of(r.verdict, found_means), r,
                                   "witness" if kind == REACHABLE else "counterexample")
     if kind == REACHABLE:
-        r = reach_search(net, compile_in(net, query.p), text, **options).report
+        r = reach_search(net, compile_in(net, query.p), text, expr=query.p, **options).report
         return Answer.from_report(text, kind, answer_of(r.verdict, SATISFIED), r, "witness")
     if kind == ALWAYS:
-        r = reach_search(net, compile_in(net, negation(query.p)), text, **options).report
+        not_p = negation(query.p)
+        r = reach_search(net, compile_in(net, not_p), text, expr=not_p, **options).report
         return Answer.from_report(text, kind, answer_of(r.verdict, NOT_SATISFIED), r, "counterexample")
     # the state graph, as the searches explore it (a reach search for false checks nothing else)
-    g = reach_search(net, compile_in(net, E.BoolLit(False)), "false", **options).graph
+    g = reach_search(net, compile_in(net, E.BoolLit(False)), "false", expr=E.BoolLit(False), **options).graph
     if kind == POSSIBLY_ALWAYS:
         return _possibly_always(g, query, compile_in(net, query.p), options, SATISFIED, "witness")
     if kind == EVENTUALLY:
@@ -175,12 +176,14 @@ def _leads_to(g: Graph, query: Query, p, not_q, options: dict) -> Answer:
 
 
 def verify(model_or_path, query, params: dict | None = None, max_states: int = DEFAULT_MAX_STATES,
-           progress=False) -> Answer:
+           progress=False, abstraction: str | None = None) -> Answer:
     """Answer ``query`` (a str: ``'A[] not deadlock'``, ``'E<> p'``, ``'p --> q'``...) on a
     model (a checked :class:`~hyauto.model.ir.Model`, or the path of a ``.ha`` file, loaded
     with ``params``); return an :class:`~hyauto.verify.answers.Answer`: ``.answer`` is
     ``satisfied``, ``not satisfied`` or ``inconclusive``, ``.steps`` the witness or
-    counterexample, ``.to_json()`` what ``hyauto verify --json`` prints."""
+    counterexample, ``.to_json()`` what ``hyauto verify --json`` prints.  ``abstraction``
+    (``"discrete"``, ``"zones"`` or ``"intervals"``) forces one instead of the most exact
+    that applies."""
     from hyauto.lang.load import load
 
     if isinstance(model_or_path, ir.Model):
@@ -193,7 +196,8 @@ def verify(model_or_path, query, params: dict | None = None, max_states: int = D
     else:
         raise HyautoError(f"verify() takes a Model or the path of a .ha file, not {type(model_or_path).__name__}")
     net = build_network(model)
-    return check_query(net, parse_query(query, model), max_states, progress, model=name, params=params)
+    return check_query(net, parse_query(query, model), max_states, progress, model=name, params=params,
+                       abstraction=abstraction)
 
 
 __all__ = ["check_query", "verify"]

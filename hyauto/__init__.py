@@ -13,23 +13,25 @@ The public API (each raises :class:`HyautoError` on a mistake in a model or an a
 """
 
 from hyauto.errors import HyautoError, HyautoWarning, Span
-from hyauto.lang.load import load, loads
 
 __version__ = "0.1.0"
 
+# Imported on first use, so that ``import hyauto`` (and ``hyauto --help``) loads neither
+# the parser nor numpy, and scipy stays unloaded until something is simulated.
+_LAZY = {"load": "hyauto.lang.load", "loads": "hyauto.lang.load", "simulate": "hyauto.sim"}
+
 
 def __getattr__(name: str):
-    # hyauto.simulate is hyauto.sim.simulate, imported on first use (scipy stays unloaded until then)
-    if name == "simulate":
-        from hyauto.sim import simulate
+    if name in _LAZY:
+        import importlib
 
-        return simulate
+        return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'hyauto' has no attribute {name!r}")
 
 
 def __dir__() -> list[str]:
-    # the lazily imported simulate too (tab completion in a notebook lists dir())
-    return sorted(set(globals()) | {"simulate"})
+    # the lazily imported names too (tab completion in a notebook lists dir())
+    return sorted(set(globals()) | set(_LAZY))
 
 
 __all__ = ["HyautoError", "HyautoWarning", "Span", "load", "loads", "simulate", "__version__"]

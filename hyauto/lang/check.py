@@ -12,9 +12,8 @@ import sys
 from dataclasses import dataclass
 from typing import Iterable
 
-import networkx as nx
-
 from hyauto.errors import HyautoError, HyautoWarning, Span
+from hyauto.lang import graphs
 from hyauto.lang.parser import MAX_DEPTH
 from hyauto.model import expr as E
 from hyauto.model import ir
@@ -42,7 +41,7 @@ class Entry:
     instance: ir.Instance | None = None
 
 
-def _a_cycle(graph: nx.DiGraph, comp: set[str], first: str) -> list[str]:
+def _a_cycle(graph: graphs.DiGraph, comp: set[str], first: str) -> list[str]:
     """A shortest cycle through ``first`` inside the strongly connected ``comp`` (ties by name)."""
     back = {first: None}
     queue = [first]
@@ -239,20 +238,20 @@ class Checker:
     def evaluate_constants(self) -> None:
         """Values of consts and params, in dependency order; cycles and non-constants are errors."""
         decls = {d.name: d for d in (*self.model.consts, *self.model.params)}
-        graph = nx.DiGraph()
+        graph = graphs.DiGraph()
         broken: set[str] = set()  # declarations whose value has an error already reported
         for name, d in decls.items():
             graph.add_node(name)
             for dep in sorted(E.free_names(d.value) | E.read_by_calls(d.value, self.functions)):
                 if dep in decls:
                     graph.add_edge(dep, name)
-        for cycle in nx.simple_cycles(graph):
-            first = decls[min(cycle)]
-            path = " -> ".join(_loop(cycle, first.name))
+        for comp in graphs.cyclic_components(graph):
+            first = decls[min(comp)]
+            path = " -> ".join(_loop(_a_cycle(graph, comp, first.name), first.name))
             self.error(f"'{first.name}' is defined in terms of itself ({path})", _head(first.span, first.name))
             return
         # in dependency order, so that each value is typed knowing the types of those it reads
-        for name in nx.topological_sort(graph):
+        for name in graphs.topological_sort(graph):
             d = decls[name]
             before = len(self.findings)
             t = self.check_expr(d.value, self.globals, where="constant")
@@ -326,14 +325,14 @@ class Checker:
         except (HyautoError, TypeError, ValueError, ArithmeticError, IndexError):
             return None
 
-    def check_inlining(self, graph: nx.DiGraph) -> None:
+    def check_inlining(self, graph: graphs.DiGraph) -> None:
         """Calls are inlined where an expression is compiled: a function whose body, with
         the bodies of the functions it calls in place, would be nested deeper than the
         passes over expressions allow (``MAX_DEPTH``), or larger than ``MAX_INLINED``
         nodes, is an error, reported at the first such function of a chain of calls."""
         measured: dict[str, tuple[int, int]] = {}
         sound = graph.subgraph(n for n in graph if n not in self.recursive)
-        for name in reversed(list(nx.topological_sort(sound))):
+        for name in reversed(graphs.topological_sort(sound)):
             depth, size = _inlined(self.functions[name].body, measured)
             if depth <= MAX_DEPTH and size <= MAX_INLINED:
                 measured[name] = depth, size
@@ -343,7 +342,7 @@ class Checker:
                     f"an expression of {size:,} parts (at most {MAX_INLINED:,})"
                 self.error(f"function '{name}' with the functions it calls inlined is {what}: "
                            f"compute a part of it as a const, or shorten the chain of calls", _name_span(self.functions[name]))
-            self.recursive |= {name} | nx.ancestors(graph, name)
+            self.recursive |= {name} | graphs.ancestors(graph, name)
 
     def check_size(self, e: E.Expr, what: str, table) -> int | None:
         if self.check_expr(e, table, where="constant", want=NUM, role="a size") == BOOL:
@@ -364,13 +363,13 @@ class Checker:
         return int(value)
 
     def check_functions(self) -> None:
-        graph = nx.DiGraph()
+        graph = graphs.DiGraph()
         for f in self.functions.values():
             graph.add_node(f.name)
             for callee in E.calls(f.body):
                 if callee in self.functions:
                     graph.add_edge(f.name, callee)
-        for comp in nx.strongly_connected_components(graph):  # one cycle reported per knot of calls
+        for comp in graphs.strongly_connected_components(graph):  # one cycle reported per knot of calls
             first = min(comp)
             if len(comp) == 1 and not graph.has_edge(first, first):
                 continue
@@ -380,7 +379,7 @@ class Checker:
             self.error(f"function '{f.name}' {how}; functions cannot be recursive", _name_span(f))
             self.recursive |= comp
         for name in list(self.recursive):
-            self.recursive |= nx.ancestors(graph, name)
+            self.recursive |= graphs.ancestors(graph, name)
         self.check_inlining(graph)
         for f in self.functions.values():
             local = dict(self.globals)
@@ -675,10 +674,10 @@ class Checker:
         initial = next((m for m in a.modes if m.initial), None)
         if initial is None:
             return
-        graph = nx.DiGraph()
+        graph = graphs.DiGraph()
         graph.add_nodes_from(modes)
         graph.add_edges_from((e.source, e.target) for e in a.edges if e.source in modes and e.target in modes)
-        reach = nx.descendants(graph, initial.name) | {initial.name}
+        reach = graphs.descendants(graph, initial.name) | {initial.name}
         for m in a.modes:
             if m.name not in reach:
                 self.warn(f"mode '{m.name}' of '{a.name}' is unreachable from initial mode '{initial.name}'", _name_span(m))

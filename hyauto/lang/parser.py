@@ -25,6 +25,7 @@ from lark import Lark, Token, Tree, UnexpectedCharacters, UnexpectedInput, Unexp
 from lark.lexer import PatternStr
 
 from hyauto.errors import HyautoError, Span
+from hyauto.lang import tables
 from hyauto.model.ir import Comment
 
 # Human names for the grammar's named terminals; keywords and punctuation are named by
@@ -329,11 +330,11 @@ _CLOSERS = {v: k for k, v in _PAIRS.items()}
 
 
 @lru_cache(maxsize=1)
-def _grammar_text() -> str:
+def grammar_text() -> str:
     return resources.files("hyauto.lang").joinpath("grammar.lark").read_text(encoding="utf-8")
 
 
-class _WholeWords:
+class WholeWords:
     """A post-lexer that passes tokens through, and makes lark's contextual lexer try
     NAME in every parser state: a keyword is then recognised only as a whole word, so
     "modes" is a name (an error where a keyword belongs), never "mode" + "s"."""
@@ -346,14 +347,14 @@ class _WholeWords:
 
 @lru_cache(maxsize=1)
 def _parser() -> Lark:
-    return Lark(_grammar_text(), parser="lalr", propagate_positions=True, maybe_placeholders=True,
-                start=["start", "expr"], postlex=_WholeWords())
+    # from the shipped tables (hyauto.lang.tables) unless the grammar changed since they were made
+    return tables.load(grammar_text(), WholeWords())
 
 
 @lru_cache(maxsize=1)
 def keywords() -> frozenset[str]:
     """The reserved words: every word the grammar spells out in quotes."""
-    grammar = re.sub(r"//[^\n]*", "", _grammar_text())
+    grammar = re.sub(r"//[^\n]*", "", grammar_text())
     return frozenset(re.findall(r'"([A-Za-z_][A-Za-z_0-9]*)"', grammar))
 
 

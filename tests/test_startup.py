@@ -1,0 +1,176 @@
+"""Start-up: what a command imports, and the parser tables shipped with the grammar.
+
+The time itself is measured by tests/benchmarks/bench_startup.py; here the cause of a
+slow start is asserted instead: the heavy libraries a command does not need stay
+unimported (scipy ~0.35 s, networkx ~0.15 s, matplotlib, dask), and the LALR parser
+comes from ``parser_tables.json`` rather than being rebuilt from the grammar.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from lark import Lark
+
+from hyauto.lang import tables
+from hyauto.lang.parser import WholeWords, example_table, grammar_text, parse_tree
+
+ROOT = Path(__file__).resolve().parent.parent
+HEAVY = ("scipy", "networkx", "matplotlib", "dask", "graphviz")
+
+# Runs the command line in a fresh interpreter and prints the top-level packages loaded.
+PROBE = """\
+import sys
+from hyauto.cli import main
+try:
+    code = main(sys.argv[1:])
+except SystemExit as stop:
+    code = stop.code
+sys.stdout = sys.__stdout__
+print("MODULES", " ".join(sorted({m.split('.')[0] for m in sys.modules})))
+print("EXIT", code)
+"""
+
+
+def loaded_by(*argv: str) -> tuple[set[str], int]:
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])))
+    out = subprocess.run([sys.executable, "-c", PROBE, *argv], cwd=ROOT, env=env, capture_output=True,
+                         text=True, check=True).stdout.splitlines()
+    modules = next(line for line in out if line.startswith("MODULES ")).split()[1:]
+    code = next(line for line in out if line.startswith("EXIT ")).split()[1]
+    return set(modules), int(code)
+
+
+def test_help_loads_no_library_at_all():
+    modules, code = loaded_by("--help")
+    assert code == 0
+    assert not modules & {*HEAVY, "numpy", "lark"}
+
+
+def test_check_loads_no_heavy_library():
+    modules, code = loaded_by("check", "models/cooperative_transport.ha")
+    assert code == 0
+    assert "lark" in modules  # (the probe is real: it sees what check needs)
+    assert not modules & set(HEAVY)
+
+
+def test_a_model_with_errors_is_checked_without_heavy_libraries_too(tmp_path):
+    # a recursive function, a const cycle and an unreachable mode: the graph checks run
+    bad = tmp_path / "bad.ha"
+    bad.write_text("fun f(x) = f(x)\nconst A = B\nconst B = A\n"
+                   "automaton M { initial mode X {} mode Y {} }\nsystem { m: M() }\n", encoding="utf-8")
+    modules, code = loaded_by("check", str(bad))
+    assert code == 2
+    assert not modules & set(HEAVY)
+
+
+def test_import_hyauto_loads_neither_the_parser_nor_numpy():
+    probe = "import sys, hyauto; print(sorted({m.split('.')[0] for m in sys.modules} & {'lark', 'numpy', 'scipy'}))"
+    out = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+
+
+def test_lazy_names_of_the_package_resolve():
+    import hyauto
+    from hyauto.lang.load import load, loads
+    from hyauto.sim import simulate
+
+    assert (hyauto.load, hyauto.loads, hyauto.simulate) == (load, loads, simulate)
+    assert {"load", "loads", "simulate"} <= set(dir(hyauto))
+    with pytest.raises(AttributeError):
+        hyauto.no_such_name  # noqa: B018
+
+
+# ---- the shipped parser tables
+
+
+def test_shipped_tables_are_those_of_the_grammar():
+    stored = json.loads((ROOT / "hyauto" / "lang" / tables.TABLES).read_text(encoding="utf-8"))
+    assert stored["key"] == tables.key(grammar_text()), \
+        "hyauto/lang/parser_tables.json is stale: run  python -m hyauto.lang.tables"
+
+
+def test_the_parser_in_use_is_loaded_from_the_tables():
+    # lark marks a parser made from serialised tables; one built from the grammar has its path
+    assert tables.load(grammar_text(), WholeWords()).source_path == "<deserialized>"
+
+
+def shipped_texts() -> list[str]:
+    files = sorted(ROOT.glob("models/*.ha"))
+    assert len(files) >= 8
+    return [f.read_text(encoding="utf-8") for f in files]
+
+
+def test_tables_parse_every_model_as_the_grammar_does():
+    built = tables.build(grammar_text(), WholeWords())
+    loaded = tables.load(grammar_text(), WholeWords())
+    for text in shipped_texts():
+        a, b = built.parse(text, start="start"), loaded.parse(text, start="start")
+        assert a == b
+        spans = lambda t: [(s.meta.line, s.meta.column, s.meta.end_line, s.meta.end_column)  # noqa: E731
+                           for s in t.iter_subtrees() if not s.meta.empty]
+        assert spans(a) == spans(b)
+
+
+def example_messages() -> list[str]:
+    from hyauto.errors import HyautoError
+    from hyauto.lang.parser import _EXAMPLES
+
+    out = []
+    for _, examples in _EXAMPLES:
+        for text in [*examples, "automaton A { mode M { flow x' = 1 } } system { a: A() b }", "const N = (1 + 2"]:
+            with pytest.raises(HyautoError) as err:
+                parse_tree(text)
+            out.append(str(err.value))
+    return out
+
+
+def test_tables_fail_where_the_grammar_fails_with_the_same_message(monkeypatch):
+    import hyauto.lang.parser as P
+
+    caches = (P._parser, P.example_table, P._terminal_names)
+    loaded = example_messages()
+    built = tables.build(grammar_text(), WholeWords())
+    monkeypatch.setattr(P, "_parser", lambda: built)
+    try:
+        for f in caches[1:]:
+            f.cache_clear()
+        from_grammar = example_messages()
+    finally:
+        for f in caches[1:]:
+            f.cache_clear()
+    assert len(loaded) > 200 and loaded == from_grammar
+    assert sum("expected" in m or "(found" in m for m in loaded) > 150  # (messages in words, from the table)
+
+
+def test_stale_tables_are_not_used():
+    # a grammar that differs from the shipped one (a new keyword statement) is built, not loaded
+    grammar = grammar_text().replace("?item: const_decl", "?item: const_decl\n     | beep_decl", 1) + \
+        '\nbeep_decl: "beep" NAME\n'
+    parser = tables.load(grammar, WholeWords())
+    assert parser.source_path != "<deserialized>"
+    assert parser.parse("beep x", start="start").children[0].data == "beep_decl"
+
+
+def test_unreadable_tables_fall_back_to_the_grammar(monkeypatch):
+    monkeypatch.setattr(tables, "TABLES", "no_such_tables.json")
+    parser = tables.load(grammar_text(), WholeWords())
+    assert isinstance(parser, Lark) and parser.source_path != "<deserialized>"
+    assert parser.parse("const N = 1", start="start").children[0].data == "const_decl"
+
+
+def test_the_generator_writes_tables_that_load():
+    text = tables.current_text()
+    loaded = tables.from_text(text, grammar_text(), WholeWords())
+    assert loaded is not None and loaded.source_path == "<deserialized>"
+    source = (ROOT / "models" / "cooperative_transport.ha").read_text(encoding="utf-8")
+    assert loaded.parse(source, start="start") == tables.build(grammar_text(), WholeWords()).parse(source, start="start")
+    # tables of another grammar, or not tables at all, are refused
+    assert tables.from_text(text, grammar_text() + "\n", WholeWords()) is None
+    assert tables.from_text("{not json", grammar_text(), WholeWords()) is None
+    assert tables.from_text("[1, 2]", grammar_text(), WholeWords()) is None

@@ -99,7 +99,7 @@ demo: setup
 	@echo
 	@echo "Demo finished. Outputs in $(DEMO_OUT)/:"
 	@echo "  robot.$(RENDER_EXT)                  role diagram of Robot (the paper's Figure 2)"
-	@echo "  ball/, transport/                simulations: summary.json, events.csv, trace.csv, plots"
+	@echo "  ball/, transport/                simulations: summary.json, events.csv, trace.npz, plots"
 	@echo "  philosophers_witness.$(RENDER_EXT)   the shortest path to the philosophers' deadlock"
 	@echo "  sweep/, figures/                 a small threshold sweep and its figures (Figures 4-6)"
 	@if [ "$(RENDER_EXT)" = dot ]; then \

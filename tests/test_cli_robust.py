@@ -129,7 +129,7 @@ def test_snapshot_options_are_checked_before_the_run(tmp_path, capsys):
                             (["--snapshot-box", "0,0,1"], "expects X0,Y0,X1,Y1")):
         assert main(["simulate", TRANSPORT, "--t-end", "10", "--out", str(out), "--snapshot-at", "5", *option]) == 2
         assert message in capsys.readouterr().err
-        assert not (out / "trace.csv").exists()
+        assert not list(out.glob("trace.*"))
     assert main(["simulate", TRANSPORT, "--t-end", "10", "--out", str(out), "--snapshot-at", "5",
                  "--record", "delivered"]) == 2
     assert "--record keeps none of them" in capsys.readouterr().err
@@ -155,7 +155,7 @@ def test_output_files_are_checked_before_the_search(tmp_path, capsys):
     assert main(["simulate", BALL, "--t-end", "2", "--out", ""]) == 2
     assert "--out needs a directory" in capsys.readouterr().err
     assert main(["simulate", BALL, "--t-end", "2", "--out", str(tmp_path / "r"), "--snapshot-at", "1,-1"]) == 2
-    assert not (tmp_path / "r" / "trace.csv").exists()
+    assert not list((tmp_path / "r").glob("trace.*"))
 
 
 def test_a_closed_file_descriptor_1_keeps_the_exit_code():

@@ -134,12 +134,12 @@ def test_cli_timeout_writes_files(tmp_path, capsys):
     assert main(["simulate", BALL, "--t-end", "3", "--out", str(out), "--plot"]) == 0
     text = capsys.readouterr().out
     assert text.startswith("timeout: t_end = 3 reached")
-    assert {p.name for p in out.iterdir()} == {"trace.csv", "events.csv", "summary.json", "variables.png", "modes.png"}
+    assert {p.name for p in out.iterdir()} == {"trace.npz", "events.csv", "summary.json", "variables.png", "modes.png"}
 
 
 def test_cli_record_keeps_the_named_variables(tmp_path, capsys):
     out = tmp_path / "run"
-    assert main(["simulate", BALL, "--t-end", "3", "--out", str(out), "--record", "ball.v"]) == 0
+    assert main(["simulate", BALL, "--t-end", "3", "--out", str(out), "--record", "ball.v", "--trace", "csv"]) == 0
     assert list(read_csv(out / "trace.csv")[0]) == ["t", "j", "ball.mode", "ball.v"]
     assert main(["simulate", BALL, "--t-end", "3", "--record", "ball.w"]) == 2
     assert "no variable, array or component 'ball.w'" in capsys.readouterr().err

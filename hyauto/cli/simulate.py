@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import sys
+from pathlib import Path
 
 from hyauto import jsontext
 from hyauto.cli.common import EXIT_ERROR, EXIT_FOUND, EXIT_OK, add_param_option, param_pairs
@@ -27,7 +28,11 @@ def register(sub) -> None:
     p.add_argument("--t-end", type=float, required=True, metavar="T", help="simulate up to time T")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the run's random generator (default 0)")
     add_param_option(p)
-    p.add_argument("--out", metavar="DIR", help="write summary.json, events.csv and trace.csv into DIR")
+    p.add_argument("--out", metavar="DIR", help="write summary.json, events.csv and trace.npz into DIR, replacing "
+                   "the files of a run saved there before (other files are left alone)")
+    p.add_argument("--trace", choices=["npz", "csv"], default="npz",
+                   help="the trace's format: npz (numpy arrays, the default; Trace.load reads it) or csv "
+                        "(a text row per sample, every value with all its digits: slow to write for long runs)")
     p.add_argument("--plot", action="store_true", help="also write variables.png, modes.png (and arena.png) into DIR")
     p.add_argument("--dt", type=float, metavar="DT", help="sample the trace every DT (default t_end/1000; 0: events only)")
     p.add_argument("--record", metavar="NAMES", help="keep only these variables in the trace, comma-separated "
@@ -97,7 +102,10 @@ def run(args) -> int:
                      record=None if args.record is None else [n.strip() for n in args.record.split(",") if n.strip()])
     written = []
     if args.out:
-        written = trace.save(args.out)
+        from hyauto.sim import rundir
+
+        rundir.clear(Path(args.out))  # the run saved there before, as a set (plots included)
+        written = trace.write_files(args.out, args.trace)
         if args.plot:
             from hyauto.sim.plot import plot
 
@@ -107,6 +115,7 @@ def run(args) -> int:
 
             written += snapshots(trace, network_of(model), times, args.out, radius=args.snapshot_radius,
                                  points=args.snapshot_points, box=args.snapshot_box)
+        written.append(trace.to_json(args.out, [p.name for p in written]))  # last: the run is complete
     explained = explain(network_of(model), exact=not args.no_closed_forms, stats=trace.stats) if args.explain else None
     if args.json:
         summary = trace.summary()

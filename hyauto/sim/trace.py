@@ -1,22 +1,30 @@
 """The result of a simulation: sampled valuations, discrete events and a run status.
 
-Everything is numpy arrays or plain Python data (no pandas).  ``Trace.to_csv(dir)``
-writes ``trace.csv`` and ``events.csv``, ``Trace.to_json(dir)`` writes ``summary.json``.
+Everything is numpy arrays or plain Python data (no pandas).  ``Trace.save(dir)`` writes
+a run's files as a set (see :mod:`hyauto.sim.rundir`): ``events.csv``, the sampled
+arrays as ``trace.npz`` (or ``trace.csv``, one text row per sample, with
+``trace="csv"``) and ``summary.json`` last; ``Trace.load(dir)`` reads them back.
+``to_npz``, ``to_csv`` and ``to_json`` write one file each.
 """
 
 from __future__ import annotations
 
 import csv
+import json
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from hyauto import jsontext
-from hyauto.errors import UnknownName
+from hyauto.errors import HyautoError, UnknownName
 from hyauto.paths import output_directory
+from hyauto.sim import rundir
 
 STATUSES = ("completed", "deadlock", "livelock", "timeout", "zeno", "time-lock", "error")
+TRACE_FORMATS = ("npz", "csv")
+EVENT_COLUMNS = ["t", "j", "component", "edge", "source", "target", "sync", "binding"]
 
 
 @dataclass(frozen=True)
@@ -212,22 +220,40 @@ class Trace:
             **({} if self.replay is None else {"replay": self.replay}),
         }
 
-    def to_json(self, directory: str | Path) -> Path:
-        """Write ``summary.json`` into ``directory``; return its path."""
+    def to_json(self, directory: str | Path, files: list[str] | None = None) -> Path:
+        """Write ``summary.json`` into ``directory`` (with ``files``: the names of the
+        run's other files, which the next run into ``directory`` replaces); return its path."""
         out = output_directory(directory, "directory")
-        path = out / "summary.json"
-        path.write_text(jsontext.dumps(self.summary()) + "\n", encoding="utf-8")
+        path = out / rundir.SUMMARY
+        summary = self.summary() if files is None else {**self.summary(), "files": [*files, rundir.SUMMARY]}
+        path.write_text(jsontext.dumps(summary) + "\n", encoding="utf-8")
+        return path
+
+    def to_events_csv(self, directory: str | Path) -> Path:
+        """Write ``events.csv`` into ``directory``; return its path."""
+        events = output_directory(directory, "directory") / "events.csv"
+        with events.open("w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            w.writerow(EVENT_COLUMNS)
+            w.writerows([repr(e.t), e.j, e.component, e.edge, e.source, e.target, e.sync or "", e.binding]
+                        for e in self.events)
+        return events
+
+    def to_npz(self, directory: str | Path) -> Path:
+        """Write ``trace.npz`` into ``directory`` (numpy's uncompressed archive of the
+        sampled arrays ``t``, ``j``, ``mode_index``, ``data`` and the names ``names``,
+        ``components``, ``mode_names``, all readable with ``allow_pickle=False``); return its path."""
+        path = output_directory(directory, "directory") / "trace.npz"
+        with path.open("wb") as fh:
+            np.savez(fh, t=self.t, j=self.j, mode_index=self.mode_index, data=self.data,
+                     names=np.array(self.names, dtype=str), components=np.array(self.components, dtype=str),
+                     mode_names=np.array(json.dumps([list(m) for m in self.mode_names])))
         return path
 
     def to_csv(self, directory: str | Path) -> tuple[Path, Path]:
         """Write ``trace.csv`` and ``events.csv`` into ``directory``; return their paths."""
         out = output_directory(directory, "directory")
-        events = out / "events.csv"
-        with events.open("w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
-            w.writerow(["t", "j", "component", "edge", "source", "target", "sync", "binding"])
-            for e in self.events:
-                w.writerow([repr(e.t), e.j, e.component, e.edge, e.source, e.target, e.sync or "", e.binding])
+        events = self.to_events_csv(out)
         trace = out / "trace.csv"
         with trace.open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
@@ -238,6 +264,63 @@ class Trace:
                             *(repr(float(x)) for x in self.data[r])])
         return trace, events
 
-    def save(self, directory: str | Path) -> list[Path]:
-        """``to_csv`` and ``to_json``: the three files of ``hyauto simulate --out``."""
-        return [*self.to_csv(directory), self.to_json(directory)]
+    def write_files(self, directory: str | Path, trace: str = "npz") -> list[Path]:
+        """``events.csv`` and the trace (``trace.npz``, or ``trace.csv`` for ``trace="csv"``)."""
+        if trace not in TRACE_FORMATS:
+            raise HyautoError(f"unknown trace format {trace!r}: expected one of {', '.join(TRACE_FORMATS)}")
+        if trace == "csv":
+            return list(reversed(self.to_csv(directory)))
+        return [self.to_events_csv(directory), self.to_npz(directory)]
+
+    def save(self, directory: str | Path, trace: str = "npz") -> list[Path]:
+        """The files of ``hyauto simulate --out`` as a set: the files of the run saved in
+        ``directory`` before (those its summary.json lists) are removed first, then
+        ``events.csv``, the trace and ``summary.json`` (last) are written."""
+        if trace not in TRACE_FORMATS:
+            raise HyautoError(f"unknown trace format {trace!r}: expected one of {', '.join(TRACE_FORMATS)}")
+        rundir.clear(output_directory(directory, "directory"))
+        written = self.write_files(directory, trace)
+        return [*written, self.to_json(directory, [p.name for p in written])]
+
+    @classmethod
+    def load(cls, directory: str | Path) -> "Trace":
+        """The run saved in ``directory`` (by ``save`` or ``hyauto simulate --out``):
+        the arrays of trace.npz bit for bit, the events and the summary."""
+        d = Path(directory)
+        summary = rundir.read_summary(d)
+        if summary is None:
+            raise HyautoError(f"{d}: no summary.json of a run here")
+        npz = d / "trace.npz"
+        if not npz.is_file():
+            raise HyautoError(f"{npz}: no such file (a run saved with --trace csv has trace.csv, a text table: "
+                              "read it with the csv module)")
+        try:
+            with np.load(npz, allow_pickle=False) as z:
+                arrays = {k: z[k] for k in ("t", "j", "mode_index", "data", "names", "components", "mode_names")}
+            events = _read_events(d / "events.csv")
+            return cls(
+                status=summary["status"], reason=summary["reason"], t=arrays["t"], j=arrays["j"],
+                mode_index=arrays["mode_index"], data=arrays["data"],
+                names=tuple(str(n) for n in arrays["names"]), components=tuple(str(c) for c in arrays["components"]),
+                mode_names=tuple(tuple(m) for m in json.loads(str(arrays["mode_names"]))),
+                events=events, t_final=_number(summary["t_end"]), horizon=_number(summary["horizon"]),
+                transitions=summary["transitions"], seed=summary["seed"],
+                params={k: _number(v) if isinstance(v, str) else v for k, v in summary["params"].items()},
+                wall_time=summary["wall_time"], model=summary.get("model", ""), stats=summary.get("stats", {}),
+                replay=summary.get("replay"))
+        except (OSError, ValueError, KeyError, TypeError, zipfile.BadZipFile) as err:
+            raise HyautoError(f"{d}: not a readable run ({type(err).__name__}: {err})") from None
+
+
+def _number(x) -> float:
+    """A number of summary.json, where the non-finite ones are the strings "inf", "-inf", "nan"."""
+    return float(x)
+
+
+def _read_events(path: Path) -> list[Event]:
+    with path.open(newline="", encoding="utf-8") as fh:
+        rows = csv.reader(fh)
+        if next(rows, None) != EVENT_COLUMNS:
+            raise ValueError(f"{path.name} does not start with the header {','.join(EVENT_COLUMNS)}")
+        return [Event(float(t), int(j), component, edge, source, target, sync or None, binding)
+                for t, j, component, edge, source, target, sync, binding in rows]

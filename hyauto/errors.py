@@ -6,7 +6,19 @@ show the source line with a caret under it (``HyautoError.context``).
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
+from functools import lru_cache
+
+
+SHOWN = 200  # characters of a source line an error shows at most
+
+
+@lru_cache(maxsize=4)
+def _line_starts(source: str) -> list[int]:
+    """The offset of each line of ``source``: found once per text, not once per error
+    (a file with thousands of errors is not read thousands of times)."""
+    return [0, *(m.end() for m in re.finditer("\n", source))]
 
 
 @dataclass(frozen=True)
@@ -50,19 +62,28 @@ class HyautoError(Exception):
         return self.span.column if self.span else None
 
     def context(self) -> str:
-        """The source line of the span with a caret (and tildes) under the fault."""
+        """The source line of the span with a caret (and tildes) under the fault; of a
+        line longer than ``SHOWN`` characters, the ``SHOWN`` around the fault, with '...'."""
         if self.span is None or self.source is None:
             return ""
-        lines = self.source.split("\n")  # as the lexer counts lines: '\n' only
-        if not 1 <= self.span.line <= len(lines):
+        starts = _line_starts(self.source)  # as the lexer counts lines: '\n' only
+        if not 1 <= self.span.line <= len(starts):
             return ""
-        text = lines[self.span.line - 1].rstrip("\r").expandtabs(1)
+        begin = starts[self.span.line - 1]
+        end = self.source.find("\n", begin)
+        text = self.source[begin:end if end >= 0 else len(self.source)].rstrip("\r").expandtabs(1)
         start = self.span.column - 1
         if self.span.end_line == self.span.line and self.span.end_column > self.span.column:
             width = self.span.end_column - self.span.column
         else:
             width = 1
         width = max(1, min(width, len(text) - start)) if start < len(text) else 1
+        if len(text) > SHOWN:
+            left = min(max(0, start - SHOWN // 2), len(text) - SHOWN)
+            before, after = ("..." if left > 0 else ""), ("..." if left + SHOWN < len(text) else "")
+            text = before + text[left:left + SHOWN] + after
+            start += len(before) - left
+            width = max(1, min(width, len(before) + SHOWN - start))
         return f"{text}\n{' ' * start}^{'~' * (width - 1)}"
 
     def __str__(self) -> str:

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import gc
 import os
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Mapping
 
@@ -20,14 +22,33 @@ def analyse(text: str, filename: str = "<string>") -> tuple[Model | None, list[H
     Findings are errors and :class:`HyautoWarning` s, in source order. This is what
     ``hyauto check`` reports; :func:`loads` raises on the first error instead.
     """
-    try:
-        tree = parse_tree(text, filename)
-    except HyautoError as err:
-        return None, [err]
-    model, problems = to_model(tree, filename, text)
-    findings = problems + check_model(model)
+    with _collector_paused():
+        try:
+            tree = parse_tree(text, filename)
+        except HyautoError as err:
+            return None, [err]
+        model, problems = to_model(tree, filename, text)
+        findings = problems + check_model(model)
     findings.sort(key=lambda f: (f.line or 0, f.column or 0))
     return model, findings
+
+
+@contextmanager
+def _collector_paused():
+    """Python's cyclic garbage collector paused while a text is parsed and checked.
+
+    The syntax tree and the model are millions of objects for a large file, none of them
+    garbage: every collection walks them all, in passes that grow with the heap (a
+    third of the time of checking a 1 MB file).  Reference counting still frees what
+    is dropped; a cycle made meanwhile is collected once the collector runs again."""
+    if not gc.isenabled():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
 
 
 def check_params(params, where: str = "params") -> Mapping[str, object]:

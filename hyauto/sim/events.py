@@ -23,7 +23,6 @@ import operator
 from typing import Callable
 
 import numpy as np
-from scipy.optimize import brentq
 
 from hyauto.sim.analysis import Tree
 
@@ -192,6 +191,8 @@ def locate(f: Callable[[float], float], a: float, b: float) -> float:
         return b
     if fa == 0 or not np.isfinite(fa) or not np.isfinite(fb) or (fa > 0) == (fb > 0):
         return a if fa == 0 else b
+    from scipy.optimize import brentq  # (here: scipy.optimize takes 0.3 s to import)
+
     return brentq(f, a, b, xtol=4 * EPS, rtol=4 * EPS)
 
 

@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.integrate
 
 from hyauto.errors import HyautoError
 from hyauto.network import Env
@@ -28,6 +27,8 @@ def solver_class(method: str):
     """The ``scipy.integrate`` solver class of a ``solve_ivp`` method name."""
     if method not in METHODS:
         raise HyautoError(f"unknown integration method '{method}' (methods: {', '.join(METHODS)})")
+    import scipy.integrate  # (here: only a run with integrated flows needs scipy)
+
     return getattr(scipy.integrate, method)
 
 

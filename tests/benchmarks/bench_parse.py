@@ -1,7 +1,7 @@
 """Time and peak memory of ``hyauto check`` on large generated models (issue #26.3).
 
-Each case runs ``hyauto check`` in a fresh process (its own peak resident memory,
-``ru_maxrss``), at two sizes, to show the growth: linear means 4x the input, about 4x
+Each case runs ``hyauto check`` in a fresh process (its wall time, its CPU time, which a
+loaded machine disturbs less, and its peak resident memory ``ru_maxrss``), at two sizes, to show the growth: linear means 4x the input, about 4x
 the time.  Targets: a 5 MB file in <= 10 s and <= 500 MB.
 
     .venv/bin/python tests/benchmarks/bench_parse.py
@@ -35,17 +35,18 @@ import resource, sys, time
 from hyauto.cli import main
 start = time.perf_counter()
 code = main(["check", "-q", sys.argv[1]])
-print(code, time.perf_counter() - start, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+usage = resource.getrusage(resource.RUSAGE_SELF)
+print(code, time.perf_counter() - start, usage.ru_maxrss, usage.ru_utime + usage.ru_stime)
 """
 
 
-def check(path: Path) -> tuple[int, float, float]:
+def check(path: Path) -> tuple[int, float, float, float]:
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])))
     start = time.perf_counter()
     out = subprocess.run([sys.executable, "-c", PROBE, str(path)], cwd=ROOT, env=env, capture_output=True,
                          text=True, check=True).stdout.split()
     wall = time.perf_counter() - start
-    return int(out[0]), wall, int(out[2]) / 1024  # ru_maxrss is in KiB on Linux
+    return int(out[0]), wall, int(out[2]) / 1024, float(out[3])  # ru_maxrss is in KiB on Linux
 
 
 def measure() -> list[dict]:
@@ -55,17 +56,17 @@ def measure() -> list[dict]:
             for n in sizes:
                 path = Path(tmp) / f"{kind}_{n}.ha"
                 path.write_text(getattr(bigmodels, kind)(n), encoding="utf-8")
-                code, wall, mib = check(path)
+                code, wall, mib, cpu = check(path)
                 rows.append({"case": kind, "n": n, "bytes": path.stat().st_size, "exit": code, "seconds": wall,
-                             "MiB": mib})
+                             "cpu": cpu, "MiB": mib})
                 path.unlink()
     return rows
 
 
 def table(rows: list[dict]) -> str:
-    lines = ["| case | n | bytes | exit | seconds | peak MiB |", "|---|---|---|---|---|---|"]
-    lines += [f"| {r['case']} | {r['n']:,} | {r['bytes']:,} | {r['exit']} | {r['seconds']:.1f} | {r['MiB']:.0f} |"
-              for r in rows]
+    lines = ["| case | n | bytes | exit | wall s | CPU s | peak MiB |", "|---|---|---|---|---|---|---|"]
+    lines += [f"| {r['case']} | {r['n']:,} | {r['bytes']:,} | {r['exit']} | {r['seconds']:.1f} | {r['cpu']:.1f} | "
+              f"{r['MiB']:.0f} |" for r in rows]
     return "\n".join(lines)
 
 

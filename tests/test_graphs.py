@@ -7,6 +7,7 @@ checker's messages show an order (topological order).
 
 from __future__ import annotations
 
+import gc
 import time
 
 import networkx as nx
@@ -81,11 +82,15 @@ def test_long_chains_need_no_recursion_and_linear_time():
     def chain(n):
         g = graphs.DiGraph()
         g.add_edges_from((i, i + 1) for i in range(n))
-        start = time.perf_counter()
-        assert len(graphs.strongly_connected_components(g)) == n + 1
-        assert graphs.topological_sort(g)[:3] == [0, 1, 2]
-        assert len(graphs.descendants(g, 0)) == n
-        return time.perf_counter() - start
+        gc.disable()  # (its passes: noise in the times)
+        try:
+            start = time.process_time()
+            assert len(graphs.strongly_connected_components(g)) == n + 1
+            assert graphs.topological_sort(g)[:3] == [0, 1, 2]
+            assert len(graphs.descendants(g, 0)) == n
+            return time.process_time() - start
+        finally:
+            gc.enable()
 
     small, large = min(chain(25_000) for _ in range(3)), min(chain(100_000) for _ in range(3))
     assert large < 8 * small  # 4x the nodes: about 4x the time, far from 16x

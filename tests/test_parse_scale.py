@@ -1,14 +1,15 @@
 """Checking a model takes time linear in its size (issue #26.3), and an error shows a
 bounded part of its line.
 
-Times are compared at two sizes, 4x apart, in the same process (CPU time; the small
-size best of two):
+Times are compared at two sizes, 4x apart, in the same process (CPU time, the garbage
+collector paused, the small size best of two or more):
 linear growth gives about 4x, the quadratic parts this guards against gave 10-16x.  The
 largest input is 0.5 MB; tests/benchmarks/bench_parse.py runs the 5 MB cases.
 """
 
 from __future__ import annotations
 
+import gc
 import time
 
 import pytest
@@ -22,15 +23,23 @@ GROWTH = 6.0  # 4x the input may take at most this many times as long
 
 
 def cpu(fn, *args, repeat: int = 1) -> float:
+    """The least CPU time of ``repeat`` calls, the garbage collector paused (its passes
+    come at moments that differ from run to run: noise at the small size)."""
     best = float("inf")
-    for _ in range(repeat):
-        start = time.process_time()
-        fn(*args)
-        best = min(best, time.process_time() - start)
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        for _ in range(repeat):
+            start = time.process_time()
+            fn(*args)
+            best = min(best, time.process_time() - start)
+    finally:
+        if was:
+            gc.enable()
     return best
 
 
-def growth(make, n: int, run=None) -> float:
+def growth(make, n: int, run=None, repeat: int = 1) -> float:
     small, large = make(n), make(4 * n)
 
     def check(text):
@@ -38,7 +47,7 @@ def growth(make, n: int, run=None) -> float:
         assert model is not None and not [f for f in findings if f.severity == "error"], findings[:1]
 
     run = run or check
-    return cpu(run, large) / cpu(run, small, repeat=2)
+    return cpu(run, large, repeat=repeat) / cpu(run, small, repeat=max(2, repeat))
 
 
 def test_many_automata_are_checked_in_linear_time():
@@ -59,7 +68,7 @@ def test_comments_are_located_in_linear_time():
     def comments(n):
         return "".join(f"// note {i}\nconst c{i} = {i} /* and {i} */\n" for i in range(n))
 
-    assert growth(comments, 5_000, run=scan_comments) <= GROWTH
+    assert growth(comments, 20_000, run=scan_comments, repeat=3) <= GROWTH
     found = scan_comments(comments(3))
     assert [(c.line, c.column, c.text) for c in found] == [
         (1, 1, "// note 0"), (2, 14, "/* and 0 */"), (3, 1, "// note 1"), (4, 14, "/* and 1 */"),
@@ -75,7 +84,7 @@ def test_the_context_of_many_errors_takes_linear_time():
         return [e.context() for e in errs]
 
     small, large = errors(5_000), errors(20_000)
-    assert cpu(show, large) / cpu(show, small, repeat=2) <= GROWTH
+    assert cpu(show, large, repeat=3) / cpu(show, small, repeat=3) <= GROWTH
     assert large[12_345].context() == "const c12345 = 12345\n      ^~"
 
 

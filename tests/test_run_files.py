@@ -88,6 +88,7 @@ def test_load_refuses_what_is_not_a_run(tmp_path):
         Trace.load(tmp_path)
     with pytest.raises(HyautoError, match="unknown trace format 'parquet'"):
         hyauto.simulate(BALL, t_end=1).save(tmp_path, trace="parquet")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["events.csv", "summary.json", "trace.npz"]  # kept
 
 
 def test_a_new_run_replaces_the_files_of_the_previous_one(tmp_path, capsys):

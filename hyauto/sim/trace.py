@@ -266,8 +266,7 @@ class Trace:
 
     def write_files(self, directory: str | Path, trace: str = "npz") -> list[Path]:
         """``events.csv`` and the trace (``trace.npz``, or ``trace.csv`` for ``trace="csv"``)."""
-        if trace not in TRACE_FORMATS:
-            raise HyautoError(f"unknown trace format {trace!r}: expected one of {', '.join(TRACE_FORMATS)}")
+        _check_format(trace)
         if trace == "csv":
             return list(reversed(self.to_csv(directory)))
         return [self.to_events_csv(directory), self.to_npz(directory)]
@@ -276,8 +275,7 @@ class Trace:
         """The files of ``hyauto simulate --out`` as a set: the files of the run saved in
         ``directory`` before (those its summary.json lists) are removed first, then
         ``events.csv``, the trace and ``summary.json`` (last) are written."""
-        if trace not in TRACE_FORMATS:
-            raise HyautoError(f"unknown trace format {trace!r}: expected one of {', '.join(TRACE_FORMATS)}")
+        _check_format(trace)  # (before anything of the earlier run is removed)
         rundir.clear(output_directory(directory, "directory"))
         written = self.write_files(directory, trace)
         return [*written, self.to_json(directory, [p.name for p in written])]
@@ -310,6 +308,11 @@ class Trace:
                 replay=summary.get("replay"))
         except (OSError, ValueError, KeyError, TypeError, zipfile.BadZipFile) as err:
             raise HyautoError(f"{d}: not a readable run ({type(err).__name__}: {err})") from None
+
+
+def _check_format(trace: str) -> None:
+    if trace not in TRACE_FORMATS:
+        raise HyautoError(f"unknown trace format {trace!r}: expected one of {', '.join(TRACE_FORMATS)}")
 
 
 def _number(x) -> float:

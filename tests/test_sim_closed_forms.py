@@ -82,6 +82,35 @@ def test_ball_with_other_params(ball_model):
     assert tr.params["h0"] == 2.0
 
 
+
+def ball_accumulation(g, e, h0):
+    """The instant the bounces accumulate: t1 + the sum of the flights 2 e^k v1 / g."""
+    t1 = math.sqrt(2 * h0 / g)
+    return t1 + 2 * e * g * t1 / (g * (1 - e))
+
+
+@pytest.mark.parametrize("closed_forms", [True, False], ids=["closed-form", "numeric"])
+@pytest.mark.parametrize("e, h0", [(0.9, 10.0), (0.95, 1.0)])
+def test_a_bounce_a_fraction_of_an_ulp_after_an_event_is_not_lost(ball_model, e, h0, closed_forms):
+    # issue #21.3: the crossing of h <= 0 found right after an event where nothing fired
+    # rounded to that event's time and was dropped as its own; the ball fell through the
+    # floor into a time-lock at 27.12903361 (e = 0.9), 17.60943628 (e = 0.95, h0 = 1)
+    t_inf = ball_accumulation(9.81, e, h0)
+    tr = simulate(ball_model, t_end=100, params={"e": e, "h0": h0}, dt=0, closed_forms=closed_forms)
+    assert tr.status == "zeno", tr.reason
+    assert tr.t_final == pytest.approx(t_inf, abs=1e-6)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("h0", [0.5, 1.0, 10.0, 100.0])
+@pytest.mark.parametrize("e", [0.3, 0.5, 0.6, 0.7, 0.75, 0.8, 0.85, 0.9, 0.92, 0.95, 0.97])
+def test_every_ball_ends_zeno_at_its_accumulation_point(ball_model, e, h0):
+    # before the fix 20 of these 44 ended time-lock, or zeno 2.6e-5 late
+    t_inf = ball_accumulation(9.81, e, h0)
+    tr = simulate(ball_model, t_end=2 * t_inf, params={"e": e, "h0": h0}, dt=0)
+    assert tr.status == "zeno", tr.reason
+    assert tr.t_final == pytest.approx(t_inf, abs=1e-6)
+
 def thermostat_switches(a, H, lo, hi, x0, cycles):
     """Off from x0 cools as x0 e^(-a t) to lo; On heats as H - (H - lo) e^(-a t) to hi."""
     t_on = math.log(x0 / lo) / a

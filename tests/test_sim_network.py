@@ -3,6 +3,8 @@ and the flattened product giving the same run as the network."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -444,10 +446,12 @@ system { w: Walker() }
 
 def test_after_an_event_where_nothing_fired_a_crossing_due_by_then_is_not_found_again():
     # at t = 100, x is 5 less 5e-15: its crossing of lim[0] is 5e-15 ahead, the same float
-    # as t.  A refresh after a step keeps it (an event now); a refresh after the event it
-    # made, where nothing fired (only time passed), does not (it would be that event
-    # again, for ever) but keeps lim[1]'s, 2 ahead.  An invariant exit due by then is
-    # looked at again at the end of the event's nudge.
+    # as t.  A refresh after a step keeps it (an event now); a refresh after an event
+    # where nothing fired (only time passed) takes it at the next float: strictly ahead,
+    # it is not that event again, and dropping it would lose it (issue #21.3: a ball's
+    # last bounces).  Where x has reached lim[0] (the event's own crossing, nudged until
+    # it holds) only lim[1]'s, 2 ahead, is left.  An invariant exit due by then is looked
+    # at again at the end of the event's nudge.
     from hyauto.sim import events as X
     from hyauto.sim.engine import Engine
     from hyauto.sim.family import families
@@ -460,6 +464,9 @@ def test_after_an_event_where_nothing_fired_a_crossing_due_by_then_is_not_found_
     v[net.position("w.x")] = 5.0 - 5e-15
     eng.refresh([0], 100.0, v, state.modes)
     assert eng.guard_hit[0].t == 100.0 and eng.guard_hit[0].binding == 0
+    eng.refresh([0], 100.0, v, state.modes, entry=False)
+    assert eng.guard_hit[0].t == math.nextafter(100.0, math.inf) and eng.guard_hit[0].binding == 0
+    v[net.position("w.x")] = 5.0
     eng.refresh([0], 100.0, v, state.modes, entry=False)
     assert eng.guard_hit[0].t == 102.0 and eng.guard_hit[0].binding == 1
     u = v.copy()

@@ -207,7 +207,9 @@ class Engine:
             self.fresh, self.fresh_v = set(), v
         # after an event where nothing fired (only time passed): a guard crossing due by
         # now is the event's own, looked at already (found again, as rounding between the
-        # array and the scalar evaluations may, it would be the same event for ever), and
+        # array and the scalar evaluations may, it would be the same event for ever), unless
+        # it is strictly ahead and only rounds to now (a ball's next bounce a fraction of
+        # an ulp after the event: then it is at the next float, see events.after_event);
         # an invariant exit due by now is checked again at the end of the event's nudge
         self._floor = -INF if entry else t
         for fam, cm, members, only in split:
@@ -774,10 +776,12 @@ class Engine:
             if half != 0 and rate * rate - 4 * half * g0 < 0:  # no real root: rise_time2_1's first test
                 continue
             tau = X.rise_time2_1(g0, rate, accel)
-            if tau < soonest and not t + tau <= floor:  # (after an event where nothing fired, see refresh)
+            if tau < soonest and (tau > 0 or not t + tau <= floor):  # (after an event where nothing fired, see refresh)
                 first, soonest = b, tau
-        if first >= 0 and t + soonest < best[0].t:
-            best[0] = Hit(t + soonest, "guard", cg, first, i)
+        if first >= 0:
+            when = X.after_event(t, soonest, floor)
+            if when < best[0].t:
+                best[0] = Hit(when, "guard", cg, first, i)
         if not undecided:
             return np.zeros(1, dtype=bool)
         rhs, size = self._poly_rhs_floats(fam, ca, members, v, cg)
@@ -1066,14 +1070,17 @@ class Engine:
         floor = self._floor
         if cg.cond.conjunction:  # open where no atom is false: every closed atom then
             if 0 not in leaf:
-                for i, when in times.items():
-                    if floor < t + when < best[0].t:
-                        best[0] = Hit(t + when, "guard", cg, 0, i)
+                for i, tau in times.items():
+                    when = X.after_event(t, tau, floor)
+                    if when < best[0].t:
+                        best[0] = Hit(when, "guard", cg, 0, i)
             return 0 not in now
         groups = cg.cond.groups
         for i in X.open_groups1(groups, leaf) if groups is not None else X.open_atoms1(cg.cond.cond.tree, leaf):
-            if i in times and floor < t + times[i] < best[0].t:
-                best[0] = Hit(t + times[i], "guard", cg, 0, i)
+            if i in times:
+                when = X.after_event(t, times[i], floor)
+                if when < best[0].t:
+                    best[0] = Hit(when, "guard", cg, 0, i)
         return (X.status_groups1(groups, now) if groups is not None else X.status1(cg.cond.cond.tree, now)) != 0
 
     def _invariant1(self, fam: Family, cond: CCondition, member: int, t, v, w,
@@ -1226,8 +1233,10 @@ class Engine:
         after an event where nothing fired, as ``refresh`` says."""
         if self._floor > -INF:
             due = t + tau <= self._floor
-            if due.any():
-                tau = np.where(due, INF if kind == "guard" else X.nudge_limit(self._floor) - t, tau)
+            if due.any():  # (a guard's: as events.after_event)
+                later = np.where(tau > 0, np.nextafter(self._floor, INF) - t, INF) if kind == "guard" \
+                    else X.nudge_limit(self._floor) - t
+                tau = np.where(due, later, tau)
         if tau.shape[1] == 1:
             b = int(np.argmin(tau[:, 0]))
             when = t + float(tau[b, 0])
@@ -1259,13 +1268,14 @@ class Engine:
         g0s, rates, accels = (X.flat_at(x, shape, few) for x in (g0, rate, accel))
         for k, x, y, z in zip(few.tolist(), g0s, rates, accels):  # (bindings in ascending order per member)
             tau = X.rise_time2_1(x, y, z)
-            if tau < INF and not t + tau <= floor:  # (after an event where nothing fired, see refresh)
+            if tau < INF and (tau > 0 or not t + tau <= floor):  # (after an event where nothing fired, see refresh)
                 b, g = divmod(k, n)
                 if g not in soonest or tau < soonest[g][0]:
                     soonest[g] = (tau, b)
         for g, (tau, b) in soonest.items():
-            if t + tau < best[g].t:
-                best[g] = Hit(t + tau, "guard", cg, b, atom)
+            when = X.after_event(t, tau, floor)
+            if when < best[g].t:
+                best[g] = Hit(when, "guard", cg, b, atom)
 
     # -- which components may have a move
 

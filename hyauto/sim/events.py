@@ -216,6 +216,21 @@ def nudge_limit(t: float) -> float:
     return t + SLACK * max(abs(t), 1.0)
 
 
+def after_event(t: float, tau: float, floor: float) -> float:
+    """The time of a guard crossing ``tau`` after ``t``, found by a refresh right after an
+    event at ``floor`` where nothing fired (``floor`` is -inf after a discrete step).
+
+    A crossing due by ``floor`` with ``tau <= 0`` is the event's own, looked at already:
+    inf.  One strictly ahead whose time rounds to ``floor`` or before (a bounce a fraction
+    of an ulp after the event) is at the next float after ``floor``: dropping it would
+    lose it (a ball falling through the floor into a time-lock), and time still advances.
+    """
+    when = t + tau
+    if when > floor:
+        return when
+    return math.nextafter(floor, INF) if tau > 0 else INF
+
+
 # ---------------------------------------------------------------------------
 # trees: leaf status 0 (false), 1 (true) or 2 (open: may change along the flow)
 

@@ -244,6 +244,64 @@ def test_random_draws_reset_the_livelock_search():
     assert tr.status == "timeout"
 
 
+
+# issue #21.1: two tied edges out of S at c = 1; from T, x == 1 leads back to S (the initial
+# state again), y == 1 to the goal.  Each round reaches the goal with probability 1/2, so
+# every run completes, after k rounds at t = k with 2k steps; the old check took the tie
+# for one that commutes (it asked the other edge's guard alone, from the wrong mode) and
+# ended 15 of these 40 seeds livelock at t = 1
+TIED = """
+automaton A {
+    clock c = 0
+    discrete int x = 0, y = 0
+    initial mode S {}
+    mode T {}
+    final mode G {}
+    edge S -> T when c >= 1 do x := 1
+    edge S -> T when c >= 1 do y := 1
+    edge T -> S when x == 1 do x := 0, c := 0
+    edge T -> G when y == 1
+}
+system { a: A()  goal: a.G }
+"""
+
+
+def test_a_tie_broken_by_the_generator_is_a_real_choice_unless_its_moves_commute():
+    model = hyauto.loads(TIED, "test.ha")
+    rounds = []
+    for seed in range(40):
+        tr = simulate(model, t_end=100, seed=seed)
+        assert tr.status == "completed", (seed, tr.reason)
+        k = round(tr.t_final)
+        assert tr.t_final == pytest.approx(k, rel=1e-12) and tr.transitions == 2 * k
+        rounds.append(k)
+    assert 1 in rounds and max(rounds) > 1  # both edges were drawn at the tie
+
+
+def test_tied_moves_commute_only_when_the_move_semantics_says_each_stays_enabled():
+    from hyauto import compose
+    from hyauto.network import State, network_of
+    from hyauto.sim.livelock import confluent
+
+    net = network_of(hyauto.loads(TIED, "test.ha"))
+    state = net.initial_state(np.random.default_rng(0))
+    state = State(state.modes, np.where(np.array(net.names) == "a.c", 1.0, state.v))
+    tied = compose.enabled_moves(net, state)
+    assert len(tied) == 2
+    # after either edge the component is in T: the other edge (from S) is not enabled there
+    assert not confluent(net, state, tied)
+    # two components' local edges: each stays enabled after the other, and both orders meet
+    two = network_of(hyauto.loads("""
+automaton B { clock c = 0  discrete int n = 0
+  initial mode S {}  mode T {}
+  edge S -> T when c >= 1 do n := 1 }
+system { p: B()  q: B()  goal: p.T and q.T }
+""", "test.ha"))
+    s2 = two.initial_state(np.random.default_rng(0))
+    s2 = State(s2.modes, np.where(np.char.endswith(np.array(two.names), ".c"), 1.0, s2.v))
+    both = compose.enabled_moves(two, s2)
+    assert len(both) == 2 and confluent(two, s2, both)
+
 CYCLE = """
 shared int n in 0..9 = 0
 automaton Counter {
@@ -260,10 +318,10 @@ def test_a_livelock_is_found_at_the_same_step_whether_the_states_are_kept_as_the
         limit, monkeypatch):
     # the state after tick 10 is the initial one; a limit of 1 byte makes the second state
     # seen turn every key into a digest
-    from hyauto.sim import run as R
+    from hyauto.sim import livelock as L
 
     if limit is not None:
-        monkeypatch.setattr(R, "SEEN_BYTES", limit)
+        monkeypatch.setattr(L, "SEEN_BYTES", limit)
     tr = run(CYCLE, t_end=100)
     assert tr.status == "livelock" and tr.transitions == 10
     assert tr.t_final == pytest.approx(10.0, rel=1e-12)
@@ -294,7 +352,7 @@ def test_the_state_right_after_a_random_draw_counts_for_the_livelock_check():
 
 
 def test_the_livelock_digest_ignores_drift_in_the_last_bits_only():
-    from hyauto.sim.run import DIGEST_BITS, _rounded
+    from hyauto.sim.livelock import DIGEST_BITS, _rounded
 
     w = np.array([5.0, 1234.5678, -3.25, 0.0, np.inf, 1e-300])
     drifted = w * (1 + 4e-16)  # a clock reset by the same period, a few ulps off
@@ -333,7 +391,7 @@ def test_an_int_beyond_2_34_that_comes_back_is_still_a_livelock():
 
 def test_the_livelock_masks_keep_every_bit_of_ints_and_bools_only():
     from hyauto.network import network_of
-    from hyauto.sim.run import _ROUNDING, DIGEST_BITS, _livelock_masks, _rounded
+    from hyauto.sim.livelock import _ROUNDING, DIGEST_BITS, _livelock_masks, _rounded
 
     text = """
     shared bool b = false

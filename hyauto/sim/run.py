@@ -10,7 +10,6 @@ earliest instant a guard may start to hold or an invariant be left.  See
 
 from __future__ import annotations
 
-import hashlib
 import math
 import os
 import time
@@ -24,7 +23,6 @@ import numpy as np
 from hyauto import compose
 from hyauto.errors import HyautoError
 from hyauto.model import ir
-from hyauto.model.liveness import live_variables
 from hyauto.network import Env, Network, State, network_of
 from hyauto.progress import Bar
 from hyauto.sim import events as X
@@ -32,18 +30,13 @@ from hyauto.sim.analysis import reads
 from hyauto.sim.engine import Engine
 from hyauto.sim.family import families, scalar
 from hyauto.sim.follow import Follower, read_witness, witness_params
+from hyauto.sim.livelock import Repeats
 from hyauto.sim.phase import Phase, SolverFailure, solver_class
 from hyauto.sim.receive import ReceiverGuards, Reads, Receivers
 from hyauto.sim.trace import Event, Recorder, Trace
 
 # Two discrete steps this close in time (relative to t) count as simultaneous.
 ZERO_TIME = 1e-12
-# More tied moves than this count as a real choice, without checking whether they commute
-# (the check fires k^2 moves, and only runs when a state repeats: see Run._livelock).
-CONFLUENT_LIMIT = 32
-DEAD_CACHE = 4096  # tuples of modes whose dead positions are remembered
-DIGEST_BITS = 34  # significant bits of the real values compared by the livelock check (ints and bools: all)
-SEEN_BYTES = 1 << 25  # the memory the livelock check's states may take as they are (32 MiB; beyond: digests)
 # More events than this in a row at one instant with nothing enabled: the simulator makes
 # no progress (a fault of its own: the run ends `error` rather than hang)
 STUCK_EVENTS = 1000
@@ -99,16 +92,7 @@ class Run:
         self.has_goal = net.goal is not None
         self.goal_kept: tuple | None = None  # see _goal_holds
         self.final_goal = not self.has_goal and any(c.final for c in net.components)
-        self.seen: dict[bytes, tuple[int, float]] = {}  # see _key
-        self.digests = False  # whether the keys of seen are digests
-        self.pending: tuple | None = None  # a state not yet added to seen (see _livelock)
-        self.ties: list[tuple[int, State, list]] = []  # ties since the last clearing, not yet known to commute
-        self.dead: list[list[np.ndarray]] | None = None
-        self.masks: np.ndarray | None = None  # per entry, the bits the livelock check compares (see _state)
-        # per tuple of modes: the bits its state keeps of each entry (0: dead), and the modes as bytes (see _state)
-        self.dead_by_modes: dict[tuple[int, ...], tuple[np.ndarray, bytes]] = {}
-        self.stretch: list[str] = []
-        self.stretch_start = 0
+        self.repeats = Repeats(net) if self.has_goal else None  # the livelock check (models with a goal)
         self.eng: Engine | None = None
         self.urgent = [c for c in net.components if c.urgent]
         self.changed: set[int] = set()  # valuation entries written by the discrete steps at this time
@@ -146,9 +130,8 @@ class Run:
         self._check_finite()
         self.recorder.row(0.0, 0, self.modes, self.v)
         self._check_goal()
-        if self.has_goal:
-            state = self._state(self.v, self.modes)
-            self._remember(state, self._key(state), self.j, self.t)
+        if self.repeats is not None:
+            self.repeats.start(self.v, self.modes)
         exact = self.opts.exact
         fams, fam_of, local_of = net.derived(("families", exact), lambda: families(net, exact))
         self.fams, self.fam_of = fams, fam_of
@@ -452,105 +435,21 @@ class Run:
         self.goal_kept = (self.modes, pos, self.v[pos].tobytes(), value)
         return value
 
-    def _state(self, v: np.ndarray, modes: tuple[int, ...]) -> bytes:
-        """The state (``v``, ``modes``) for livelock detection, as bytes: the modes, and the
-        values that still matter.
-
-        Variables that are dead in their component's mode (``hyauto.model.liveness``: no
-        path reads them before writing them, like the clock of a robot that waits) are
-        left out.  Int and bool entries are compared exactly (their whole float64 pattern);
-        real ones (continuous variables, clocks, discrete reals) to ``DIGEST_BITS``
-        significant bits (about 10 digits): clocks that the same period resets again and
-        again drift in the last bits of a float, so an exact comparison would never see the
-        repetition.  (The mask per entry, ``_livelock_masks``, is made once per network.)
-        """
-        if self.dead is None:
-            self.dead = self.net.derived("dead positions", lambda: _dead_positions(self.net))
-            self.masks = self.net.derived("livelock masks", lambda: _livelock_masks(self.net))
-        hit = self.dead_by_modes.get(modes)
-        if hit is None:
-            if len(self.dead_by_modes) >= DEAD_CACHE:
-                self.dead_by_modes.clear()
-            keep = self.masks.copy()
-            keep[np.concatenate([self.dead[c][m] for c, m in enumerate(modes)] or [np.zeros(0, dtype=np.int64)])] = 0
-            hit = self.dead_by_modes[modes] = (keep, np.asarray(modes, dtype=np.int64).tobytes())
-        keep, head = hit
-        return head + _rounded(v, DIGEST_BITS, keep).tobytes()  # (dead entries: the pattern of 0.0)
-
-    def _key(self, state: bytes) -> bytes:
-        """A state's key among those seen: the state itself while the states seen since the
-        last real choice take less than ``SEEN_BYTES`` (most runs: random draws come often),
-        compared exactly; beyond, its blake2b digest (128 bits), which costs more to make
-        than the dictionary's own hash of the bytes (see _remember)."""
-        return _digest(state) if self.digests else state
-
-    def _remember(self, state: bytes, key: bytes, j: int, t: float) -> None:
-        """Add the state after step ``j``, at time ``t`` (``key``: its key), to those seen;
-        past ``SEEN_BYTES`` of them, every key becomes a digest."""
-        self.seen[key] = (j, t)
-        if not self.digests and len(self.seen) * len(state) > SEEN_BYTES:
-            self.seen = {_digest(k): s for k, s in self.seen.items()}
-            self.digests = True
-
     def _livelock(self, fired, tie, label: str) -> None:
-        """Detect a repeated state with no real choice in between.
-
-        Random draws are real choices: the states seen before them are forgotten.  So is a
-        tie broken by the generator, unless the tied moves commute (``_confluent``); that
-        costs several firings, so it is only decided when a repetition is found
-        (``_forget_before_ties``), with the same outcome as deciding it at every tie.
-        The state after a real choice has nothing to be compared with: it is made into
-        bytes only when a step without one follows (about half the steps of a transport
-        run draw a new heading, and the state before them is forgotten unmade).
-        """
-        if not self.has_goal:
+        """Stop the run when the state after this step repeats one seen since the last real
+        choice (``livelock.Repeats``): ``zeno`` when no time passed in between, else
+        ``livelock``.  Models without a goal are not checked."""
+        if self.repeats is None:
             return
-        if fired.random_draws or (tie is not None and len(tie[1]) > CONFLUENT_LIMIT):
-            self._forget(self.j)
-            self.stretch.append(label)
-            self.pending = (self.v, self.modes, self.j, self.t)
+        hit = self.repeats.after_step(fired, tie, label, self.v, self.modes, self.j, self.t)
+        if hit is None:
             return
-        if tie is not None:
-            self.ties.append((self.j, *tie))
-        self.stretch.append(label)
-        if self.pending is not None:
-            v, modes, j, t = self.pending
-            self.pending = None
-            state = self._state(v, modes)
-            self._remember(state, self._key(state), j, t)
-        state = self._state(self.v, self.modes)
-        key = self._key(state)
-        if key in self.seen and self.ties:
-            self._forget_before_ties()
-            key = self._key(state)  # (forgetting them all may bring back exact keys)
-        if key in self.seen:
-            first, t_first = self.seen[key]
-            cycle = self.stretch[max(first - self.stretch_start, 0):]
-            if self.t - t_first <= ZERO_TIME * max(1.0, abs(self.t)):
-                raise Stop("zeno", f"{_at(self.t)}: the state after step {self.j} repeats the state after step "
-                                   f"{first} without time passing; cycle: {_cycle(cycle, exact=True)}")
-            raise Stop("livelock", f"{_at(self.t)}: the state after step {self.j} repeats the state after step {first}, "
-                                   f"with no random draw in between: the run would repeat forever without reaching "
-                                   f"the goal; cycle: {_cycle(cycle, exact=True)}")
-        self._remember(state, key, self.j, self.t)
-
-    def _forget(self, j: int) -> None:
-        """Forget the states seen before step ``j`` (a real choice was made there)."""
-        if j >= self.j:
-            self.seen.clear()
-            self.digests = False
-        else:
-            self.seen = {k: s for k, s in self.seen.items() if s[0] >= j}
-        del self.stretch[:j - self.stretch_start]
-        self.stretch_start = j
-        self.ties = [tie for tie in self.ties if tie[0] > j]
-
-    def _forget_before_ties(self) -> None:
-        """Decide the pending ties: forget the states before the last one whose moves do not commute."""
-        real = [j for j, state, ties in self.ties if not _confluent(self.net, state, ties)]
-        self.ties = []
-        if real:
-            self._forget(real[-1])
+        if self.t - hit.t_first <= ZERO_TIME * max(1.0, abs(self.t)):
+            raise Stop("zeno", f"{_at(self.t)}: the state after step {self.j} repeats the state after step "
+                               f"{hit.first} without time passing; cycle: {_cycle(hit.cycle, exact=True)}")
+        raise Stop("livelock", f"{_at(self.t)}: the state after step {self.j} repeats the state after step "
+                               f"{hit.first}, with no random draw in between: the run would repeat forever "
+                               f"without reaching the goal; cycle: {_cycle(hit.cycle, exact=True)}")
 
     def _check_finite(self, positions: np.ndarray | None = None) -> None:
         """No NaN in the valuation, and no infinity in a flowing entry (a discrete real may
@@ -711,82 +610,6 @@ class Run:
         from hyauto.lang.printer import format_expr
 
         return format_expr(e) if e is not None else "true"
-
-
-def _digest(state: bytes) -> bytes:
-    """A state's 128-bit blake2b digest (a key of ``Run.seen`` past ``SEEN_BYTES``)."""
-    return hashlib.blake2b(state, digest_size=16).digest()
-
-
-def _rounded(w: np.ndarray, bits: int, keep: np.ndarray | None = None) -> np.ndarray:
-    """The bit patterns of ``w`` with the mantissas rounded to ``bits`` bits (half up),
-    element-wise: the values within about 2**-bits of each other, relatively, mostly share
-    one pattern (zeros and infinities keep theirs).  ``keep``: per entry, the bits kept
-    (the mask of ``bits``, or 0 to leave the entry out), instead of that mask for all."""
-    half, mask = _ROUNDING[bits]
-    u = w.view(np.uint64) + half
-    u &= mask if keep is None else keep
-    return u
-
-
-# per number of bits kept: the half unit added and the mask of the kept bits (see _rounded)
-_ROUNDING = {bits: (np.uint64(1 << (51 - bits)), np.uint64((1 << 64) - (1 << (52 - bits)))) for bits in range(1, 52)}
-
-
-def _confluent(net: Network, state: State, ties: list, limit: int = CONFLUENT_LIMIT) -> bool:
-    """Whether the tied moves commute: each pair, fired in either order, reaches one state.
-
-    Then the generator's choice among them cannot change where the run goes (leaders
-    that offer at the same instant, say), and the livelock check may look past it.
-    Moves that draw random numbers, or more than ``limit`` of them, count as a real choice.
-    Each move is fired once from ``state``, then each pair both ways: k + k(k - 1) firings.
-    """
-    if len(ties) > limit:
-        return False
-
-    def still(s: State, m) -> bool:
-        return compose.guard_holds(net, s, m.first) and (m.partner is None or compose.guard_holds(net, s, m.partner))
-
-    try:
-        after = [compose.fire(net, state, m).state for m in ties]
-        for i, a in enumerate(ties):
-            for k in range(i + 1, len(ties)):
-                b = ties[k]
-                if not (still(after[i], b) and still(after[k], a)):
-                    return False
-                ab = compose.fire(net, after[i], b).state
-                ba = compose.fire(net, after[k], a).state
-                if ab.modes != ba.modes or not np.array_equal(ab.v, ba.v):
-                    return False
-    except HyautoError:
-        return False
-    return True
-
-
-def _dead_positions(net: Network) -> list[list[np.ndarray]]:
-    """Per component and mode, the valuation positions of its local variables that are dead there."""
-    live_by_template: dict[str, dict[str, frozenset[str]]] = {}
-    out = []
-    for comp in net.components:
-        a = comp.template
-        if a.name not in live_by_template:
-            live_by_template[a.name] = live_variables(net.model, a)
-        live = live_by_template[a.name]
-        out.append([
-            np.array([i for name, slot in comp.slots.items() if name not in live[mode]
-                      for i in range(slot.start, slot.stop)], dtype=np.int64)
-            for mode in comp.modes
-        ])
-    return out
-
-
-def _livelock_masks(net: Network) -> np.ndarray:
-    """Per valuation entry, the bits of its (half-up shifted) pattern that the livelock
-    check compares (see ``Run._state`` and ``_rounded``): all 64 for ints and bools, whose
-    stored values are exact (adding the half unit to every pattern is one-to-one, so all
-    bits kept is an exact comparison), the mask of ``DIGEST_BITS`` for reals."""
-    exact = np.array([t in ("int", "bool") for t in net.types], dtype=bool)
-    return np.where(exact, np.uint64((1 << 64) - 1), _ROUNDING[DIGEST_BITS][1]).astype(np.uint64)
 
 
 def _cycle(labels: list[str], exact: bool = False) -> str:

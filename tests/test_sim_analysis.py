@@ -182,6 +182,52 @@ def test_quadratic_rise_and_fall_times(vectorised):
     assert fall == pytest.approx((1 + math.sqrt(1 + 8 * 4.905)) / (2 * 4.905), rel=1e-14)
 
 
+
+def _upward_root(g0: float, g1: float, g2: float) -> float:
+    """The larger root of g0 + g1 t + g2 t^2 / 2 (g2 > 0), in 60-digit decimals: no overflow."""
+    from decimal import Decimal, localcontext
+
+    with localcontext() as ctx:
+        ctx.prec = 60
+        a, b, c = Decimal(g2) / 2, Decimal(g1), Decimal(g0)
+        return float((-b + (b * b - 4 * a * c).sqrt()) / (2 * a))
+
+
+@pytest.mark.parametrize("vectorised", [True, False])
+@pytest.mark.parametrize("g0, g1, g2", [(-1e307, 0.0, 9.81), (-1e308, 0.0, 1.0), (-1e300, 1e160, 3.0),
+                                        (-1.0, 1e200, 1e200), (-1e-300, 0.0, 1e-300)])
+def test_quadratic_rise_times_whose_discriminant_overflows(vectorised, g0, g1, g2):
+    # issue #26: b^2 - 4ac overflowed to inf, the root q / a to -inf and c / q to 0, so a
+    # ball dropped from 1e307 "landed" at t = 0 and the run ended deadlock there
+    n = X.SPARSE_ROOTS + 1 if vectorised else 1
+    got = float(X.rise_time2(np.full(n, g0), np.full(n, g1), np.full(n, g2))[0]) if vectorised \
+        else X.rise_time2_1(g0, g1, g2)
+    assert got == pytest.approx(_upward_root(g0, g1, g2), rel=1e-14)
+    assert X.real_roots(np.array([g0]), np.array([g1]), np.array([g2]))[0]
+    fall = X.fall_time2(np.array([-g0]), np.array([-g1]), np.array([-g2]))[0] if vectorised \
+        else X.fall_time2_1(-g0, -g1, -g2)
+    assert fall == got
+
+
+@pytest.mark.parametrize("vectorised", [True, False])
+def test_exponential_rise_times_whose_argument_overflows(vectorised):
+    # g = -1e300 + 1e-9 (e^t - 1): alpha q = 1e309 overflows; the root is ln(1 + 1e309) = 309 ln 10
+    got = float(X.rise_time(np.array([-1e300]), np.array([1e-9]), np.array([1.0]))[0]) if vectorised \
+        else X.rise_time1(-1e300, 1e-9, 1.0)
+    assert got == pytest.approx(309 * math.log(10), rel=1e-14)
+    # at alpha = 0 the root 1e309 is beyond every float: no crossing (t_end is finite)
+    assert X.rise_time1(-1e300, 1e-9, 0.0) == math.inf
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(*[st.one_of(st.sampled_from([0.0, 1.0, -1.0, 1e308, -1e308]),
+                                      st.floats(-1e308, 1e308))] * 3), min_size=1, max_size=3 * X.SPARSE_ROOTS))
+def test_quadratic_rise_times_of_huge_arrays_are_those_of_each_entry(rows):
+    g0, g1, g2 = (np.array(col).reshape(1, -1) for col in zip(*rows))
+    with np.errstate(all="ignore"):
+        got = X.rise_time2(g0, g1, g2)
+    assert got[0].tolist() == [X.rise_time2_1(*row) for row in rows]
+
 @settings(max_examples=200, deadline=None)
 @given(st.lists(st.tuples(*[st.one_of(st.sampled_from([0.0, 1.0, -1.0]), st.floats(-1e3, 1e3))] * 3),
                 min_size=1, max_size=3 * X.SPARSE_ROOTS))

@@ -111,6 +111,16 @@ def test_every_ball_ends_zeno_at_its_accumulation_point(ball_model, e, h0):
     assert tr.status == "zeno", tr.reason
     assert tr.t_final == pytest.approx(t_inf, abs=1e-6)
 
+
+def test_a_ball_dropped_from_1e307_falls_until_t_end(ball_model):
+    # issue #26: the closed form of its landing overflowed and gave t = 0: deadlock there
+    tr = simulate(ball_model, t_end=10, params={"h0": 1e307})
+    assert tr.status == "timeout" and tr.t_final == 10 and tr.transitions == 0
+    np.testing.assert_allclose(tr.values("ball.v"), -9.81 * tr.t, rtol=1e-12)
+    # its landing, at sqrt(2 h0 / g), is found
+    tr = simulate(ball_model, t_end=2e153, params={"h0": 1e307}, dt=0)
+    assert tr.event_times("ball", "bounce") == pytest.approx([math.sqrt(2e307 / 9.81)], rel=1e-12)
+
 def thermostat_switches(a, H, lo, hi, x0, cycles):
     """Off from x0 cools as x0 e^(-a t) to lo; On heats as H - (H - lo) e^(-a t) to hi."""
     t_on = math.log(x0 / lo) / a

@@ -773,7 +773,7 @@ class Engine:
             p0, pa, pb = f0[b], fa[b], fb[b]
             g0, rate, accel = side * p0, side * (pa - pb) / h2, side * (pa - 2 * p0 + pb) / hh
             half = accel / 2
-            if half != 0 and rate * rate - 4 * half * g0 < 0:  # no real root: rise_time2_1's first test
+            if half != 0 and -INF < rate * rate - 4 * half * g0 < 0:  # no real root: rise_time2_1's first test
                 continue
             tau = X.rise_time2_1(g0, rate, accel)
             if tau < soonest and (tau > 0 or not t + tau <= floor):  # (after an event where nothing fired, see refresh)

@@ -18,8 +18,10 @@ reads ``quadratic`` variables (x'' constant), g(τ) = g0 + g'·τ + g''·τ²/2.
 
 from __future__ import annotations
 
+import decimal
 import math
 import operator
+import sys
 from typing import Callable
 
 import numpy as np
@@ -38,14 +40,24 @@ ASYMPTOTE = 8 * EPS
 # rise_time2 solves this many entries with a real root one by one (rise_time2_1, the same
 # arithmetic in Python floats), and more of them as arrays
 SPARSE_ROOTS = 16
+TINY = sys.float_info.min  # below it a product has lost bits (see rise_time2_1)
 
 
-def _invert(q: np.ndarray, alpha: np.ndarray) -> np.ndarray:
-    """τ with E(α, τ) = q (q >= 0); inf where there is none (see ASYMPTOTE)."""
+def _invert(q: np.ndarray, alpha: np.ndarray, g0: np.ndarray, rate: np.ndarray) -> np.ndarray:
+    """τ with E(α, τ) = q (q = -g0 / rate >= 0); inf where there is none (see ASYMPTOTE).
+
+    Where α·q overflows (a large q, a large α: the crossing is still some time constants
+    ahead), log1p(α·q) is log α + log(-g0) - log(rate), which does not; where q itself
+    overflows at α = 0 the crossing is beyond every representable time."""
     safe = np.where(alpha == 0, 1.0, alpha)
     a = alpha * q
     beyond = a <= -1 + ASYMPTOTE
     tau = np.where(alpha == 0, q, np.log1p(np.where(beyond, 0.0, a)) / safe)
+    huge = (alpha > 0) & ~np.isfinite(a)
+    if huge.any():
+        logs = np.log(np.where(huge, alpha, 1.0)) + np.log(np.where(huge, np.abs(g0), 1.0)) \
+            - np.log(np.where(huge, np.abs(rate), 1.0))
+        tau = np.where(huge, logs / safe, tau)
     return np.where(np.isfinite(tau) & (tau >= 0) & ~beyond, tau, INF)
 
 
@@ -53,7 +65,7 @@ def rise_time(g0: np.ndarray, rate: np.ndarray, alpha: np.ndarray) -> np.ndarray
     """The first τ >= 0 where g crosses 0 upwards, from g0 < 0; inf where it never does."""
     q = -g0 / rate
     up = (g0 < 0) & (rate > 0)
-    return np.where(up, _invert(np.where(up, q, 0.0), alpha), INF)
+    return np.where(up, _invert(np.where(up, q, 0.0), alpha, g0, rate), INF)
 
 
 def fall_time(h0: np.ndarray, rate: np.ndarray, alpha: np.ndarray) -> np.ndarray:
@@ -69,11 +81,23 @@ def rise_time2(g0: np.ndarray, rate: np.ndarray, accel: np.ndarray) -> np.ndarra
     and c/q); of a convex g the upward root is the larger, of a concave one the smaller.
     """
     a, b, c = accel / 2, rate, g0
-    disc = b * b - 4 * a * c
+    bb, ac4 = b * b, 4 * a * c
+    disc = bb - ac4
+    # where b² or 4ac overflowed, or both underflowed (see rise_time2_1): solved one by one
+    rare = ~(np.isfinite(disc) & ((bb >= TINY) | (np.abs(ac4) >= TINY))) & (a != 0)
     if disc.ndim:  # most entries have no real root (a robot's line misses most discs)
-        few = ((disc >= 0) | (a == 0)).ravel().nonzero()[0]
+        few = ((disc >= 0) | (a == 0) | rare).ravel().nonzero()[0]
         if len(few) <= SPARSE_ROOTS:
             return _rise_time2_few(g0, rate, accel, disc.shape, few)
+    if rare.any():
+        shape = np.broadcast(g0, rate, accel).shape
+        out = _rise_time2(a, b, c, np.where(rare, 0.0, disc))
+        return np.where(rare, _rise_time2_few(g0, rate, accel, shape, rare.ravel().nonzero()[0]), out)
+    return _rise_time2(a, b, c, disc)
+
+
+def _rise_time2(a, b, c, disc) -> np.ndarray:
+    """:func:`rise_time2` from the coefficients of a τ² + b τ + c and its discriminant."""
     q = -(b + np.copysign(np.sqrt(np.maximum(disc, 0.0)), b)) / 2
     if np.all(a > 0):  # convex everywhere (a robot moving towards discs): the same, in fewer steps
         r1 = q / a
@@ -93,7 +117,9 @@ def real_roots(g0: np.ndarray, rate: np.ndarray, accel: np.ndarray) -> np.ndarra
     """Where g(τ) = g0 + g'·τ + g''·τ²/2 has a real root (or is not quadratic): the only
     entries where :func:`rise_time2` may be finite."""
     a = accel / 2
-    return (rate * rate - 4 * a * g0 >= 0) | (a == 0)
+    bb, ac4 = rate * rate, 4 * a * g0
+    rare = ~(np.isfinite(bb - ac4) & ((bb >= TINY) | (np.abs(ac4) >= TINY)))  # (see rise_time2_1)
+    return (bb - ac4 >= 0) | (a == 0) | rare
 
 
 def rise_time2_at(g0: np.ndarray, rate: np.ndarray, accel: np.ndarray, where: np.ndarray) -> np.ndarray:
@@ -140,6 +166,8 @@ def rise_time1(g0: float, rate: float, alpha: float) -> float:
     a = alpha * q
     if a <= -1 + ASYMPTOTE:
         return INF
+    if alpha > 0 and not math.isfinite(a):  # (as _invert)
+        return (math.log(alpha) + math.log(-g0) - math.log(rate)) / alpha
     tau = math.log1p(a) / alpha
     return tau if tau >= 0 and math.isfinite(tau) else INF
 
@@ -149,20 +177,47 @@ def fall_time1(h0: float, rate: float, alpha: float) -> float:
 
 
 def rise_time2_1(g0: float, rate: float, accel: float) -> float:
-    """:func:`rise_time2` for one atom, in Python floats."""
+    """:func:`rise_time2` for one atom, in Python floats.
+
+    Where b² or 4ac overflows (a ball dropped from 1e307: the root q / a was -inf, c / q
+    0, a landing at once), or both underflow (the discriminant 0 where it is not), the
+    roots are computed in decimals (``_rise_time2_decimal``)."""
     a, b, c = accel / 2, rate, g0
     if a == 0:
         if b <= 0:
             return INF
         up = -c / b
     else:
-        disc = b * b - 4 * a * c
+        bb, ac4 = b * b, 4 * a * c
+        disc = bb - ac4
+        if not (math.isfinite(disc) and (bb >= TINY or abs(ac4) >= TINY)):
+            return _rise_time2_decimal(a, b, c)
         if disc < 0:
             return INF
         q = -(b + math.copysign(math.sqrt(disc), b)) / 2
         r1 = q / a
         r2 = c / q if q != 0 else r1
         up = max(r1, r2) if a > 0 else min(r1, r2)
+    return up if math.isfinite(up) and (up > 0 or (up >= 0 and c < 0)) else INF
+
+
+def _rise_time2_decimal(a: float, b: float, c: float) -> float:
+    """:func:`rise_time2_1` of a τ² + b τ + c (a != 0) in 40-digit decimals, whose exponents
+    do not overflow: the same formulas, the root rounded to a float once (inf beyond
+    the floats).  Non-finite coefficients have no root that can be told: inf."""
+    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
+        return INF
+    with decimal.localcontext() as ctx:
+        ctx.prec, ctx.Emax, ctx.Emin = 40, 10 ** 6, -10 ** 6
+        da, db, dc = decimal.Decimal(a), decimal.Decimal(b), decimal.Decimal(c)
+        disc = db * db - 4 * da * dc
+        if disc < 0:
+            return INF
+        root = disc.sqrt()
+        q = -(db + (root if math.copysign(1.0, b) > 0 else -root)) / 2
+        r1 = q / da
+        r2 = dc / q if q != 0 else r1
+        up = float(max(r1, r2) if da > 0 else min(r1, r2))
     return up if math.isfinite(up) and (up > 0 or (up >= 0 and c < 0)) else INF
 
 

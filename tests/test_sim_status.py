@@ -147,6 +147,54 @@ system { a: A() }
     assert "a.y" in tr.reason and "mode a.Go" in tr.reason
 
 
+
+def test_a_nan_flow_names_the_subexpression_and_the_values_that_made_it():
+    # issue #21.6: x = 1 - t, so sqrt(x) is NaN from t = 1 on; the integrator meets it at
+    # a trial point just beyond, where x = 1 - t < 0
+    import re
+
+    text = """
+automaton A {
+    continuous x = 1, y = 0
+    initial mode Go { flow x' = -1, y' = 1 + sqrt(x) }
+    mode Done {}
+    edge Go -> Done when y >= 100
+}
+system { a: A() }
+"""
+    for closed_forms in (True, False):
+        tr = run(text, closed_forms=closed_forms)
+        assert tr.status == "error"
+        assert "the flow of a.y is NaN in mode a.Go: sqrt(x) is NaN, where x = " in tr.reason
+        x = float(re.search(r"where x = (\S+)$", tr.reason).group(1))
+        assert x < 0 and x == pytest.approx(1 - tr.t_final, abs=1e-9)
+    # a rate computed in closed form, NaN from the start: the discrete c read by the sqrt
+    tr = run(text.replace("continuous x = 1, y = 0", "continuous x = 1, y = 0  discrete real c = 1")
+             .replace("y' = 1 + sqrt(x)", "y' = 2 + sqrt(c - 2)"))
+    assert tr.status == "error" and tr.t_final == 0
+    assert tr.reason.endswith("the flow of a.y is NaN in mode a.Go: sqrt(c - 2) is NaN, where c = 1")
+
+
+def test_an_ode_without_edges_flows_until_t_end():
+    # issue #21.4: a network without edges or goal is a continuous system: time can pass
+    # for ever; not a deadlock at t = 0 with one row, but x = exp(-t) up to t_end
+    text = """
+automaton A {
+    continuous x = 1
+    initial mode M { flow x' = -x }
+}
+system { a: A() }
+"""
+    for closed_forms, rtol in ((True, 1e-12), (False, 1e-6)):
+        tr = run(text, t_end=5.0, closed_forms=closed_forms)
+        assert tr.status == "timeout" and tr.t_final == 5.0 and tr.transitions == 0
+        assert len(tr.t) == 1001 and tr.t[-1] == 5.0
+        np.testing.assert_allclose(tr.values("a.x"), np.exp(-tr.t), rtol=rtol)
+    # with an edge somewhere, a mode without edges is a deadlock (the tank's Full, above)
+    tr = run(text.replace("initial mode M { flow x' = -x }", "initial mode M { flow x' = -x }  mode F {}  "
+                                                             "edge F -> M"), t_end=5.0)
+    assert tr.status == "deadlock" and tr.t_final == 0
+
 def test_evaluation_error_is_an_error_status_with_its_place():
     tr = run("""
 shared int k[2] = 0

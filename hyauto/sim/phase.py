@@ -283,7 +283,8 @@ class Phase:
                 dy[fb.slots] = evaluate(fb.fam, fb.getter, fb.members, w, env=fb.env)[0]
         if not np.isfinite(dy).all():
             k = int(np.flatnonzero(~np.isfinite(dy))[0])
-            raise SolverFailure(t, f"the flow of {self.net.names[self.ode[k]]} is {dy[k]}", int(self.ode[k]))
+            raise SolverFailure(t, f"the flow of {self.net.names[self.ode[k]]} is {'NaN' if np.isnan(dy[k]) else dy[k]}",
+                                int(self.ode[k]), w.copy())
         return dy
 
     def state_at(self, t: float) -> np.ndarray:
@@ -515,10 +516,12 @@ class Phase:
 
 
 class SolverFailure(Exception):
-    """The integrator cannot go on at time ``t`` (``position``: the valuation entry at fault)."""
+    """The integrator cannot go on at time ``t`` (``position``: the valuation entry at fault,
+    whose flow is not finite in the valuation ``v``)."""
 
-    def __init__(self, t: float, message: str, position: int | None = None):
+    def __init__(self, t: float, message: str, position: int | None = None, v: np.ndarray | None = None):
         super().__init__(message)
         self.t = t
         self.message = message
         self.position = position
+        self.v = v

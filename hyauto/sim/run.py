@@ -27,6 +27,7 @@ from hyauto.network import Env, Network, State, network_of
 from hyauto.progress import Bar
 from hyauto.sim import events as X
 from hyauto.sim.analysis import reads
+from hyauto.sim.culprit import culprit
 from hyauto.sim.engine import Engine
 from hyauto.sim.family import families, scalar
 from hyauto.sim.follow import Follower, read_witness, witness_params
@@ -95,6 +96,7 @@ class Run:
         self.repeats = Repeats(net) if self.has_goal else None  # the livelock check (models with a goal)
         self.eng: Engine | None = None
         self.urgent = [c for c in net.components if c.urgent]
+        self.edges = any(c.edges for c in net.components)  # whether the network has a discrete behaviour
         self.changed: set[int] = set()  # valuation entries written by the discrete steps at this time
         self.described: dict[compose.Transition, tuple] = {}  # see _record
         self.receiver_reads: dict[tuple[int, int], frozenset[int]] = net.derived("receiver reads", dict)
@@ -112,7 +114,7 @@ class Run:
         except SolverFailure as f:
             self.t = float(f.t)
             if f.position is not None:
-                return "error", f"{_at(f.t)}: {f.message} in {self._where(f.position)}"
+                return "error", f"{_at(f.t)}: {f.message} in {self._where(f.position)}{self._fault(f.position, f.v)}"
             return "error", f"{_at(f.t)}: the integrator failed in {self._where()}: {f.message}"
         except HyautoError as err:
             where = f" (at {err.span})" if err.span else ""
@@ -186,7 +188,7 @@ class Run:
                     break
                 self._check_exits(ev.exits)
                 phase.resume(ev)
-                if not self._may_become_enabled(phase):
+                if self._stuck(phase):
                     if self._give_up(NOTHING_AHEAD):
                         candidates, moves, self.released = None, self.released, None
                         break
@@ -258,12 +260,14 @@ class Run:
         if not np.isfinite(eng.kin.dref).all():  # (the entries without a closed form have rate 0, or 1: clocks)
             rates = eng.kin.dref[eng.kin.index()[3]]
             i = int(eng.kin.index()[3][np.flatnonzero(~np.isfinite(rates))[0]])
-            raise Stop("error", f"{_at(self.t)}: the flow of {net.names[i]} is {eng.kin.dref[i]} in {self._where(i)}")
+            rate = eng.kin.dref[i]
+            raise Stop("error", f"{_at(self.t)}: the flow of {net.names[i]} is {'NaN' if np.isnan(rate) else rate} "
+                                f"in {self._where(i)}{self._fault(i, self.v)}")
         if previous is not None and previous.carry_on(self.t, self.v, self.modes, dirty, self.changed):
             phase = previous
         else:
             phase = Phase(eng, self.t, self.v, self.modes, self.opts, self._sample)
-        if not self._may_become_enabled(phase) and not self._give_up(NOTHING_AHEAD):
+        if self._stuck(phase) and not self._give_up(NOTHING_AHEAD):
             self._deadlock()
         return phase
 
@@ -313,6 +317,13 @@ class Run:
         return self.released is not None
 
     # -- can a move become enabled along the current flows?
+
+    def _stuck(self, phase: Phase) -> bool:
+        """Whether the run is deadlocked: no move can become enabled along the current flows
+        (``_may_become_enabled``), in a network with a discrete behaviour to be stuck in.  A
+        network without any edge and without a goal (``x' = -x`` alone) is a continuous
+        system: time passes to t_end."""
+        return not self._may_become_enabled(phase) and (self.has_goal or self.edges)
 
     def _may_become_enabled(self, phase: Phase) -> bool:
         """False when no move is enabled and none can become enabled without a discrete
@@ -596,6 +607,19 @@ class Run:
                     return f"mode {c.name}.{c.modes[self.modes[c.index]]}"
         return "modes " + ", ".join(f"{c.name}.{c.modes[self.modes[c.index]]}" for c in net.components[:8]) + \
             (", ..." if len(net.components) > 8 else "")
+
+    def _fault(self, i: int, v: np.ndarray | None) -> str:
+        """Why the flow of valuation entry ``i`` is not finite in ``v``: its subexpression at
+        fault and the values it read (``culprit``), as ": sqrt(x) is NaN, where x = -0.01"."""
+        if v is None:
+            return ""
+        for comp in self.net.components:
+            m = self.modes[comp.index]
+            for (target, _, _), flow in zip(comp.flows[m], comp.template.modes[m].flows):
+                if int(target(Env(v, self.modes, (), None, comp.index))) == i:
+                    why = culprit(self.net, comp.index, flow.rhs, v, self.modes)
+                    return f": {why}" if why is not None else ""
+        return ""
 
     def _values(self, c) -> str:
         parts = []

@@ -147,6 +147,21 @@ def test_thermostat_switch_times_and_period(closed_forms):
     assert (tr.stats["solver steps"] == 0) == closed_forms
 
 
+
+@pytest.mark.parametrize("t_end", [1.0, 100.0, 1e4])
+def test_a_thermostat_switching_1e_9_apart_ends_zeno(t_end):
+    # issue #26.3: with a hysteresis of 1e-9 (lo = x0 = 20) the thermostat switches every
+    # 1e-9 and 5e-10 s: more than 1e8 steps to t_end, not one of them at the same instant
+    # as the last, so the run never ended.  More than max_zero_steps steps in a row
+    # within 1e-8 t_end of each other are no progress: the 1001st step, the 501st
+    # turn_on, after 500 periods (the run waits for the step with time passing)
+    lo, hi = 20.0, 20.000000001
+    ons, _, period = thermostat_switches(0.1, 30, lo, hi, lo, 501)
+    tr = simulate(MODELS / "thermostat.ha", t_end=t_end, dt=0, params={"lo": lo, "hi": hi, "x0": lo})
+    assert tr.status == "zeno" and tr.transitions == 1001
+    assert "time makes no progress" in tr.reason and "thermostat.turn_off -> thermostat.turn_on" in tr.reason
+    assert tr.t_final == pytest.approx(ons[500], rel=1e-6) and ons[500] == pytest.approx(500 * period)
+
 def test_thermostat_temperature_between_switches():
     ons, offs, _ = thermostat_switches(0.1, 30, 18, 22, 20, 1)
     tr = simulate(MODELS / "thermostat.ha", t_end=float(offs[0]), dt=0.5)

@@ -38,6 +38,10 @@ from hyauto.sim.trace import Event, Recorder, Trace
 
 # Two discrete steps this close in time (relative to t) count as simultaneous.
 ZERO_TIME = 1e-12
+# Two discrete steps this close in time relative to t_end make no progress at the scale of
+# the run: more than max_zero_steps of them in a row end it zeno (at that pace it would
+# take more than 1e8 steps to reach t_end: a thermostat whose hysteresis is 1e-9)
+SLOW_TIME = 1e-8
 # More events than this in a row at one instant with nothing enabled: the simulator makes
 # no progress (a fault of its own: the run ends `error` rather than hang)
 STUCK_EVENTS = 1000
@@ -88,7 +92,8 @@ class Run:
         self.modes: tuple[int, ...] = tuple(c.initial_mode for c in net.components)
         self.events: list[Event] = []
         self.recorder = Recorder(net.size, len(net.components), opts.dt, columns)
-        self.zero_run, self.last_step = 0, 0.0
+        self.zero_run, self.slow_run, self.last_step = 0, 0, 0.0
+        # the labels of the steps since the last one that made progress (see _zero_time)
         self.zero_labels: deque[str] = deque(maxlen=max(2 * opts.max_zero_steps, 2))
         self.has_goal = net.goal is not None
         self.goal_kept: tuple | None = None  # see _goal_holds
@@ -96,7 +101,7 @@ class Run:
         self.repeats = Repeats(net) if self.has_goal else None  # the livelock check (models with a goal)
         self.eng: Engine | None = None
         self.urgent = [c for c in net.components if c.urgent]
-        self.edges = any(c.edges for c in net.components)  # whether the network has a discrete behaviour
+        self.has_edges = any(c.edges for c in net.components)  # whether the network has a discrete behaviour
         self.changed: set[int] = set()  # valuation entries written by the discrete steps at this time
         self.described: dict[compose.Transition, tuple] = {}  # see _record
         self.receiver_reads: dict[tuple[int, int], frozenset[int]] = net.derived("receiver reads", dict)
@@ -323,7 +328,7 @@ class Run:
         (``_may_become_enabled``), in a network with a discrete behaviour to be stuck in.  A
         network without any edge and without a goal (``x' = -x`` alone) is a continuous
         system: time passes to t_end."""
-        return not self._may_become_enabled(phase) and (self.has_goal or self.edges)
+        return not self._may_become_enabled(phase) and (self.has_goal or self.has_edges)
 
     def _may_become_enabled(self, phase: Phase) -> bool:
         """False when no move is enabled and none can become enabled without a discrete
@@ -415,16 +420,22 @@ class Run:
     # -- statuses
 
     def _zero_time(self, label: str) -> None:
-        if self.t - self.last_step <= ZERO_TIME * max(1.0, abs(self.t)):
-            self.zero_run += 1
+        gap = self.t - self.last_step
+        self.zero_run = self.zero_run + 1 if gap <= ZERO_TIME * max(1.0, abs(self.t)) else 0
+        if gap <= SLOW_TIME * self.opts.t_end:
+            self.slow_run += 1
         else:
-            self.zero_run = 0
+            self.slow_run = 0
             self.zero_labels.clear()
         self.last_step = self.t
         self.zero_labels.append(label)
         if self.zero_run > self.opts.max_zero_steps:
             raise Stop("zeno", f"{_at(self.t)}: {self.zero_run} discrete steps in a row without time passing; "
                                f"cycle: {_cycle(list(self.zero_labels))}")
+        if self.slow_run > self.opts.max_zero_steps and self.zero_run == 0:  # (a zero-time stretch: said above)
+            raise Stop("zeno", f"{_at(self.t)}: {self.slow_run} discrete steps in a row, each within "
+                               f"{SLOW_TIME:g}·t_end = {SLOW_TIME * self.opts.t_end:.3g} of the previous: time "
+                               f"makes no progress at the scale of the run; cycle: {_cycle(list(self.zero_labels))}")
 
     def _check_goal(self) -> None:
         if self.has_goal:

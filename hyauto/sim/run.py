@@ -98,10 +98,10 @@ class Run:
         self.has_goal = net.goal is not None
         self.goal_kept: tuple | None = None  # see _goal_holds
         self.final_goal = not self.has_goal and any(c.final for c in net.components)
+        self.has_edges = any(c.edges for c in net.components)  # whether the network has a discrete behaviour
         self.repeats = Repeats(net) if self.has_goal else None  # the livelock check (models with a goal)
         self.eng: Engine | None = None
         self.urgent = [c for c in net.components if c.urgent]
-        self.has_edges = any(c.edges for c in net.components)  # whether the network has a discrete behaviour
         self.changed: set[int] = set()  # valuation entries written by the discrete steps at this time
         self.described: dict[compose.Transition, tuple] = {}  # see _record
         self.receiver_reads: dict[tuple[int, int], frozenset[int]] = net.derived("receiver reads", dict)

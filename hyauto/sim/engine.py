@@ -1071,14 +1071,18 @@ class Engine:
         if cg.cond.conjunction:  # open where no atom is false: every closed atom then
             if 0 not in leaf:
                 for i, tau in times.items():
-                    when = X.after_event(t, tau, floor)
+                    when = t + tau
+                    if when <= floor:  # (after an event where nothing fired: see events.after_event)
+                        when = X.after_event(t, tau, floor)
                     if when < best[0].t:
                         best[0] = Hit(when, "guard", cg, 0, i)
             return 0 not in now
         groups = cg.cond.groups
         for i in X.open_groups1(groups, leaf) if groups is not None else X.open_atoms1(cg.cond.cond.tree, leaf):
             if i in times:
-                when = X.after_event(t, times[i], floor)
+                when = t + times[i]
+                if when <= floor:  # (as above)
+                    when = X.after_event(t, times[i], floor)
                 if when < best[0].t:
                     best[0] = Hit(when, "guard", cg, 0, i)
         return (X.status_groups1(groups, now) if groups is not None else X.status1(cg.cond.cond.tree, now)) != 0
@@ -1273,7 +1277,9 @@ class Engine:
                 if g not in soonest or tau < soonest[g][0]:
                     soonest[g] = (tau, b)
         for g, (tau, b) in soonest.items():
-            when = X.after_event(t, tau, floor)
+            when = t + tau
+            if when <= floor:  # (after an event where nothing fired: see events.after_event)
+                when = X.after_event(t, tau, floor)
             if when < best[g].t:
                 best[g] = Hit(when, "guard", cg, b, atom)
 

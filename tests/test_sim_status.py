@@ -175,6 +175,23 @@ system { a: A() }
     assert tr.reason.endswith("the flow of a.y is NaN in mode a.Go: sqrt(c - 2) is NaN, where c = 1")
 
 
+
+def test_a_nan_flow_blames_the_branch_taken_and_a_function_call_with_finite_arguments():
+    # x = 1 - t: the if takes its else branch (x <= 5), where log(x - 0.5) is NaN once
+    # t > 0.5; the then branch, NaN everywhere, is not evaluated, so not blamed
+    tr = run("""
+fun f(a) = log(a)
+automaton A {
+    continuous x = 1, y = 0
+    initial mode Go { flow x' = -1, y' = if x > 5 then sqrt(-1) else 1 + 2 * f(x - 0.5) }
+    mode Done {}
+    edge Go -> Done when y >= 100
+}
+system { a: A() }
+""")
+    assert tr.status == "error" and tr.t_final == pytest.approx(0.5, rel=1e-6)
+    assert "the flow of a.y is NaN in mode a.Go: f(x - 0.5) is NaN, where x = " in tr.reason
+
 def test_an_ode_without_edges_flows_until_t_end():
     # issue #21.4: a network without edges or goal is a continuous system: time can pass
     # for ever; not a deadlock at t = 0 with one row, but x = exp(-t) up to t_end

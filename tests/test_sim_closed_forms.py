@@ -82,6 +82,45 @@ def test_ball_with_other_params(ball_model):
     assert tr.params["h0"] == 2.0
 
 
+
+def ball_accumulation(g, e, h0):
+    """The instant the bounces accumulate: t1 + the sum of the flights 2 e^k v1 / g."""
+    t1 = math.sqrt(2 * h0 / g)
+    return t1 + 2 * e * g * t1 / (g * (1 - e))
+
+
+@pytest.mark.parametrize("closed_forms", [True, False], ids=["closed-form", "numeric"])
+@pytest.mark.parametrize("e, h0", [(0.9, 10.0), (0.95, 1.0)])
+def test_a_bounce_a_fraction_of_an_ulp_after_an_event_is_not_lost(ball_model, e, h0, closed_forms):
+    # issue #21.3: the crossing of h <= 0 found right after an event where nothing fired
+    # rounded to that event's time and was dropped as its own; the ball fell through the
+    # floor into a time-lock at 27.12903361 (e = 0.9), 17.60943628 (e = 0.95, h0 = 1)
+    t_inf = ball_accumulation(9.81, e, h0)
+    tr = simulate(ball_model, t_end=100, params={"e": e, "h0": h0}, dt=0, closed_forms=closed_forms)
+    assert tr.status == "zeno", tr.reason
+    assert tr.t_final == pytest.approx(t_inf, abs=1e-6)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("h0", [0.5, 1.0, 10.0, 100.0])
+@pytest.mark.parametrize("e", [0.3, 0.5, 0.6, 0.7, 0.75, 0.8, 0.85, 0.9, 0.92, 0.95, 0.97])
+def test_every_ball_ends_zeno_at_its_accumulation_point(ball_model, e, h0):
+    # before the fix 20 of these 44 ended time-lock, or zeno 2.6e-5 late
+    t_inf = ball_accumulation(9.81, e, h0)
+    tr = simulate(ball_model, t_end=2 * t_inf, params={"e": e, "h0": h0}, dt=0)
+    assert tr.status == "zeno", tr.reason
+    assert tr.t_final == pytest.approx(t_inf, abs=1e-6)
+
+
+def test_a_ball_dropped_from_1e307_falls_until_t_end(ball_model):
+    # issue #26: the closed form of its landing overflowed and gave t = 0: deadlock there
+    tr = simulate(ball_model, t_end=10, params={"h0": 1e307})
+    assert tr.status == "timeout" and tr.t_final == 10 and tr.transitions == 0
+    np.testing.assert_allclose(tr.values("ball.v"), -9.81 * tr.t, rtol=1e-12)
+    # its landing, at sqrt(2 h0 / g), is found
+    tr = simulate(ball_model, t_end=2e153, params={"h0": 1e307}, dt=0)
+    assert tr.event_times("ball", "bounce") == pytest.approx([math.sqrt(2e307 / 9.81)], rel=1e-12)
+
 def thermostat_switches(a, H, lo, hi, x0, cycles):
     """Off from x0 cools as x0 e^(-a t) to lo; On heats as H - (H - lo) e^(-a t) to hi."""
     t_on = math.log(x0 / lo) / a
@@ -107,6 +146,21 @@ def test_thermostat_switch_times_and_period(closed_forms):
     np.testing.assert_allclose(np.diff(got_on), period, rtol=1e-6)
     assert (tr.stats["solver steps"] == 0) == closed_forms
 
+
+
+@pytest.mark.parametrize("t_end", [1.0, 100.0, 1e4])
+def test_a_thermostat_switching_1e_9_apart_ends_zeno(t_end):
+    # issue #26.3: with a hysteresis of 1e-9 (lo = x0 = 20) the thermostat switches every
+    # 1e-9 and 5e-10 s: more than 1e8 steps to t_end, not one of them at the same instant
+    # as the last, so the run never ended.  More than max_zero_steps steps in a row
+    # within 1e-8 t_end of each other are no progress: the 1001st step, the 501st
+    # turn_on, after 500 periods (the run waits for the step with time passing)
+    lo, hi = 20.0, 20.000000001
+    ons, _, period = thermostat_switches(0.1, 30, lo, hi, lo, 501)
+    tr = simulate(MODELS / "thermostat.ha", t_end=t_end, dt=0, params={"lo": lo, "hi": hi, "x0": lo})
+    assert tr.status == "zeno" and tr.transitions == 1001
+    assert "time makes no progress" in tr.reason and "thermostat.turn_off -> thermostat.turn_on" in tr.reason
+    assert tr.t_final == pytest.approx(ons[500], rel=1e-6) and ons[500] == pytest.approx(500 * period)
 
 def test_thermostat_temperature_between_switches():
     ons, offs, _ = thermostat_switches(0.1, 30, 18, 22, 20, 1)

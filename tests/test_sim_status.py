@@ -162,6 +162,71 @@ system { a: A() }
     assert "a.y" in tr.reason and "mode a.Go" in tr.reason
 
 
+
+def test_a_nan_flow_names_the_subexpression_and_the_values_that_made_it():
+    # issue #21.6: x = 1 - t, so sqrt(x) is NaN from t = 1 on; the integrator meets it at
+    # a trial point just beyond, where x = 1 - t < 0
+    import re
+
+    text = """
+automaton A {
+    continuous x = 1, y = 0
+    initial mode Go { flow x' = -1, y' = 1 + sqrt(x) }
+    mode Done {}
+    edge Go -> Done when y >= 100
+}
+system { a: A() }
+"""
+    for closed_forms in (True, False):
+        tr = run(text, closed_forms=closed_forms)
+        assert tr.status == "error"
+        assert "the flow of a.y is NaN in mode a.Go: sqrt(x) is NaN, where x = " in tr.reason
+        x = float(re.search(r"where x = (\S+)$", tr.reason).group(1))
+        assert x < 0 and x == pytest.approx(1 - tr.t_final, abs=1e-9)
+    # a rate computed in closed form, NaN from the start: the discrete c read by the sqrt
+    tr = run(text.replace("continuous x = 1, y = 0", "continuous x = 1, y = 0  discrete real c = 1")
+             .replace("y' = 1 + sqrt(x)", "y' = 2 + sqrt(c - 2)"))
+    assert tr.status == "error" and tr.t_final == 0
+    assert tr.reason.endswith("the flow of a.y is NaN in mode a.Go: sqrt(c - 2) is NaN, where c = 1")
+
+
+
+def test_a_nan_flow_blames_the_branch_taken_and_a_function_call_with_finite_arguments():
+    # x = 1 - t: the if takes its else branch (x <= 5), where log(x - 0.5) is NaN once
+    # t > 0.5; the then branch, NaN everywhere, is not evaluated, so not blamed
+    tr = run("""
+fun f(a) = log(a)
+automaton A {
+    continuous x = 1, y = 0
+    initial mode Go { flow x' = -1, y' = if x > 5 then sqrt(-1) else 1 + 2 * f(x - 0.5) }
+    mode Done {}
+    edge Go -> Done when y >= 100
+}
+system { a: A() }
+""")
+    assert tr.status == "error" and tr.t_final == pytest.approx(0.5, rel=1e-6)
+    assert "the flow of a.y is NaN in mode a.Go: f(x - 0.5) is NaN, where x = " in tr.reason
+
+def test_an_ode_without_edges_flows_until_t_end():
+    # issue #21.4: a network without edges or goal is a continuous system: time can pass
+    # for ever; not a deadlock at t = 0 with one row, but x = exp(-t) up to t_end
+    text = """
+automaton A {
+    continuous x = 1
+    initial mode M { flow x' = -x }
+}
+system { a: A() }
+"""
+    for closed_forms, rtol in ((True, 1e-12), (False, 1e-6)):
+        tr = run(text, t_end=5.0, closed_forms=closed_forms)
+        assert tr.status == "timeout" and tr.t_final == 5.0 and tr.transitions == 0
+        assert len(tr.t) == 1001 and tr.t[-1] == 5.0
+        np.testing.assert_allclose(tr.values("a.x"), np.exp(-tr.t), rtol=rtol)
+    # with an edge somewhere, a mode without edges is a deadlock (the tank's Full, above)
+    tr = run(text.replace("initial mode M { flow x' = -x }", "initial mode M { flow x' = -x }  mode F {}  "
+                                                             "edge F -> M"), t_end=5.0)
+    assert tr.status == "deadlock" and tr.t_final == 0
+
 def test_evaluation_error_is_an_error_status_with_its_place():
     tr = run("""
 shared int k[2] = 0
@@ -259,6 +324,64 @@ def test_random_draws_reset_the_livelock_search():
     assert tr.status == "timeout"
 
 
+
+# issue #21.1: two tied edges out of S at c = 1; from T, x == 1 leads back to S (the initial
+# state again), y == 1 to the goal.  Each round reaches the goal with probability 1/2, so
+# every run completes, after k rounds at t = k with 2k steps; the old check took the tie
+# for one that commutes (it asked the other edge's guard alone, from the wrong mode) and
+# ended 15 of these 40 seeds livelock at t = 1
+TIED = """
+automaton A {
+    clock c = 0
+    discrete int x = 0, y = 0
+    initial mode S {}
+    mode T {}
+    final mode G {}
+    edge S -> T when c >= 1 do x := 1
+    edge S -> T when c >= 1 do y := 1
+    edge T -> S when x == 1 do x := 0, c := 0
+    edge T -> G when y == 1
+}
+system { a: A()  goal: a.G }
+"""
+
+
+def test_a_tie_broken_by_the_generator_is_a_real_choice_unless_its_moves_commute():
+    model = hyauto.loads(TIED, "test.ha")
+    rounds = []
+    for seed in range(40):
+        tr = simulate(model, t_end=100, seed=seed)
+        assert tr.status == "completed", (seed, tr.reason)
+        k = round(tr.t_final)
+        assert tr.t_final == pytest.approx(k, rel=1e-12) and tr.transitions == 2 * k
+        rounds.append(k)
+    assert 1 in rounds and max(rounds) > 1  # both edges were drawn at the tie
+
+
+def test_tied_moves_commute_only_when_the_move_semantics_says_each_stays_enabled():
+    from hyauto import compose
+    from hyauto.network import State, network_of
+    from hyauto.sim.livelock import confluent
+
+    net = network_of(hyauto.loads(TIED, "test.ha"))
+    state = net.initial_state(np.random.default_rng(0))
+    state = State(state.modes, np.where(np.array(net.names) == "a.c", 1.0, state.v))
+    tied = compose.enabled_moves(net, state)
+    assert len(tied) == 2
+    # after either edge the component is in T: the other edge (from S) is not enabled there
+    assert not confluent(net, state, tied)
+    # two components' local edges: each stays enabled after the other, and both orders meet
+    two = network_of(hyauto.loads("""
+automaton B { clock c = 0  discrete int n = 0
+  initial mode S {}  mode T {}
+  edge S -> T when c >= 1 do n := 1 }
+system { p: B()  q: B()  goal: p.T and q.T }
+""", "test.ha"))
+    s2 = two.initial_state(np.random.default_rng(0))
+    s2 = State(s2.modes, np.where(np.char.endswith(np.array(two.names), ".c"), 1.0, s2.v))
+    both = compose.enabled_moves(two, s2)
+    assert len(both) == 2 and confluent(two, s2, both)
+
 CYCLE = """
 shared int n in 0..9 = 0
 automaton Counter {
@@ -275,10 +398,10 @@ def test_a_livelock_is_found_at_the_same_step_whether_the_states_are_kept_as_the
         limit, monkeypatch):
     # the state after tick 10 is the initial one; a limit of 1 byte makes the second state
     # seen turn every key into a digest
-    from hyauto.sim import run as R
+    from hyauto.sim import livelock as L
 
     if limit is not None:
-        monkeypatch.setattr(R, "SEEN_BYTES", limit)
+        monkeypatch.setattr(L, "SEEN_BYTES", limit)
     tr = run(CYCLE, t_end=100)
     assert tr.status == "livelock" and tr.transitions == 10
     assert tr.t_final == pytest.approx(10.0, rel=1e-12)
@@ -309,7 +432,7 @@ def test_the_state_right_after_a_random_draw_counts_for_the_livelock_check():
 
 
 def test_the_livelock_digest_ignores_drift_in_the_last_bits_only():
-    from hyauto.sim.run import DIGEST_BITS, _rounded
+    from hyauto.sim.livelock import DIGEST_BITS, _rounded
 
     w = np.array([5.0, 1234.5678, -3.25, 0.0, np.inf, 1e-300])
     drifted = w * (1 + 4e-16)  # a clock reset by the same period, a few ulps off
@@ -348,7 +471,7 @@ def test_an_int_beyond_2_34_that_comes_back_is_still_a_livelock():
 
 def test_the_livelock_masks_keep_every_bit_of_ints_and_bools_only():
     from hyauto.network import network_of
-    from hyauto.sim.run import _ROUNDING, DIGEST_BITS, _livelock_masks, _rounded
+    from hyauto.sim.livelock import _ROUNDING, DIGEST_BITS, _livelock_masks, _rounded
 
     text = """
     shared bool b = false

@@ -381,6 +381,17 @@ system { p: B()  q: B()  goal: p.T and q.T }
     s2 = State(s2.modes, np.where(np.char.endswith(np.array(two.names), ".c"), 1.0, s2.v))
     both = compose.enabled_moves(two, s2)
     assert len(both) == 2 and confluent(two, s2, both)
+    # each stays enabled by its guard after the other, and both orders reach one state, but
+    # after a's n := 1 the invariant rule refuses b's move into T (n <= 0): a real choice
+    ruled = network_of(hyauto.loads("""
+shared int n in 0..5 = 0
+automaton A { initial mode S {}  mode U {}  edge S -> U do n := n + 1 }
+automaton B { initial mode S {}  mode T { invariant n <= 0 }  edge S -> T }
+system { a: A()  b: B() }
+""", "test.ha"))
+    s3 = ruled.initial_state(np.random.default_rng(0))
+    moves = compose.enabled_moves(ruled, s3)
+    assert len(moves) == 2 and not confluent(ruled, s3, moves)
 
 CYCLE = """
 shared int n in 0..9 = 0

@@ -157,8 +157,8 @@ def confluent(net: Network, state: State, ties: list, limit: int = CONFLUENT_LIM
     Then the generator's choice among them cannot change where the run goes (leaders
     that offer at the same instant, say), and the livelock check may look past it.
     "Still enabled" is the move semantics' own answer (``compose.enabled_moves`` in the
-    state after the other move): the same move, from its component's current mode, with
-    its partner and its channel index.  Moves that draw random numbers, or more than
+    state after the other move, and ``compose.admit``'s invariant rule on its firing): the
+    same move, from its component's current mode, with its partner and its channel index.  Moves that draw random numbers, or more than
     ``limit`` of them, count as a real choice.  Each move is fired once from ``state``, then
     each pair both ways: k + k(k - 1) firings.
     """
@@ -172,9 +172,10 @@ def confluent(net: Network, state: State, ties: list, limit: int = CONFLUENT_LIM
                 b = ties[k]
                 if b not in enabled[i] or a not in enabled[k]:
                     return False
-                ab = compose.fire(net, after[i], b).state
-                ba = compose.fire(net, after[k], a).state
-                if ab.modes != ba.modes or not np.array_equal(ab.v, ba.v):
+                ab, ba = compose.admit(net, after[i], b), compose.admit(net, after[k], a)
+                if ab is None or ba is None:  # the invariant rule refuses one order
+                    return False
+                if ab.state.modes != ba.state.modes or not np.array_equal(ab.state.v, ba.state.v):
                     return False
     except HyautoError:
         return False

@@ -1,42 +1,40 @@
 """hyauto: hybrid automata — a modelling language, networks, simulation and deadlock search.
 
-The public API (each raises :class:`HyautoError` on a mistake in a model or an argument):
-
-* ``hyauto.load(path, params=None)`` / ``hyauto.loads(text, filename, params=None)``:
-  a checked :class:`hyauto.model.ir.Model`; ``hyauto.builder`` makes one in Python;
-* ``hyauto.simulate(model_or_path, t_end, seed=0, ...)``: a :class:`hyauto.sim.Trace`;
-* ``hyauto.network.build_network(model)``: the executable network the verifier takes;
-* ``hyauto.verify(model_or_path, query, params=None, max_states=...)``: the answer to a
-  query (``'A[] not deadlock'``, ``'E<> p'``, ``'p --> q'``...): satisfied, not satisfied
-  or inconclusive, with a witness or counterexample;
-* ``hyauto.verify.search.deadlock_search(net)``, ``reach_search(net, predicate(model,
-  net, text), text)``: an ``Outcome`` (``.report``, ``.graph``, ``.finding``);
-* ``hyauto.experiments.sweep(path, grid, runs, t_end, out)``, ``load_results(out)`` and
-  ``hyauto.experiments.figures.figures(rows, out)``: parameter sweeps and their figures.
+The public API (docs/api.md; each function takes a Model or the path of a ``.ha`` file,
+``builtin:NAME`` for a bundled model, and raises :class:`HyautoError` on a mistake):
+``load``/``loads`` (a checked Model; the checker's warnings through :mod:`warnings`),
+``check`` (errors and warnings), ``simulate`` (a Trace), ``deadlock`` and ``reach`` (a
+search's Outcome), ``verify`` (the answer to a query), ``compose`` (the product),
+``render`` (a Diagram), ``sweep`` (a SweepResult); ``hyauto.models`` the bundled models,
+``hyauto.builder`` models made in Python.
 """
 
 from hyauto.errors import HyautoError, HyautoWarning, Span
-from hyauto.lang.load import load, loads
 
 __version__ = "0.1.0"
 
+# Imported on first use, so that ``import hyauto`` loads neither the parser nor numpy,
+# and scipy, networkx and matplotlib stay unloaded until something needs them.
+_LAZY = {name: "hyauto.api" for name in
+         ("load", "loads", "check", "simulate", "deadlock", "reach", "sweep")}
+# Submodules, imported on first use; verify, compose and render are callable, as the API
+# functions of their names: hyauto.verify(model, query), hyauto.render(model, out).
+_MODULES = ("verify", "compose", "render", "models", "builder")
+
 
 def __getattr__(name: str):
-    # hyauto.simulate is hyauto.sim.simulate, imported on first use (scipy stays unloaded until then)
-    if name == "simulate":
-        from hyauto.sim import simulate
+    import importlib
 
-        return simulate
-    if name == "verify":  # the package hyauto.verify, which is callable: hyauto.verify(model, query)
-        import hyauto.verify
-
-        return hyauto.verify
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    if name in _MODULES:
+        return importlib.import_module(f"hyauto.{name}")
     raise AttributeError(f"module 'hyauto' has no attribute {name!r}")
 
 
 def __dir__() -> list[str]:
-    # the lazily imported simulate too (tab completion in a notebook lists dir())
-    return sorted(set(globals()) | {"simulate", "verify"})
+    # the lazily imported names too (tab completion in a notebook lists dir())
+    return sorted(set(globals()) | set(_LAZY) | set(_MODULES))
 
 
-__all__ = ["HyautoError", "HyautoWarning", "Span", "load", "loads", "simulate", "verify", "__version__"]
+__all__ = ["HyautoError", "HyautoWarning", "Span", *_LAZY, "verify", "compose", "render", "models", "__version__"]

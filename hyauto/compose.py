@@ -25,6 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from hyauto.callable import make_callable
 from hyauto.errors import HyautoError
 from hyauto.network import CompiledEdge, Env, Network, State, check_value
 
@@ -252,3 +253,6 @@ def describe(net: Network, t: Transition) -> dict:
         "binding": dict(zip(e.select_names, t.binding)),
         "resets": [r.text for r in e.resets],
     }
+
+
+make_callable(__name__)  # hyauto.compose(model_or_path, ...) is hyauto.api.compose

@@ -80,8 +80,9 @@ class HyautoError(Exception):
         }
 
 
-class HyautoWarning(HyautoError):
-    """A finding that does not stop the model from being used (exit code 0)."""
+class HyautoWarning(HyautoError, UserWarning):
+    """A finding that does not stop the model from being used (exit code 0); a Python
+    warning category too, which ``hyauto.load`` issues through :mod:`warnings`."""
 
     severity = "warning"
 

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import graphviz
 
+from hyauto.callable import make_callable
 from hyauto.errors import HyautoError
 from hyauto.lang.printer import format_expr, format_sync
 from hyauto.model.ir import Automaton, Edge, Mode, Model
@@ -174,6 +175,11 @@ def _pipe(source: str, fmt: str) -> bytes:
 def to_svg(item: Model | Automaton, detail: bool = False) -> str:
     """SVG text of a model's or an automaton's diagram (what Jupyter displays)."""
     source = automaton_dot(item, detail) if isinstance(item, Automaton) else model_dot(item, detail=detail)
+    return dot_svg(source)
+
+
+def dot_svg(source: str) -> str:
+    """SVG text of a DOT ``source`` (an error when Graphviz's ``dot`` is missing)."""
     return _pipe(source, "svg").decode("utf-8")
 
 
@@ -202,3 +208,6 @@ def write_dot(source: str, out_path: str | Path) -> Path:
 def render(model: Model, out_path: str | Path, automaton: str | None = None, detail: bool = False) -> Path:
     """Draw ``model`` (or its template ``automaton``) to ``out_path`` (.svg .png .pdf .dot)."""
     return write_dot(model_dot(model, automaton, detail), out_path)
+
+
+make_callable(__name__)  # hyauto.render(model_or_path, ...) is hyauto.api.render

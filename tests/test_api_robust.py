@@ -255,7 +255,7 @@ def test_sweep_and_figures_reject_an_out_that_is_not_a_directory(tmp_path):
     a_file = tmp_path / "a_file"
     a_file.write_text("x", encoding="utf-8")
     _raises(lambda: sweep(BALL, [{}], runs=1, t_end=1, out=a_file), "out", "not a directory")
-    _raises(lambda: sweep(BALL, [{}], runs=1, t_end=1, out=None), "out", "None")
+    _raises(lambda: sweep(BALL, [{}], runs=1, t_end=1, out=123), "out", "not int 123")
     _raises(lambda: figures(_rows(), a_file), "out", "not a directory")
     _raises(lambda: figures(_rows(), None), "out", "None")
 

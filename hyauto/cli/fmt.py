@@ -25,7 +25,11 @@ def run(args) -> int:
     from hyauto.errors import HyautoError
     from hyauto.lang.load import read_source
     from hyauto.lang.printer import format_source
+    from hyauto.models import is_builtin
 
+    if args.write and any(map(is_builtin, args.files)):
+        raise HyautoError("fmt --write rewrites your files, not the bundled models (builtin:NAME): "
+                          "print one with hyauto fmt builtin:NAME > NAME.ha")
     changed, failed = [], []
     for path in args.files:
         try:

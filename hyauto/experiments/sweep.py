@@ -208,13 +208,15 @@ def _dask(tasks: list[Task], scheduler: str | Any) -> Iterable[dict]:
             client.close()
 
 
-def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str | Path,
+def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str | Path | None,
           root_seed: int = 0, jobs: int = 1, executor: str = "local", scheduler: str | Any = None,
           resume: bool = False, options: dict | None = None, progress: bool | None = None,
-          on_row: Callable[[dict], None] | None = None) -> list[dict]:
+          on_row: Callable[[dict], None] | None = None, text: str | None = None) -> list[dict]:
     """Run the sweep and write its results under ``out``; return the rows (see :func:`load_results`).
 
-    ``model`` is the path of a ``.ha`` file (the workers read its text).  ``grid`` is a
+    ``model`` is the path of a ``.ha`` file (the workers get its text), or with ``text``
+    (the model's source) the name it goes by.  ``out=None`` writes nothing: the rows are
+    kept in memory only (in the order :func:`load_results` gives).  ``grid`` is a
     non-empty list of param dicts (``[{"tau": 0}, {"tau": 1}]``; ``[{}]``: the model's own
     params), ``runs`` the number of runs per grid point and ``t_end`` their horizon; run r
     has the seed derived from ``root_seed`` (the same at every point).  ``executor`` is
@@ -254,14 +256,21 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
             raise HyautoError(f"grid takes a list of param dicts, one per point, not a list holding "
                               f"{type(point).__name__} {point!r}")
         check_params(point, "grid point")
-    out = output_directory(out, "out")
-    text = read_source(model)
+    if out is None and resume:
+        raise HyautoError("resume continues the sweep in a directory: give out")
+    if text is None:
+        text = read_source(model)
+    elif not isinstance(text, str):
+        raise HyautoError(f"text (the model's source) must be a str, not {type(text).__name__}")
     base = loads(text, filename=str(model))
     for point in grid:
         if point:
             override_params(base, point)  # every grid point must be a valid model before anything runs
     spec = Sweep(str(model), tuple(dict(p) for p in grid), runs, float(t_end), root_seed, dict(options or {}),
                  hashlib.sha256(text.encode("utf-8")).hexdigest())
+    if out is None:
+        return _in_memory(spec, text, jobs, executor, scheduler, progress, on_row)
+    out = output_directory(out, "out")
     spec_path = out / "sweep.json"
     if spec_path.exists() and resume:
         changed = _differences(read_spec(out), json.loads(json.dumps(spec.to_json())))
@@ -290,6 +299,21 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
                 on_row(row)
     bar.close()
     return load_results(out)
+
+
+def _in_memory(spec: Sweep, text: str, jobs: int, executor: str, scheduler, progress, on_row) -> list[dict]:
+    """The rows of a sweep that writes no files, in grid order then run order."""
+    tasks = spec.tasks(text)
+    bar = Bar(len(tasks), "runs", enabled=progress)
+    rows: dict[str, dict] = {}
+    for row in _local(tasks, jobs) if executor == "local" else _dask(tasks, scheduler):
+        rows[row["key"]] = row
+        bar.update(len(rows), row["status"])
+        if on_row is not None:
+            on_row(row)
+    bar.close()
+    order = {t.key: n for n, t in enumerate(tasks)}
+    return sorted(rows.values(), key=lambda r: order[r["key"]])
 
 
 __all__ = ["Sweep", "sweep", "load_results", "read_spec", "run_seed", "EXECUTORS"]

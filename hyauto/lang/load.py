@@ -12,6 +12,7 @@ from hyauto.lang.params import override_params
 from hyauto.lang.parser import parse_tree
 from hyauto.lang.syntax import to_model
 from hyauto.model.ir import Model
+from hyauto.models import resolve
 
 
 def analyse(text: str, filename: str = "<string>") -> tuple[Model | None, list[HyautoError]]:
@@ -68,14 +69,15 @@ def loads(text: str, filename: str = "<string>", params: Mapping[str, object] | 
 
 def read_source(path: str | Path) -> str:
     """The text of the file at ``path`` (without the byte-order mark some editors write
-    first); a missing, unreadable or non-UTF-8 file is an error."""
+    first; ``builtin:NAME`` reads the bundled model NAME, see :mod:`hyauto.models`); a
+    missing, unreadable or non-UTF-8 file is an error."""
     if not isinstance(path, (str, os.PathLike)):
         raise HyautoError(f"expected the path of a .ha file (a str or a Path), not {type(path).__name__}")
     if isinstance(path, str) and "\n" in path:
         raise HyautoError("expected the path of a .ha file, but this is several lines of text: "
                           "to read a model from a string, use hyauto.loads(text)")
     try:
-        return Path(path).read_text(encoding="utf-8-sig")
+        return Path(resolve(path)).read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise HyautoError(f"{path}: no such file", file=str(path)) from None
     except UnicodeDecodeError as err:

@@ -200,10 +200,10 @@ class Automaton:
     def initial_mode(self) -> Mode:
         return next(m for m in self.modes if m.initial)
 
-    def _repr_svg_(self) -> str:
-        from hyauto.render import to_svg
+    def _repr_svg_(self) -> str | None:
+        from hyauto.notebook import diagram_svg  # (None without Graphviz: IPython shows the text)
 
-        return to_svg(self)
+        return diagram_svg(self)
 
 
 @dataclass(frozen=True)
@@ -287,7 +287,7 @@ class Model:
                 return a
         raise KeyError(name)
 
-    def _repr_svg_(self) -> str:
-        from hyauto.render import to_svg
+    def _repr_svg_(self) -> str | None:
+        from hyauto.notebook import diagram_svg  # (None without Graphviz: IPython shows the text)
 
-        return to_svg(self)
+        return diagram_svg(self)

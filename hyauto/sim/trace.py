@@ -15,6 +15,7 @@ import numpy as np
 from hyauto import jsontext
 from hyauto.errors import UnknownName
 from hyauto.paths import output_directory
+from hyauto.sim.display import TraceView
 
 STATUSES = ("completed", "deadlock", "livelock", "timeout", "zeno", "time-lock", "error")
 
@@ -144,8 +145,9 @@ class Recorder:
 
 
 @dataclass
-class Trace:
-    """A simulation run.  Arrays share one row per sample: ``t``, ``j``, ``values(name)``."""
+class Trace(TraceView):
+    """A simulation run.  Arrays share one row per sample: ``t``, ``j``, ``values(name)``;
+    ``plot()``, ``to_dataframe()`` and the notebook view come from :class:`TraceView`."""
 
     status: str
     reason: str

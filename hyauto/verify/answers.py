@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from hyauto.verify.display import AnswerView
 from hyauto.verify.report import FOUND, FREE, INCONCLUSIVE as INCONCLUSIVE_VERDICT, Report, counted, \
     explanation_lines, state_lines, step_table
 
@@ -33,7 +34,7 @@ def answer_of(verdict: str, found_means: str) -> str:
 
 
 @dataclass
-class Answer:
+class Answer(AnswerView):
     """The answer to one query, with the search it rests on.
 
     ``trace`` is ``witness`` (a path showing that an ``E`` query holds) or

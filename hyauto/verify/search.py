@@ -11,6 +11,7 @@ from hyauto.errors import HyautoError, ModelErrors
 from hyauto.model import ir
 from hyauto.network import Network, build_network, compile_in
 from hyauto.verify.abstraction import abstraction_for
+from hyauto.verify.display import OutcomeView
 from hyauto.verify.checks import (
     CHECKS, DEADLOCK, NON_PROGRESS, REACHABLE, STUCK_KINDS, TIMELOCK, ZENO, Finding, non_progress, reachable, stuck, zeno,
 )
@@ -25,7 +26,7 @@ PREDICATE_FILE = "<predicate>"
 
 
 @dataclass
-class Outcome:
+class Outcome(OutcomeView):
     """What a search returns: ``report`` (the :class:`~hyauto.verify.report.Report`:
     ``verdict``, ``kind``, ``states``, the witness as records, ``to_json()``), ``graph``
     (the explored :class:`~hyauto.verify.explore.Graph`; ``graph.digraph()`` gives a

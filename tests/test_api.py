@@ -13,6 +13,9 @@ from __future__ import annotations
 import doctest
 import json
 import math
+import os
+import re
+import shlex
 import subprocess
 import sys
 import warnings
@@ -240,3 +243,30 @@ def test_functions_reject_what_is_not_a_model(name: str) -> None:
     args = {"simulate": (1.0,), "deadlock": (), "compose": (), "render": (), "check": ()}[name]
     with pytest.raises(HyautoError, match=f"{name}\\(\\) takes a Model or the path of a .ha file, not list"):
         getattr(hyauto, name)([], *args)
+
+
+def test_the_commands_of_docs_api_md_run(tmp_path: Path) -> None:
+    """Every line of docs/api.md's ``sh`` blocks runs and exits 0 (a ``> FILE`` writes its output there)."""
+    text = (ROOT / "docs" / "api.md").read_text(encoding="utf-8")
+    lines = [ln.split("#")[0].strip() for block in re.findall(r"```sh\n(.*?)```", text, re.S)
+             for ln in block.splitlines()]
+    lines = [ln for ln in lines if ln]
+    assert len(lines) >= 3
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    for line in lines:
+        command, _, target = line.partition(">")
+        words = shlex.split(command)
+        assert words[0] == "hyauto", line
+        r = subprocess.run([sys.executable, "-m", "hyauto", *words[1:]], capture_output=True, text=True,
+                           cwd=tmp_path, env=env)
+        assert r.returncode == 0, (line, r.stdout, r.stderr)
+        if target:
+            (tmp_path / target.strip()).write_text(r.stdout, encoding="utf-8")
+    assert hyauto.check(tmp_path / "thermostat.ha").ok
+
+
+def test_sweep_in_memory_with_processes_gives_the_same_rows() -> None:
+    strip = lambda rows: [{k: v for k, v in r.items() if k != "wall_time"} for r in rows]  # noqa: E731
+    one = hyauto.sweep(BALL, {"e": [0.5, 0.8]}, runs=2, t_end=5)
+    two = hyauto.sweep(BALL, {"e": [0.5, 0.8]}, runs=2, t_end=5, jobs=2)
+    assert strip(two.rows) == strip(one.rows)

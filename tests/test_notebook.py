@@ -70,6 +70,8 @@ def test_svg_with_dot() -> None:
 def test_trace_html_has_status_reason_and_the_first_events(ball_trace) -> None:
     html = ball_trace._repr_html_()
     assert "<b>zeno</b>" in html and "1001 discrete steps in a row without time passing" in html
+    plot = html.split("<svg")[1].split("</svg>")[0]
+    assert "ball.h" in plot and "ball.v" in plot  # the small plot: both variables
     rows = html.split("<tbody>")[1].split("</tbody>")[0].count("<tr>")
     assert rows == 11  # the first 10 events and a "... N more" row
     assert f"... {len(ball_trace.events) - 10} more" in html

@@ -1,4 +1,4 @@
-"""A trace in a notebook: ``_repr_html_`` (status, reason, the first events), a pandas
+"""A trace in a notebook: ``_repr_html_`` (status, reason, a small plot, the first events), a pandas
 DataFrame of the samples, and matplotlib Figures of the variables (:class:`TraceView`,
 which :class:`~hyauto.sim.trace.Trace` inherits)."""
 
@@ -14,6 +14,7 @@ from hyauto.errors import HyautoError, UnknownName
 
 MAX_LEGEND = 8  # lines in one panel that a legend still labels one by one
 MAX_MARKS = 200  # discrete steps marked (the first ones)
+HTML_PANELS = 3  # panels of the small plot in a trace's HTML view
 
 
 class TraceView:
@@ -27,7 +28,21 @@ class TraceView:
         events = [(e.t, e.j, e.component, e.edge + (f" {e.binding}" if e.binding else ""), f"{e.source} -> {e.target}",
                    e.sync) for e in self.events]
         tables = [notebook.table(["t", "j", "component", "edge", "modes", "sync"], events)] if events else []
-        return notebook.card(self.model or "trace", self.status, self.reason, facts, tables)
+        return notebook.card(self.model or "trace", self.status, self.reason, facts, [self._small_plot(), *tables])
+
+    def _small_plot(self) -> str:
+        """An inline SVG of the first few variables ('' for a trace without samples or variables)."""
+        import io
+
+        panels = [name for name, _ in self._selected(None)][:HTML_PANELS]
+        if not panels or not len(self.t):
+            return ""
+        fig = self.plot(variables=panels)
+        fig.set_size_inches(6, 1.1 * len(panels) + 0.6)
+        text = io.StringIO()
+        fig.savefig(text, format="svg")
+        svg = text.getvalue()
+        return svg[svg.index("<svg"):]
 
     def to_dataframe(self):
         """The samples as a pandas DataFrame: ``t``, ``j``, one ``COMPONENT.mode`` column of

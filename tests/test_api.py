@@ -270,3 +270,15 @@ def test_sweep_in_memory_with_processes_gives_the_same_rows() -> None:
     one = hyauto.sweep(BALL, {"e": [0.5, 0.8]}, runs=2, t_end=5)
     two = hyauto.sweep(BALL, {"e": [0.5, 0.8]}, runs=2, t_end=5, jobs=2)
     assert strip(two.rows) == strip(one.rows)
+
+
+@pytest.mark.parametrize(("command", "code"), [
+    (["render", "-o", "m.dot"], 0), (["compose"], 0),
+    (["simulate", "--t-end", "1"], 1),  # a deadlock at t = 0: the one edge sends on ping, which nobody receives
+])
+def test_commands_print_their_findings_not_python_warnings(tmp_path: Path, command: list[str], code: int) -> None:
+    """The warnings of hyauto.load are the API's: the commands load without them."""
+    (tmp_path / "model.ha").write_text(WARNED, encoding="utf-8")
+    r = subprocess.run([sys.executable, "-m", "hyauto", command[0], "model.ha", *command[1:]], capture_output=True,
+                       text=True, cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert r.returncode == code and "HyautoWarning" not in r.stderr, r.stderr

@@ -152,7 +152,7 @@ def test_manifest_takes_every_tracked_file_into_the_sdist() -> None:
     manifest = (ROOT / "MANIFEST.in").read_text(encoding="utf-8").splitlines()
     grafted = {line.split()[1] for line in manifest if line.startswith("graft ")}
     included = {w for line in manifest if line.startswith("include ") for w in line.split()[1:]}
-    top = {"pyproject.toml", "hyauto", ".gitignore"}  # setuptools adds these (the package, pyproject) itself
+    top = {"pyproject.toml", "hyauto"}  # setuptools adds these (the package, pyproject) itself
     missing = [f for f in tracked if f.split("/")[0] not in grafted | included | top]
     assert missing == []
 
@@ -237,7 +237,8 @@ def test_sdist_unpacked_passes_its_tests(tmp_path: Path) -> None:
         tar.extractall(tmp_path / "unpacked", filter="data")
     (top,) = (tmp_path / "unpacked").iterdir()
     assert {f for f in bundled_files()} <= {p.name for p in (top / "models").iterdir()}
+    assert (top / ".gitignore").is_file() and (top / "LICENSE").is_file()
     env = {**os.environ, "PYTHONPATH": str(top)}
-    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-x"],
+    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider"],
                        capture_output=True, text=True, cwd=top, env=env)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-2000:]

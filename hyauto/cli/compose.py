@@ -31,7 +31,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from hyauto import load
+    from hyauto.lang.load import load
     from hyauto.lang.printer import format_model
     from hyauto.network import build_network
     from hyauto.product import DEFAULT_MAX_EDGES, DEFAULT_MAX_MODES, mode_names, product, to_model

@@ -25,7 +25,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from hyauto import load
+    from hyauto.lang.load import load
     from hyauto.render import model_dot, write_dot
 
     model = load(args.file, params=param_pairs(args.param))

@@ -77,11 +77,11 @@ def test_import_hyauto_loads_neither_the_parser_nor_numpy():
 
 def test_lazy_names_of_the_package_resolve():
     import hyauto
-    from hyauto.lang.load import load, loads
-    from hyauto.sim import simulate
+    from hyauto import api
 
-    assert (hyauto.load, hyauto.loads, hyauto.simulate) == (load, loads, simulate)
-    assert {"load", "loads", "simulate"} <= set(dir(hyauto))
+    assert (hyauto.load, hyauto.loads, hyauto.simulate, hyauto.deadlock) == (api.load, api.loads, api.simulate,
+                                                                             api.deadlock)
+    assert {"load", "loads", "simulate", "check", "verify", "models"} <= set(dir(hyauto))
     with pytest.raises(AttributeError):
         hyauto.no_such_name  # noqa: B018
 

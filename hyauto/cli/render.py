@@ -25,7 +25,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from hyauto import load
+    from hyauto.lang.load import load
     from hyauto.render import model_dot, write_dot
 
     output_file(args.output, "-o", inputs=[args.file])

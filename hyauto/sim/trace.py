@@ -21,6 +21,7 @@ from hyauto import jsontext
 from hyauto.errors import HyautoError, UnknownName
 from hyauto.paths import output_directory
 from hyauto.sim import rundir
+from hyauto.sim.display import TraceView
 
 STATUSES = ("completed", "deadlock", "livelock", "timeout", "zeno", "time-lock", "error")
 TRACE_FORMATS = ("npz", "csv")
@@ -152,8 +153,9 @@ class Recorder:
 
 
 @dataclass
-class Trace:
-    """A simulation run.  Arrays share one row per sample: ``t``, ``j``, ``values(name)``."""
+class Trace(TraceView):
+    """A simulation run.  Arrays share one row per sample: ``t``, ``j``, ``values(name)``;
+    ``plot()``, ``to_dataframe()`` and the notebook view come from :class:`TraceView`."""
 
     status: str
     reason: str

@@ -67,35 +67,44 @@ def _step_curve(t: np.ndarray, values: np.ndarray) -> list[list[float]]:
 def metric_curves(model, trace) -> dict[str, list[list[float]]]:
     """The model's declared metrics evaluated at every sample of the trace (which must
     have recorded the variables they read: see ``metric_variables``)."""
-    from hyauto.network import Env, compile_in, network_of
+    from hyauto.network import compile_in, network_of
 
     metrics = model.system.metrics if model.system is not None else ()
     if not metrics:
         return {}
     net = network_of(model)
+    return {m.name: _step_curve(trace.t, along(net, compile_in(net, m.expr), trace)) for m in metrics}
+
+
+def along(net, f, trace) -> np.ndarray:
+    """``f`` (compiled in ``net``: ``network.compile_in``) at every sample of the trace, which
+    must have recorded the variables it reads."""
+    from hyauto.network import Env
+
     values = trace.data.T
     if trace.names != net.names:
         values = _Recorded(values, [net.position(name) for name in trace.names], net)
-    out = {}
-    for m in metrics:
-        f = compile_in(net, m.expr)
-        out[m.name] = _step_curve(trace.t, _samples(f, trace, values, Env))
-    return out
+    return _samples(f, trace, values, Env)
 
 
 def metric_variables(model) -> list[str]:
     """The variables the model's metrics read (shared ones, and instance variables read as
     ``robots[i].x``): all a sweep keeps of each run's trace (``simulate``'s ``record``)."""
+    metrics = model.system.metrics if model.system is not None else ()
+    return expression_variables(model, [m.expr for m in metrics])
+
+
+def expression_variables(model, exprs) -> list[str]:
+    """The variables expressions over the system scope read, as ``simulate``'s ``record`` takes them."""
     from hyauto.network import network_of
     from hyauto.sim.analysis import reads
 
-    metrics = model.system.metrics if model.system is not None else ()
     net = network_of(model)
     functions = {f.name: f for f in model.functions}
     out: set[str] = set()
-    for m in metrics:
-        out |= reads(m.expr, frozenset(net.shared), functions)
-        for node in E.walk(m.expr):
+    for expr in exprs:
+        out |= reads(expr, frozenset(net.shared), functions)
+        for node in E.walk(expr):
             if isinstance(node, E.Member):
                 base = node.base.base if isinstance(node.base, E.Index) else node.base
                 out.update(f"{c.name}.{node.name}" for c in net.components

@@ -166,17 +166,18 @@ def _check_run(t_end, options: dict, root_seed, executor: str, scheduler) -> Non
         raise HyautoError("a scheduler is for the Dask executor: add --executor dask")
 
 
-def _local(tasks: list[Task], jobs: int) -> Iterable[dict]:
+def _local(tasks: list, jobs: int, work: Callable = execute) -> Iterable[dict]:
+    """``work(task)`` of every task, in this process or in ``jobs`` worker processes, as they finish."""
     if jobs <= 1:
         for t in tasks:
-            yield execute(t)
+            yield work(t)
         return
     from concurrent.futures import ProcessPoolExecutor, as_completed
     import multiprocessing
 
     ctx = multiprocessing.get_context("spawn" if sys.platform == "darwin" else "fork")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=worker_started) as pool:
-        futures = [pool.submit(execute, t) for t in tasks]
+        futures = [pool.submit(work, t) for t in tasks]
         try:
             for f in as_completed(futures):
                 yield f.result()
@@ -186,7 +187,8 @@ def _local(tasks: list[Task], jobs: int) -> Iterable[dict]:
             raise
 
 
-def _dask(tasks: list[Task], scheduler: str | Any) -> Iterable[dict]:
+def _dask(tasks: list, scheduler: str | Any, work: Callable = execute) -> Iterable[dict]:
+    """``work(task)`` of every task on a Dask cluster, as they finish."""
     try:
         from distributed import Client, as_completed
     except ImportError:
@@ -200,7 +202,7 @@ def _dask(tasks: list[Task], scheduler: str | Any) -> Iterable[dict]:
     else:
         client, close = scheduler, False
     try:
-        futures = client.map(execute, tasks, pure=False)
+        futures = client.map(work, tasks, pure=False)
         for f in as_completed(futures):
             yield f.result()
     finally:

@@ -8,6 +8,12 @@ stand for their predicates.  The quantifier is recognised here; each predicate i
 parsed by the expression grammar of the language and checked as a property is, with
 positions in the query's own text (``<query>:1:5``, or ``FILE.q:LINE:COL``).
 
+Statistical queries, answered from simulation runs by :mod:`hyauto.smc`, are
+``Pr[<=T](<> p)``, ``Pr[<=T]([] p)``, the hypotheses ``Pr[<=T](<> p) >= θ`` and ``<= θ``
+(either path), and the expectations ``E[<=T; N](max: e)``, ``E[<=T; N](min: e)`` and
+``E[<=T; N](e)`` (the value at the end of the run), ``e`` a number over the system scope as
+a metric is; ``T``, ``θ`` and ``N`` are number literals.
+
 A query file holds one query a line; ``//`` and ``/* ... */`` comments and blank lines
 are skipped.
 """
@@ -23,10 +29,17 @@ from hyauto.model import ir
 
 QUERY_FILE = "<query>"
 ALWAYS, REACHABLE, EVENTUALLY, POSSIBLY_ALWAYS, LEADS_TO = "A[]", "E<>", "A<>", "E[]", "-->"
+PROBABILITY, HYPOTHESIS, EXPECTATION = "Pr", "Pr?", "E"
 KINDS = (ALWAYS, REACHABLE, EVENTUALLY, POSSIBLY_ALWAYS, LEADS_TO)
+STATISTICAL = (PROBABILITY, HYPOTHESIS, EXPECTATION)
+STATISTICS = ("max", "min", "last")  # of E[<=T; N](...): the maximum, minimum or last value along the run
 DEADLOCK_WORD = "deadlock"
 
 _PREFIX = re.compile(r"\s*(A\[\]|E<>|A<>|E\[\])")
+_NUMBER = r"([0-9]+(?:\.[0-9]*)?(?:[eE][-+]?[0-9]+)?|\.[0-9]+(?:[eE][-+]?[0-9]+)?)"
+_PR = re.compile(r"\s*Pr\s*\[\s*<=\s*" + _NUMBER + r"\s*\]\s*\(\s*(<>|\[\])")
+_E = re.compile(r"\s*E\s*\[\s*<=\s*" + _NUMBER + r"\s*;\s*([0-9]+)\s*\]\s*\(\s*(?:(max|min)\s*:)?")
+_COMPARE = re.compile(r"\s*(>=|<=)\s*" + _NUMBER + r"\s*$")
 _NOT_DEADLOCK = re.compile(r"\s*not\s+deadlock\s*$")
 _DEADLOCK = re.compile(r"\s*deadlock\s*$")
 
@@ -42,6 +55,20 @@ class Query:
     p: E.Expr | None = None
     q: E.Expr | None = None
     deadlock: bool = False
+    # statistical queries (kind in STATISTICAL): the time bound T, the path operator of a
+    # probability ("<>" or "[]"), a hypothesis's comparison and θ, an expectation's runs N,
+    # statistic (one of STATISTICS) and number ``value``
+    bound: float | None = None
+    path: str | None = None
+    compare: str | None = None
+    threshold: float | None = None
+    runs: int | None = None
+    statistic: str | None = None
+    value: E.Expr | None = None
+
+    @property
+    def statistical(self) -> bool:
+        return self.kind in STATISTICAL
 
 
 def parse_query(text: str, model: ir.Model, filename: str = QUERY_FILE, line: int = 1,
@@ -64,6 +91,8 @@ def parse_query(text: str, model: ir.Model, filename: str = QUERY_FILE, line: in
         raise where.error("a query is one line", at, at + 1)
     if not query:
         raise where.error("the query is empty", 0, 1)
+    if _PR.match(text) or _E.match(text):
+        return _statistical(text, query, model, where)
     m = _PREFIX.match(text)
     if m is not None:
         kind, rest = m.group(1), m.end()
@@ -80,6 +109,47 @@ def parse_query(text: str, model: ir.Model, filename: str = QUERY_FILE, line: in
     start = len(text) - len(text.lstrip())
     raise where.error("a query is 'A[] p', 'E<> p', 'A<> p', 'E[] p', 'p --> q' or 'A[] not deadlock'", start,
                       max(start + 1, len(text.rstrip())))
+
+
+def _closing(text: str, start: int, where: "_Place") -> int:
+    """The position of the ``)`` that closes the ``(`` just before ``start``."""
+    depth = 1
+    for i in range(start, len(text)):
+        depth += {"(": 1, ")": -1}.get(text[i], 0)
+        if depth == 0:
+            return i
+    raise where.error("this '(' is never closed", start - 1, start)
+
+
+def _statistical(text: str, query: str, model: ir.Model, where: "_Place") -> Query:
+    """``Pr[<=T](<> p)``, ``Pr[<=T]([] p)`` (``>= θ`` or ``<= θ`` after it), ``E[<=T; N](max: e)``."""
+    m = _PR.match(text)
+    if m is not None:
+        bound, path = float(m.group(1)), m.group(2)
+        end = _closing(text, m.end(), where)
+        p = where.predicate(model, m.end(), end, f"Pr[<=...]({path}")
+        rest = text[end + 1:]
+        if not rest.strip():
+            return Query(query, PROBABILITY, p=p, bound=bound, path=path)
+        c = _COMPARE.match(rest)
+        if c is None:
+            at = end + 1 + len(rest) - len(rest.lstrip())
+            raise where.error("after 'Pr[<=T](...)' only a comparison '>= θ' or '<= θ' may follow", at,
+                              len(text.rstrip()))
+        theta = float(c.group(2))
+        if not 0 <= theta <= 1:
+            at = end + 1 + rest.index(c.group(2))
+            raise where.error(f"θ = {c.group(2)} is not a probability (between 0 and 1)", at, at + len(c.group(2)))
+        return Query(query, HYPOTHESIS, p=p, bound=bound, path=path, compare=c.group(1), threshold=theta)
+    m = _E.match(text)
+    bound, runs, statistic = float(m.group(1)), int(m.group(2)), m.group(3) or "last"
+    if runs < 1:
+        raise where.error("an expectation needs at least one run", m.start(2), m.end(2))
+    end = _closing(text, m.end(), where)
+    value = where.number(model, m.end(), end)
+    if text[end + 1:].strip():
+        raise where.error("nothing may follow 'E[<=T; N](...)'", end + 1, len(text.rstrip()))
+    return Query(query, EXPECTATION, bound=bound, runs=runs, statistic=statistic, value=value)
 
 
 def query_lines(text: str, filename: str) -> list[tuple[int, str]]:
@@ -126,8 +196,6 @@ class _Place:
 
     def predicate(self, model: ir.Model, start: int, end: int, after: str | None) -> E.Expr:
         """The predicate written in ``text[start:end]``, parsed and checked."""
-        from hyauto.lang.parser import parse_tree
-        from hyauto.lang.syntax import to_expr
         from hyauto.verify.search import check_predicate
 
         part = self.text[start:end]
@@ -135,6 +203,32 @@ class _Place:
             if after is None:
                 raise self.error("'-->' needs a predicate on its left: 'p --> q'", start, start + 1)
             raise self.error(f"a predicate is expected after '{after}'", start, start + 1)
+        expr = self._expr(model, start, end)
+        check_predicate(model, expr, self.filename, self.source)
+        return expr
+
+    def number(self, model: ir.Model, start: int, end: int) -> E.Expr:
+        """The number written in ``text[start:end]``, parsed and checked as a metric is."""
+        from hyauto.lang.check import check_model
+        from hyauto.errors import ModelErrors
+
+        if not self.text[start:end].strip():
+            raise self.error("an expression is expected here", start, start + 1)
+        expr = self._expr(model, start, end)
+        system = model.system
+        checked = replace(model, system=replace(system, metrics=system.metrics + (ir.Metric(" value", expr),)))
+        errors = [HyautoError(f.message, f.span, self.source) for f in check_model(checked)
+                  if f.severity == "error" and f.span is not None and f.span.file == self.filename]
+        if errors:
+            raise errors[0] if len(errors) == 1 else ModelErrors(errors)
+        return expr
+
+    def _expr(self, model: ir.Model, start: int, end: int) -> E.Expr:
+        """``text[start:end]`` parsed as an expression, property names replaced by their predicates."""
+        from hyauto.lang.parser import parse_tree
+        from hyauto.lang.syntax import to_expr
+
+        part = self.text[start:end]
         # the other characters of the line are blanked out, so that positions are the line's
         masked = "\n" * (self.line - 1) + " " * start + part + " " * (len(self.text) - end)
         try:
@@ -146,9 +240,7 @@ class _Place:
                 raise HyautoError("'deadlock' is only asked as 'A[] not deadlock' or 'E<> deadlock'", node.span,
                                   self.source)
         properties = {p.name: p.expr for p in model.system.properties}
-        expr = inline(expr, properties)
-        check_predicate(model, expr, self.filename, self.source)
-        return expr
+        return inline(expr, properties)
 
 
 def inline(e: E.Expr, names: dict[str, E.Expr], bound: frozenset[str] = frozenset()) -> E.Expr:
@@ -176,4 +268,4 @@ def negation(e: E.Expr) -> E.Expr:
     return E.Unary("not", e, e.span)
 
 
-__all__ = ["KINDS", "QUERY_FILE", "Query", "inline", "negation", "parse_queries", "parse_query", "query_lines"]
+__all__ = ["EXPECTATION", "HYPOTHESIS", "KINDS", "PROBABILITY", "QUERY_FILE", "STATISTICAL", "STATISTICS", "Query", "inline", "negation", "parse_queries", "parse_query", "query_lines"]

@@ -1,0 +1,115 @@
+"""One run of a statistical query: simulate the model at one point with one seed, and
+observe the query's predicate or number along the trace.
+
+What the trace gives (``hyauto.sim``): a row at the initial state, a row just before and
+just after every discrete step (the state at the step's instant), a row at the end of the
+run, and rows on the sampling grid ``dt`` between steps.  The predicate ``p`` of
+``Pr[<=T](<> p)`` / ``([] p)`` and the number of ``E[<=T; N](...)`` are evaluated at every
+row.  Modes and discrete variables change only at discrete steps, so an expression that
+reads nothing else is observed exactly (the rows at the steps hold every value it takes);
+:func:`observation` then simulates with ``dt = 0`` (rows at the steps only).  One that reads
+a clock or a continuous variable is observed at the steps and on the grid only: ``<> p``
+may miss a ``p`` that holds only between two samples, ``max:`` may miss a peak between them.
+"""
+
+from __future__ import annotations
+
+import traceback
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from hyauto.errors import HyautoError
+from hyauto.verify.queries import EXPECTATION, Query
+
+SAMPLES = 1000  # grid samples over the horizon for an expression that reads a flowing variable (dt = T / SAMPLES)
+_QUERIES: dict[tuple, Any] = {}
+
+
+@dataclass(frozen=True)
+class SmcTask:
+    """One run of a query; picklable (it crosses to a worker process or a Dask worker)."""
+
+    model_path: str
+    model_text: str
+    point: tuple[tuple[str, Any], ...]
+    query: str
+    run: int
+    seed: int
+    options: tuple[tuple[str, Any], ...] = ()
+
+
+def observation(model, query: Query) -> tuple[list[str], bool]:
+    """The variables the run must record for ``query``, and whether the observation is exact
+    (the expression reads no clock and no continuous variable)."""
+    from hyauto.experiments.runs import expression_variables
+    from hyauto.network import network_of
+    from hyauto.sim.run import record_positions
+
+    expr = query.value if query.kind == EXPECTATION else query.p
+    names = expression_variables(model, [expr])
+    net = network_of(model)
+    flowing = {"continuous", "clock"}
+    exact = not any(net.kinds[int(i)] in flowing for i in record_positions(net, names)) if names else True
+    return names, exact
+
+
+def observe(model, query: Query, trace) -> float | bool:
+    """The query's observation of one finished run: for a probability, whether the run
+    satisfies ``<> p`` (p at some row) or ``[] p`` (p at every row); for an expectation, the
+    maximum, minimum or last value of the number over the rows."""
+    from hyauto.experiments.runs import along
+    from hyauto.network import compile_in, network_of
+
+    net = network_of(model)
+    expr = query.value if query.kind == EXPECTATION else query.p
+    values = np.asarray(along(net, compile_in(net, expr), trace))
+    if query.kind == EXPECTATION:
+        values = values.astype(float)
+        pick = {"max": np.max, "min": np.min, "last": lambda v: v[-1]}[query.statistic]
+        return float(pick(values))
+    truth = values.astype(bool)
+    return bool(truth.any()) if query.path == "<>" else bool(truth.all())
+
+
+def _prepared(task: SmcTask):
+    """The point's model and the parsed query, the same objects for every run of the point."""
+    from hyauto.experiments.runs import _model, _with
+    from hyauto.verify.queries import parse_query
+
+    model = _with(_model(task), dict(task.point))
+    key = (id(model), task.query)
+    hit = _QUERIES.get(key)
+    if hit is None or hit[0] is not model:
+        if len(_QUERIES) > 16:
+            _QUERIES.clear()
+        query = parse_query(task.query, model)
+        names, exact = observation(model, query)
+        hit = _QUERIES[key] = (model, query, names, exact)
+    return hit
+
+
+def execute(task: SmcTask) -> dict:
+    """Run one task; always returns a row ``{run, seed, status, reason, value}`` (``value``
+    None for a run that ended ``error``, in the simulator or in the observation)."""
+    from hyauto.sim.run import simulate
+
+    row: dict[str, Any] = {"run": task.run, "seed": task.seed}
+    try:
+        model, query, names, exact = _prepared(task)
+        options = dict(task.options)
+        if "dt" not in options:
+            options["dt"] = 0.0 if exact else query.bound / SAMPLES
+        trace = simulate(model, t_end=query.bound, seed=task.seed, record=names, **options)
+        row.update(status=trace.status, reason=trace.reason, t_end=trace.t_final, wall_time=trace.wall_time)
+        row["value"] = None if trace.status == "error" else observe(model, query, trace)
+    except HyautoError as err:
+        row.update(status="error", reason=str(err).splitlines()[0], value=None)
+    except Exception as err:  # noqa: BLE001 - a failing run is data, the estimate goes on
+        row.update(status="error", reason=f"{type(err).__name__}: {err}", value=None,
+                   error=traceback.format_exc())
+    return row
+
+
+__all__ = ["SAMPLES", "SmcTask", "execute", "observation", "observe"]

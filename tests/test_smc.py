@@ -1,0 +1,174 @@
+"""Statistical model checking (hyauto.smc, hyauto smc) on models with known probabilities.
+
+tests/data/race.ha: P(U(0,1) before U(0,2)) = 3/4; tests/data/gambler.ha: the gambler's
+ruin from 3 to 6 with p = 0.4, P(win) = (1 - 1.5^3) / (1 - 1.5^6) = 8/35;
+tests/data/lossy.ha: a channel losing each copy with probability q, P(through within 3
+attempts) = 1 - q^3 and 1 / (1 - q) attempts on average.
+"""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from hyauto.cli import main
+from hyauto.errors import HyautoError
+from hyauto.smc import estimate, estimate_grid
+
+DATA = Path(__file__).parent / "data"
+RACE, GAMBLER, LOSSY = str(DATA / "race.ha"), str(DATA / "gambler.ha"), str(DATA / "lossy.ha")
+RACE_P, GAMBLER_P = 0.75, (1 - 1.5 ** 3) / (1 - 1.5 ** 6)
+
+
+def _covered(path, query, truth, seeds, runs):
+    """How many of the seeds' 95 % Clopper-Pearson intervals contain ``truth``."""
+    hits = 0
+    for seed in range(seeds):
+        a = estimate(path, query, runs=runs, seed=1000 + seed)
+        assert a.counted == runs and a.answer == "estimated"
+        hits += a.interval[0] <= truth <= a.interval[1]
+    return hits
+
+
+def test_closed_forms_of_the_models():
+    assert GAMBLER_P == pytest.approx(8 / 35)
+
+
+@pytest.mark.parametrize("path, query, truth", [
+    (RACE, "Pr[<=3](<> a_first)", RACE_P),
+    (LOSSY, "Pr[<=3.5](<> delivered)", 1 - 0.5 ** 3),
+])
+def test_coverage_over_40_seeds(path, query, truth):
+    # each interval covers with probability >= 0.95: fewer than 34 of 40 has probability < 0.01
+    assert _covered(path, query, truth, 40, 20) >= 34
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path, query, truth", [
+    (RACE, "Pr[<=3](<> a_first)", RACE_P),
+    (LOSSY, "Pr[<=3.5](<> delivered)", 1 - 0.5 ** 3),
+    (GAMBLER, "Pr[<=100](<> won)", GAMBLER_P),
+])
+def test_coverage_over_40_seeds_large(path, query, truth):
+    assert _covered(path, query, truth, 40, 200) >= 34
+
+
+def test_gambler_estimate_and_interval():
+    a = estimate(GAMBLER, "Pr[<=100](<> won)", runs=200, seed=5)
+    assert a.interval[0] <= GAMBLER_P <= a.interval[1]
+    # every walk is absorbed within 100 bets here: no run times out
+    assert a.statuses["completed"] == 200
+
+
+def test_box_is_the_complement_of_diamond_on_the_same_runs():
+    a = estimate(RACE, "Pr[<=3](<> a_first)", runs=60, seed=3)
+    b = estimate(RACE, "Pr[<=3]([] not a_first)", runs=60, seed=3)
+    assert a.successes + b.successes == 60
+
+
+@pytest.mark.parametrize("query, expected", [
+    ("Pr[<=3](<> a_first) >= 0.7", "satisfied"),
+    ("Pr[<=3](<> a_first) >= 0.8", "not satisfied"),
+    ("Pr[<=3](<> a_first) <= 0.8", "satisfied"),
+    ("Pr[<=3](<> a_first) <= 0.7", "not satisfied"),
+])
+def test_sprt_decides_the_right_side(query, expected):
+    a = estimate(RACE, query, delta=0.02, seed=11)
+    assert a.answer == expected
+    assert a.runs < 2000 and a.runs == a.counted  # it stopped as soon as it decided
+    assert a.test["decision"] in ("accept", "reject")
+
+
+@pytest.mark.slow
+def test_sprt_error_rates_over_seeds():
+    # true p = 0.75, region [0.67, 0.73] for θ = 0.7: 'not satisfied' has probability <= alpha = 0.05
+    wrong = sum(estimate(RACE, "Pr[<=3](<> a_first) >= 0.7", delta=0.03, seed=s).answer != "satisfied"
+                for s in range(40))
+    assert wrong <= 6  # P(Binomial(40, 0.05) > 6) < 0.01
+
+
+def test_sprt_budget_ends_inconclusive():
+    a = estimate(RACE, "Pr[<=3](<> a_first) >= 0.75", runs=30, delta=0.01)
+    assert a.answer == "inconclusive" and a.runs == 30 and a.exit_code == 3
+
+
+def test_expectation_of_the_geometric_attempts():
+    a = estimate(LOSSY, "E[<=100; 400](attempts)", seed=2)
+    assert a.runs == 400 and a.interval[0] <= 2.0 <= a.interval[1]
+    assert a.method == "Student t"
+
+
+def test_expectation_max_of_a_clock_is_sampled():
+    # max of a's clock = the end of the run = max(U(0,1), U(0,2)), mean 13/12
+    a = estimate(RACE, "E[<=3; 300](max: a.c)", seed=4)
+    assert not a.exact
+    assert a.interval[0] <= 13 / 12 <= a.interval[1]
+
+
+def test_error_runs_make_the_answer_inconclusive_unless_counted(tmp_path):
+    model = tmp_path / "err.ha"
+    model.write_text("""automaton A {
+    clock c = 0
+    discrete int n in 0..1 = 0
+    initial mode S { invariant c <= 1 }
+    final mode D {}
+    edge go: S -> D when c >= 1 do n := if uniform(0, 1) < 0.5 then 2 else 1
+}
+system { a: A() }
+""")
+    left = estimate(str(model), "Pr[<=2](<> a.D)", runs=40)
+    errors = left.statuses["error"]
+    assert 0 < errors < 40
+    assert left.answer == "inconclusive" and left.counted == 40 - errors and left.successes == 40 - errors
+    as_false = estimate(str(model), "Pr[<=2](<> a.D)", runs=40, errors_as=False)
+    assert as_false.answer == "estimated" and as_false.counted == 40 and as_false.successes == 40 - errors
+    as_true = estimate(str(model), "Pr[<=2](<> a.D)", runs=40, errors_as=True)
+    assert as_true.successes == 40
+
+
+def test_jobs_do_not_change_the_answers():
+    for query in ("Pr[<=3.5](<> delivered) <= 0.5", "Pr[<=3.5](<> delivered)"):
+        one, two = (estimate_grid(LOSSY, query, [{"q": 0.5}, {"q": 0.8}], runs=300 if "<=" in query[-5:] else 40,
+                                  jobs=jobs, seed=9) for jobs in (1, 2))
+        drop = ("seconds", "runs_per_second")
+        assert [{k: v for k, v in a.to_json().items() if k not in drop} for a in one] == \
+               [{k: v for k, v in a.to_json().items() if k not in drop} for a in two]
+
+
+def test_settings_are_checked():
+    with pytest.raises(HyautoError, match="not both"):
+        estimate(RACE, "Pr[<=3](<> a_first)", runs=10, epsilon=0.1)
+    with pytest.raises(HyautoError, match="estimator"):
+        estimate(RACE, "Pr[<=3](<> a_first)", runs=10, estimator="exact")
+    with pytest.raises(HyautoError, match="indifference region"):
+        estimate(RACE, "Pr[<=3](<> a_first) >= 0.999", runs=10)
+
+
+class _Result:
+    def __init__(self, code, out):
+        self.returncode, self.stdout, self.stderr = code, out.out, out.err
+
+
+def test_cli_estimate_sweep_and_exit_codes(capsys):
+    def _cli(*args):
+        code = main(list(args))
+        return _Result(code, capsys.readouterr())
+
+    r = _cli("smc", LOSSY, "Pr[<=3.5](<> delivered)", "--epsilon", "0.2", "--no-progress")
+    assert r.returncode == 0, r.stderr
+    assert "47 runs (Chernoff-Hoeffding" in r.stderr  # ln(40) / (2 * 0.04) = 46.1
+    assert "probability:" in r.stdout and "of 47 runs" in r.stdout
+    r = _cli("smc", LOSSY, "Pr[<=3.5](<> delivered) >= 0.5", "--param", "q=0.2,0.9", "--json")
+    rows = json.loads(r.stdout)
+    assert [a["answer"] for a in rows] == ["satisfied", "not satisfied"] and r.returncode == 1
+    r = _cli("smc", LOSSY, "Pr[<=3.5](<> delivered)", "--runs", "10", "--param", "q=0.2:0.8:0.3")
+    lines = r.stdout.splitlines()
+    assert r.returncode == 0 and lines[0].split()[:3] == ["params", "query", "answer"]
+    assert [line.split()[0] for line in lines[1:]] == ["q=0.2", "q=0.5", "q=0.8"]
+    r = _cli("smc", LOSSY, "E<> s.Delivered")
+    assert r.returncode == 2 and "not a statistical query" in r.stderr
+    r = _cli("smc", LOSSY, "Pr[<=3](<> nope)")
+    assert r.returncode == 2 and "<query>:1:12" in r.stderr
+    with pytest.raises(SystemExit) as exit_:
+        main(["smc", "--help"])
+    assert exit_.value.code == 0

@@ -172,3 +172,37 @@ def test_cli_estimate_sweep_and_exit_codes(capsys):
     with pytest.raises(SystemExit) as exit_:
         main(["smc", "--help"])
     assert exit_.value.code == 0
+
+
+def test_verify_answers_statistical_queries_next_to_symbolic_ones(capsys):
+    code = main(["verify", RACE, "E<> a_first", "Pr[<=3](<> a_first)", "--runs", "30", "--json", "--no-progress"])
+    rows = json.loads(capsys.readouterr().out)
+    assert code == 0 and [r["answer"] for r in rows] == ["satisfied", "estimated"]
+    assert rows[1]["runs"] == 30 and rows[1]["interval"][0] < rows[1]["estimate"] < rows[1]["interval"][1]
+    import hyauto
+
+    assert hyauto.verify(RACE, "Pr[<=3](<> a_first) >= 0.5").answer == "satisfied"
+
+
+def test_statistical_query_errors_are_placed():
+    from hyauto.lang.load import load
+    from hyauto.verify.queries import parse_query
+
+    model = load(RACE)
+    cases = {
+        "Pr[<=3](<> a.c)": ("<query>:1:12", "must be a bool"),
+        "E[<=3; 10](max: a.Done)": ("<query>:1:17", "must be a number"),
+        "Pr[<=3](<> a.Done) > 0.5": ("<query>:1:20", "only a comparison"),
+        "Pr[<=3](<> a.Done) >= 1.5": ("<query>:1:23", "not a probability"),
+        "Pr[<=3](<> (a.Done)": ("<query>:1:8", "never closed"),
+        "E[<=3; 0](a.c)": ("<query>:1:8", "at least one run"),
+        "Pr[<=3](<> )": ("<query>:1:11", "a predicate is expected"),
+    }
+    for text, (where, message) in cases.items():
+        with pytest.raises(HyautoError, match=message) as err:
+            parse_query(text, model)
+        assert str(err.value.span) == where, text
+    q = parse_query("Pr[<=2.5]([] not a_first) <= 0.3", model)
+    assert (q.kind, q.bound, q.path, q.compare, q.threshold) == ("Pr?", 2.5, "[]", "<=", 0.3)
+    q = parse_query("E[<=3; 25](min: a.c + 1)", model)
+    assert (q.kind, q.runs, q.statistic) == ("E", 25, "min")

@@ -55,6 +55,18 @@ def settings(args):
                     options=tuple(sorted(options.items())))
 
 
+def announce(query, s) -> None:
+    """Say on stderr how many runs the Chernoff-Hoeffding bound asks for, before they start."""
+    import sys
+
+    from hyauto.smc.check import DEFAULT_EPSILON
+    from hyauto.verify.queries import PROBABILITY
+
+    if query.kind == PROBABILITY and s.runs is None:
+        print(f"{query.text}: {s.planned(query)} runs (Chernoff-Hoeffding: within ±{s.epsilon or DEFAULT_EPSILON:g} "
+              f"with confidence {s.confidence:g})", file=sys.stderr, flush=True)
+
+
 def register(sub) -> None:
     p = sub.add_parser(
         "smc", help="statistical queries from simulation runs: Pr[<=T](<> p), Pr[<=T](<> p) >= θ, E[<=T; N](max: e)",
@@ -79,14 +91,12 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    import sys
-
     from hyauto.grid import points
     from hyauto.lang.load import loads, read_source
     from hyauto.lang.params import override_params
     from hyauto.smc.answer import exit_code, format_answer
-    from hyauto.smc.check import DEFAULT_EPSILON, Point, answer
-    from hyauto.verify.queries import PROBABILITY, parse_query, query_lines
+    from hyauto.smc.check import Point, answer
+    from hyauto.verify.queries import parse_query, query_lines
 
     s = settings(args)
     texts = [(t, None) for t in args.queries]
@@ -111,10 +121,7 @@ def run(args) -> int:
     swept = len(grid) > 1
     answers = []
     for point, query, line in parsed:
-        planned = s.planned(query)
-        if query.kind == PROBABILITY and s.runs is None:
-            print(f"{query.text}: {planned} runs (Chernoff-Hoeffding: within ±{s.epsilon or DEFAULT_EPSILON:g} "
-                  f"with confidence {s.confidence:g})", file=sys.stderr, flush=True)
+        announce(query, s)
         a = answer(Point(args.file, text, point, s), query)
         a.line = line
         answers.append(a)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from hyauto import jsontext
 from hyauto.cli.common import param_pairs
+from hyauto.cli.smc import add_options
 from hyauto.errors import HyautoError
 from hyauto.verify import DEFAULT_MAX_STATES
 
@@ -30,6 +31,7 @@ def register(sub) -> None:
                    help="print a JSON list, one object per query: {query, kind, answer, states, abstraction, "
                         "witness, ...}")
     p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+    add_options(p)
     p.set_defaults(func=run)
 
 
@@ -38,6 +40,7 @@ def run(args) -> int:
     from hyauto.lang.load import load, read_source
     from hyauto.network import build_network
     from hyauto.progress import Bar
+    from hyauto.smc.answer import format_answer as smc_format
     from hyauto.verify.answers import exit_code, format_answer
     from hyauto.verify.queries import parse_queries, parse_query, query_lines
     from hyauto.verify.verifier import check_query
@@ -63,12 +66,26 @@ def run(args) -> int:
     net = build_network(model)
     answers = []
     for query, line in zip(queries, lines):
-        progress = None if args.no_progress else Bar(None, "exploring", counts=False)
-        a = check_query(net, query, args.max_states, progress, model=args.file, params=params)
+        if query.statistical:
+            a = _statistical(args, query, params)
+        else:
+            progress = None if args.no_progress else Bar(None, "exploring", counts=False)
+            a = check_query(net, query, args.max_states, progress, model=args.file, params=params)
         a.line = line
         answers.append(a)
         if not args.json:
-            print(format_answer(a), flush=True)
+            print(smc_format(a) if query.statistical else format_answer(a), flush=True)
     if args.json:
         print(jsontext.dumps([a.to_json() for a in answers]))
     return exit_code(answers)
+
+
+def _statistical(args, query, params: dict):
+    """A statistical query's answer, from runs with the options of hyauto smc."""
+    from hyauto.cli.smc import announce, settings
+    from hyauto.lang.load import read_source
+    from hyauto.smc.check import Point, answer
+
+    s = settings(args)
+    announce(query, s)
+    return answer(Point(args.file, read_source(args.file), params, s), query)

@@ -111,14 +111,14 @@ def parse_query(text: str, model: ir.Model, filename: str = QUERY_FILE, line: in
                       max(start + 1, len(text.rstrip())))
 
 
-def _closing(text: str, start: int, where: "_Place") -> int:
-    """The position of the ``)`` that closes the ``(`` just before ``start``."""
+def _closing(text: str, opening: int, start: int, where: "_Place") -> int:
+    """The position of the ``)`` that closes the ``(`` at ``opening``, looked for from ``start``."""
     depth = 1
     for i in range(start, len(text)):
         depth += {"(": 1, ")": -1}.get(text[i], 0)
         if depth == 0:
             return i
-    raise where.error("this '(' is never closed", start - 1, start)
+    raise where.error("this '(' is never closed", opening, opening + 1)
 
 
 def _statistical(text: str, query: str, model: ir.Model, where: "_Place") -> Query:
@@ -126,7 +126,7 @@ def _statistical(text: str, query: str, model: ir.Model, where: "_Place") -> Que
     m = _PR.match(text)
     if m is not None:
         bound, path = float(m.group(1)), m.group(2)
-        end = _closing(text, m.end(), where)
+        end = _closing(text, text.rindex("(", 0, m.start(2)), m.end(), where)
         p = where.predicate(model, m.end(), end, f"Pr[<=...]({path}")
         rest = text[end + 1:]
         if not rest.strip():
@@ -145,7 +145,7 @@ def _statistical(text: str, query: str, model: ir.Model, where: "_Place") -> Que
     bound, runs, statistic = float(m.group(1)), int(m.group(2)), m.group(3) or "last"
     if runs < 1:
         raise where.error("an expectation needs at least one run", m.start(2), m.end(2))
-    end = _closing(text, m.end(), where)
+    end = _closing(text, text.index("(", m.end(2)), m.end(), where)
     value = where.number(model, m.end(), end)
     if text[end + 1:].strip():
         raise where.error("nothing may follow 'E[<=T; N](...)'", end + 1, len(text.rstrip()))

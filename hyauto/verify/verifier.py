@@ -55,6 +55,9 @@ def check_query(net: Network, query: Query, max_states: int = DEFAULT_MAX_STATES
     its limits (:class:`~hyauto.errors.SearchLimit`) gives an inconclusive answer saying why."""
     if not isinstance(query, Query):
         raise HyautoError(f"check_query() takes a parsed Query (parse_query(text, model)), not {query!r}")
+    if query.statistical:
+        raise HyautoError(f"'{query.text}' is a statistical query: it is answered from simulation runs "
+                          "(hyauto.smc.estimate(path, query))")
     options = dict(max_states=max_states, progress=progress, model=model, params=params)
     try:
         return _decide(net, query, options)
@@ -180,7 +183,10 @@ def verify(model_or_path, query, params: dict | None = None, max_states: int = D
     model (a checked :class:`~hyauto.model.ir.Model`, or the path of a ``.ha`` file, loaded
     with ``params``); return an :class:`~hyauto.verify.answers.Answer`: ``.answer`` is
     ``satisfied``, ``not satisfied`` or ``inconclusive``, ``.steps`` the witness or
-    counterexample, ``.to_json()`` what ``hyauto verify --json`` prints."""
+    counterexample, ``.to_json()`` what ``hyauto verify --json`` prints.  A statistical
+    query (``Pr[<=T](<> p)``, ``E[<=T; N](max: e)``...) on a path is answered by
+    :func:`hyauto.smc.estimate` with its default settings: a
+    :class:`~hyauto.smc.answer.SmcAnswer`."""
     from hyauto.lang.load import load
 
     if isinstance(model_or_path, ir.Model):
@@ -192,8 +198,15 @@ def verify(model_or_path, query, params: dict | None = None, max_states: int = D
         model, name = load(model_or_path, params=params), str(model_or_path)
     else:
         raise HyautoError(f"verify() takes a Model or the path of a .ha file, not {type(model_or_path).__name__}")
+    parsed = parse_query(query, model)
+    if parsed.statistical:  # answered from simulation runs, with hyauto.smc's default settings
+        if not name:
+            raise HyautoError("verify(): a statistical query needs the path of the .ha file (its runs read it)")
+        from hyauto.smc import estimate
+
+        return estimate(name, query, params)
     net = build_network(model)
-    return check_query(net, parse_query(query, model), max_states, progress, model=name, params=params)
+    return check_query(net, parsed, max_states, progress, model=name, params=params)
 
 
 __all__ = ["check_query", "verify"]

@@ -206,3 +206,16 @@ def test_statistical_query_errors_are_placed():
     assert (q.kind, q.bound, q.path, q.compare, q.threshold) == ("Pr?", 2.5, "[]", "<=", 0.3)
     q = parse_query("E[<=3; 25](min: a.c + 1)", model)
     assert (q.kind, q.runs, q.statistic) == ("E", 25, "min")
+
+
+def test_figures_carry_intervals(tmp_path):
+    from hyauto.experiments.figures import _mean_interval, _stuck_interval, figures
+
+    lo, hi = _stuck_interval({"stuck": 3, "runs": 10})
+    assert (round(lo, 3), round(hi, 3)) == (0.667, 6.525)  # the Clopper-Pearson 3/10 interval, in runs
+    group = [{"status": "completed", "completion_time": t} for t in (1.0, 2.0, 3.0, 4.0, 5.0)]
+    half = 2.7764451051977987 * (2.5 / 5) ** 0.5  # t(0.975; 4) s / sqrt(n)
+    assert _mean_interval(group) == pytest.approx((3 - half, 3 + half), abs=1e-12)
+    rows = [{"params": {"tau": tau}, "run": 0, "status": "completed", "completion_time": 5.0, "t_end": 5.0}
+            for tau in (0, 1)]  # one completed run per point: no interval of the mean, still drawn
+    assert len(figures(rows, tmp_path)) == 4

@@ -1,9 +1,11 @@
 """Figures from sweep results: the paper's Figures 4, 5 and 6, for any model and swept param.
 
 * ``completion``: mean completion time (runs that completed) vs the swept param, with the
-  standard deviation as error bars and the count of completed runs annotated;
+  standard deviation and the 95 % Student-t interval of the mean as error bars and the
+  count of completed runs annotated;
 * ``stuck``: runs that ended ``deadlock`` or ``livelock`` (the paper's "deadlocks") out of
-  all runs, vs the swept param, with ``timeout``, ``error`` (and ``zeno`` or ``time-lock``)
+  all runs, vs the swept param, with the 95 % Clopper-Pearson interval of their
+  probability (as counts), and ``timeout``, ``error`` (and ``zeno`` or ``time-lock``)
   runs drawn separately;
 * ``metric``: a declared metric (by default the first one the model declares, e.g. % of
   the total value delivered) vs time, averaged over the runs of each value of the swept
@@ -173,7 +175,11 @@ def figures(rows: list[dict], out: str | Path, metric: str | None = None, values
     fig, ax = plt.subplots(figsize=(6, 4))
     means = np.array([np.nan if t["mean_completion"] is None else t["mean_completion"] for t in table])
     stds = np.array([0.0 if t["std_completion"] is None else t["std_completion"] for t in table])
-    ax.errorbar(xs, means, yerr=stds, marker="o", capsize=3)
+    ax.errorbar(xs, means, yerr=stds, marker="o", capsize=3, alpha=0.5, label="standard deviation")
+    lo_hi = np.array([_mean_interval(g) for g in groups.values()])
+    ax.errorbar(xs, means, yerr=np.abs(lo_hi.T - means), fmt="none", capsize=5, elinewidth=2.5, color="C1",
+                label="95 % interval of the mean (Student t)")
+    ax.legend(fontsize=8)
     for x, t, m in zip(xs, table, means):
         if np.isfinite(m):
             ax.annotate(f"{t['completed']}/{t['runs']}", (x, m), textcoords="offset points", xytext=(0, 6),
@@ -192,6 +198,9 @@ def figures(rows: list[dict], out: str | Path, metric: str | None = None, values
     errors = np.array([t["error"] for t in table])
     blocked = np.array([t["zeno"] + t["time-lock"] for t in table])
     ax.bar(xs, stuck, width=width, label="deadlock or livelock")
+    counts = np.array([_stuck_interval(t) for t in table])
+    ax.errorbar(xs, stuck, yerr=np.abs(counts.T - stuck), fmt="none", capsize=4, color="black",
+                label="95 % Clopper-Pearson interval")
     ax.bar(xs, timeouts, width=width, bottom=stuck, label="timeout", alpha=0.6)
     ax.bar(xs, errors, width=width, bottom=stuck + timeouts, label="error", alpha=0.6)
     if blocked.any():
@@ -221,6 +230,24 @@ def figures(rows: list[dict], out: str | Path, metric: str | None = None, values
         written += _save(fig, out, f"metric_{name}")
         plt.close(fig)
     return written
+
+
+def _mean_interval(group: list[dict]) -> tuple[float, float]:
+    """The 95 % Student-t interval of the mean completion time of a group's completed runs
+    (NaN with fewer than two)."""
+    from hyauto.stats import student_t
+
+    times = [r["completion_time"] for r in group if r["status"] == "completed"]
+    interval = student_t(times)[1] if times else None
+    return interval if interval is not None else (np.nan, np.nan)
+
+
+def _stuck_interval(entry: dict) -> tuple[float, float]:
+    """The 95 % Clopper-Pearson interval of the stuck runs, as counts of the runs."""
+    from hyauto.stats import clopper_pearson
+
+    lo, hi = clopper_pearson(entry["stuck"], entry["runs"])
+    return lo * entry["runs"], hi * entry["runs"]
 
 
 def _spread(values: list, n: int) -> list:

@@ -21,7 +21,10 @@ from typing import Any
 import numpy as np
 
 from hyauto.errors import HyautoError
-from hyauto.verify.queries import EXPECTATION, Query
+from hyauto.experiments.runs import _model, _with, along, expression_variables
+from hyauto.network import compile_in, network_of
+from hyauto.sim.run import record_positions, simulate
+from hyauto.verify.queries import EXPECTATION, Query, parse_query
 
 SAMPLES = 1000  # grid samples over the horizon for an expression that reads a flowing variable (dt = T / SAMPLES)
 _QUERIES: dict[tuple, Any] = {}
@@ -43,10 +46,6 @@ class SmcTask:
 def observation(model, query: Query) -> tuple[list[str], bool]:
     """The variables the run must record for ``query``, and whether the observation is exact
     (the expression reads no clock and no continuous variable)."""
-    from hyauto.experiments.runs import expression_variables
-    from hyauto.network import network_of
-    from hyauto.sim.run import record_positions
-
     expr = query.value if query.kind == EXPECTATION else query.p
     names = expression_variables(model, [expr])
     net = network_of(model)
@@ -55,16 +54,15 @@ def observation(model, query: Query) -> tuple[list[str], bool]:
     return names, exact
 
 
-def observe(model, query: Query, trace) -> float | bool:
-    """The query's observation of one finished run: for a probability, whether the run
-    satisfies ``<> p`` (p at some row) or ``[] p`` (p at every row); for an expectation, the
-    maximum, minimum or last value of the number over the rows."""
-    from hyauto.experiments.runs import along
-    from hyauto.network import compile_in, network_of
-
-    net = network_of(model)
-    expr = query.value if query.kind == EXPECTATION else query.p
-    values = np.asarray(along(net, compile_in(net, expr), trace))
+def observe(net, query: Query, trace, compiled=None) -> float | bool:
+    """The query's observation of one finished run of the network ``net``: for a
+    probability, whether the run satisfies ``<> p`` (p at some row) or ``[] p`` (p at every
+    row); for an expectation, the maximum, minimum or last value of the number over the
+    rows.  ``compiled``: the expression compiled in ``net`` (``network.compile_in``), if it
+    was already."""
+    if compiled is None:
+        compiled = compile_in(net, query.value if query.kind == EXPECTATION else query.p)
+    values = np.asarray(along(net, compiled, trace))
     if query.kind == EXPECTATION:
         values = values.astype(float)
         pick = {"max": np.max, "min": np.min, "last": lambda v: v[-1]}[query.statistic]
@@ -74,10 +72,8 @@ def observe(model, query: Query, trace) -> float | bool:
 
 
 def _prepared(task: SmcTask):
-    """The point's model and the parsed query, the same objects for every run of the point."""
-    from hyauto.experiments.runs import _model, _with
-    from hyauto.verify.queries import parse_query
-
+    """The point's model and network, the parsed query, the variables to record, whether
+    the observation is exact and the compiled expression: the same for every run of the point."""
     model = _with(_model(task), dict(task.point))
     key = (id(model), task.query)
     hit = _QUERIES.get(key)
@@ -86,24 +82,24 @@ def _prepared(task: SmcTask):
             _QUERIES.clear()
         query = parse_query(task.query, model)
         names, exact = observation(model, query)
-        hit = _QUERIES[key] = (model, query, names, exact)
+        net = network_of(model)
+        compiled = compile_in(net, query.value if query.kind == EXPECTATION else query.p)
+        hit = _QUERIES[key] = (model, query, names, exact, compiled, net)
     return hit
 
 
 def execute(task: SmcTask) -> dict:
     """Run one task; always returns a row ``{run, seed, status, reason, value}`` (``value``
     None for a run that ended ``error``, in the simulator or in the observation)."""
-    from hyauto.sim.run import simulate
-
     row: dict[str, Any] = {"run": task.run, "seed": task.seed}
     try:
-        model, query, names, exact = _prepared(task)
+        model, query, names, exact, compiled, net = _prepared(task)
         options = dict(task.options)
         if "dt" not in options:
             options["dt"] = 0.0 if exact else query.bound / SAMPLES
         trace = simulate(model, t_end=query.bound, seed=task.seed, record=names, **options)
         row.update(status=trace.status, reason=trace.reason, t_end=trace.t_final, wall_time=trace.wall_time)
-        row["value"] = None if trace.status == "error" else observe(model, query, trace)
+        row["value"] = None if trace.status == "error" else observe(net, query, trace, compiled)
     except HyautoError as err:
         row.update(status="error", reason=str(err).splitlines()[0], value=None)
     except Exception as err:  # noqa: BLE001 - a failing run is data, the estimate goes on

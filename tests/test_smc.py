@@ -219,3 +219,33 @@ def test_figures_carry_intervals(tmp_path):
     rows = [{"params": {"tau": tau}, "run": 0, "status": "completed", "completion_time": 5.0, "t_end": 5.0}
             for tau in (0, 1)]  # one completed run per point: no interval of the mean, still drawn
     assert len(figures(rows, tmp_path)) == 4
+
+
+def test_an_interrupted_estimate_resumes(tmp_path, monkeypatch):
+    import hyauto.smc.check as check
+
+    out = tmp_path / "runs"
+    whole = estimate(LOSSY, "Pr[<=3.5](<> delivered)", runs=40, seed=7)
+    simulated = []
+    real = check.execute
+
+    def interrupted(task):
+        if task.run == 25:
+            raise KeyboardInterrupt
+        simulated.append(task.run)
+        return real(task)
+    monkeypatch.setattr(check, "execute", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        estimate(LOSSY, "Pr[<=3.5](<> delivered)", runs=40, seed=7, out=str(out))
+    assert len((out / "runs.jsonl").read_text().splitlines()) == 25
+    with pytest.raises(HyautoError, match="--resume"):
+        estimate(LOSSY, "Pr[<=3.5](<> delivered)", runs=40, seed=7, out=str(out))
+    with pytest.raises(HyautoError, match="seed"):
+        estimate(LOSSY, "Pr[<=3.5](<> delivered)", runs=40, seed=8, out=str(out), resume=True)
+    simulated.clear()
+    monkeypatch.setattr(check, "execute", lambda task: simulated.append(task.run) or real(task))
+    resumed = estimate(LOSSY, "Pr[<=3.5](<> delivered)", runs=40, seed=7, out=str(out), resume=True)
+    assert simulated == list(range(25, 40))  # only the runs the interruption lost
+    drop = ("seconds", "runs_per_second")
+    assert {k: v for k, v in resumed.to_json().items() if k not in drop} == \
+           {k: v for k, v in whole.to_json().items() if k not in drop}

@@ -42,6 +42,9 @@ def add_options(p) -> None:
                    help="sampling period of the runs (default 0 when the expression reads only modes and "
                         "discrete variables, else T / 1000)")
     g.add_argument("--max-step", type=float, metavar="H", help="integrator step bound of each run")
+    g.add_argument("--out", metavar="DIR", help="keep every run in DIR/runs.jsonl as it finishes")
+    g.add_argument("--resume", action="store_true", help="take the runs already in --out DIR instead of "
+                                                         "simulating them again (an interrupted answer resumes)")
 
 
 def settings(args):
@@ -52,7 +55,7 @@ def settings(args):
                     delta=args.delta, alpha=args.alpha, beta=args.beta,
                     errors_as=None if args.errors_as is None else _errors_as(args.errors_as), seed=args.seed,
                     jobs=args.jobs, executor=args.executor, scheduler=args.scheduler,
-                    options=tuple(sorted(options.items())))
+                    options=tuple(sorted(options.items())), out=args.out, resume=args.resume)
 
 
 def announce(query, s) -> None:
@@ -94,6 +97,7 @@ def run(args) -> int:
     from hyauto.grid import points
     from hyauto.lang.load import loads, read_source
     from hyauto.lang.params import override_params
+    from hyauto.smc import open_store
     from hyauto.smc.answer import exit_code, format_answer
     from hyauto.smc.check import Point, answer
     from hyauto.verify.queries import parse_query, query_lines
@@ -119,10 +123,11 @@ def run(args) -> int:
                 raise HyautoError(f"'{q}' is not a statistical query: hyauto verify answers it")
             parsed.append((point, query, line))
     swept = len(grid) > 1
+    store = open_store(s, text)
     answers = []
     for point, query, line in parsed:
         announce(query, s)
-        a = answer(Point(args.file, text, point, s), query)
+        a = answer(Point(args.file, text, point, s, store), query)
         a.line = line
         answers.append(a)
         if not args.json and not swept:

@@ -64,10 +64,11 @@ def run(args) -> int:
         if not in_file:
             raise HyautoError(f"{args.query_file}: no query in the file")
     net = build_network(model)
+    statistics = _statistics(args, queries)
     answers = []
     for query, line in zip(queries, lines):
         if query.statistical:
-            a = _statistical(args, query, params)
+            a = _statistical(args, query, params, statistics)
         else:
             progress = None if args.no_progress else Bar(None, "exploring", counts=False)
             a = check_query(net, query, args.max_states, progress, model=args.file, params=params)
@@ -80,12 +81,25 @@ def run(args) -> int:
     return exit_code(answers)
 
 
-def _statistical(args, query, params: dict):
-    """A statistical query's answer, from runs with the options of hyauto smc."""
-    from hyauto.cli.smc import announce, settings
+def _statistics(args, queries) -> tuple | None:
+    """What the statistical queries are answered with: settings, the model's text and the
+    store of the runs (None without statistical queries)."""
+    from hyauto.cli.smc import settings
     from hyauto.lang.load import read_source
+    from hyauto.smc import open_store
+
+    if not any(q.statistical for q in queries):
+        return None
+    s = settings(args)
+    text = read_source(args.file)
+    return s, text, open_store(s, text)
+
+
+def _statistical(args, query, params: dict, statistics: tuple):
+    """A statistical query's answer, from runs with the options of hyauto smc."""
+    from hyauto.cli.smc import announce
     from hyauto.smc.check import Point, answer
 
-    s = settings(args)
+    s, text, store = statistics
     announce(query, s)
-    return answer(Point(args.file, read_source(args.file), params, s), query)
+    return answer(Point(args.file, text, params, s, store), query)

@@ -18,7 +18,8 @@ def estimate_grid(path, query: str, grid: list[dict], progress=None, **settings)
     :class:`~hyauto.smc.check.Settings`: ``runs``, ``epsilon``, ``confidence``,
     ``estimator`` (``clopper-pearson`` or ``wilson``), ``delta``, ``alpha``, ``beta``,
     ``errors_as``, ``seed``, ``jobs``, ``executor``, ``scheduler``, ``options`` (a dict
-    for ``simulate``: ``dt``, ``max_step`` ...)."""
+    for ``simulate``: ``dt``, ``max_step`` ...), ``out`` (a directory that keeps the runs)
+    and ``resume`` (take the runs already there)."""
     from hyauto.errors import HyautoError
     from hyauto.lang.load import check_params, loads, read_source
     from hyauto.lang.params import override_params
@@ -35,13 +36,21 @@ def estimate_grid(path, query: str, grid: list[dict], progress=None, **settings)
         raise HyautoError(f"grid takes a non-empty list of param dicts, one per point, not {grid!r}")
     text = read_source(path)
     base = loads(text, filename=str(path))
+    store = open_store(s, text)
     answers = []
     for point in grid:
         check_params(point, "grid point")
         model = override_params(base, point) if point else base
         parsed = parse_query(query, model)
-        answers.append(answer(Point(str(path), text, point, s), parsed, progress))
+        answers.append(answer(Point(str(path), text, point, s, store), parsed, progress))
     return answers
+
+
+def open_store(s: Settings, text: str):
+    """The store of ``s.out`` for the model's ``text`` (None without ``out``)."""
+    from hyauto.smc.store import Store
+
+    return None if s.out is None else Store(s.out, text, s.seed, s.options, s.resume)
 
 
 def estimate(path, query: str, params: dict | None = None, **settings) -> SmcAnswer:
@@ -51,4 +60,4 @@ def estimate(path, query: str, params: dict | None = None, **settings) -> SmcAns
     return estimate_grid(path, query, [dict(params or {})], **settings)[0]
 
 
-__all__ = ["Settings", "SmcAnswer", "estimate", "estimate_grid"]
+__all__ = ["Settings", "SmcAnswer", "estimate", "estimate_grid", "open_store"]

@@ -43,6 +43,8 @@ class Settings:
     executor: str = "local"
     scheduler: Any = None
     options: tuple[tuple[str, Any], ...] = ()  # passed to simulate (dt, max_step, ...)
+    out: Any = None  # a directory that keeps the runs (hyauto.smc.store), or None
+    resume: bool = False  # take the runs already in ``out``
 
     def __post_init__(self):
         from hyauto.stats import _confidence
@@ -79,22 +81,32 @@ class Settings:
 class Point:
     """A model's text at one point of params, and how its runs are executed."""
 
-    def __init__(self, path: str, text: str, params: dict, settings: Settings):
+    def __init__(self, path: str, text: str, params: dict, settings: Settings, store=None):
         from hyauto.experiments.sweep import _check_run
 
         self.path, self.text, self.params, self.s = path, text, dict(params), settings
+        self.store = store  # a hyauto.smc.store.Store, or None
         _check_run(1.0, dict(settings.options), settings.seed, settings.executor, settings.scheduler)
 
     def runs(self, query: Query, start: int, stop: int) -> list[dict]:
-        """The rows of runs ``start`` to ``stop - 1``, in run order."""
+        """The rows of runs ``start`` to ``stop - 1``, in run order (those the store holds
+        taken from it, the others simulated and added to it as they finish)."""
         from hyauto.experiments.sweep import _dask, _local, run_seed
+        from hyauto.smc.store import row_key
 
+        keys = {r: row_key(query.text, self.params, r) for r in range(start, stop)}
+        kept = {r: self.store.get(k) for r, k in keys.items()} if self.store is not None else {}
+        rows = [row for row in kept.values() if row is not None]
         tasks = [SmcTask(self.path, self.text, tuple(self.params.items()), query.text, r,
-                         run_seed(self.s.seed, r), self.s.options) for r in range(start, stop)]
+                         run_seed(self.s.seed, r), self.s.options) for r in keys if kept.get(r) is None]
         if self.s.executor == "dask":
-            rows = _dask(tasks, self.s.scheduler, execute)
+            fresh = _dask(tasks, self.s.scheduler, execute)
         else:
-            rows = _local(tasks, self.s.jobs, execute)
+            fresh = _local(tasks, self.s.jobs, execute)
+        for row in fresh:
+            if self.store is not None:
+                self.store.add(keys[row["run"]], row)
+            rows.append(row)
         return sorted(rows, key=lambda row: row["run"])
 
 

@@ -70,6 +70,18 @@ def announce(query, s) -> None:
               f"with confidence {s.confidence:g})", file=sys.stderr, flush=True)
 
 
+def answered(args, query, s, point):
+    """``point``'s answer to ``query``, with a bar of the runs on stderr (when it is a
+    terminal and not --no-progress)."""
+    from hyauto.progress import Bar
+    from hyauto.smc.check import answer
+
+    bar = Bar(s.planned(query), "runs", enabled=False if args.no_progress else None)
+    a = answer(point, query, bar.update if bar.enabled else None)
+    bar.close()
+    return a
+
+
 def register(sub) -> None:
     p = sub.add_parser(
         "smc", help="statistical queries from simulation runs: Pr[<=T](<> p), Pr[<=T](<> p) >= θ, E[<=T; N](max: e)",
@@ -99,7 +111,7 @@ def run(args) -> int:
     from hyauto.lang.params import override_params
     from hyauto.smc import open_store
     from hyauto.smc.answer import exit_code, format_answer
-    from hyauto.smc.check import Point, answer
+    from hyauto.smc.check import Point
     from hyauto.verify.queries import parse_query, query_lines
 
     s = settings(args)
@@ -127,7 +139,7 @@ def run(args) -> int:
     answers = []
     for point, query, line in parsed:
         announce(query, s)
-        a = answer(Point(args.file, text, point, s, store), query)
+        a = answered(args, query, s, Point(args.file, text, point, s, store))
         a.line = line
         answers.append(a)
         if not args.json and not swept:

@@ -97,9 +97,9 @@ def _statistics(args, queries) -> tuple | None:
 
 def _statistical(args, query, params: dict, statistics: tuple):
     """A statistical query's answer, from runs with the options of hyauto smc."""
-    from hyauto.cli.smc import announce
-    from hyauto.smc.check import Point, answer
+    from hyauto.cli.smc import announce, answered
+    from hyauto.smc.check import Point
 
     s, text, store = statistics
     announce(query, s)
-    return answer(Point(args.file, text, params, s, store), query)
+    return answered(args, query, s, Point(args.file, text, params, s, store))

@@ -88,9 +88,10 @@ class Point:
         self.store = store  # a hyauto.smc.store.Store, or None
         _check_run(1.0, dict(settings.options), settings.seed, settings.executor, settings.scheduler)
 
-    def runs(self, query: Query, start: int, stop: int) -> list[dict]:
+    def runs(self, query: Query, start: int, stop: int, progress=None) -> list[dict]:
         """The rows of runs ``start`` to ``stop - 1``, in run order (those the store holds
-        taken from it, the others simulated and added to it as they finish)."""
+        taken from it, the others simulated and added to it as they finish); ``progress(n)``
+        is called with the number of runs done so far after each one."""
         from hyauto.experiments.sweep import _dask, _local, run_seed
         from hyauto.smc.store import row_key
 
@@ -107,11 +108,14 @@ class Point:
             if self.store is not None:
                 self.store.add(keys[row["run"]], row)
             rows.append(row)
+            if progress is not None:
+                progress(start + len(rows))
         return sorted(rows, key=lambda row: row["run"])
 
 
 def answer(point: Point, query: Query, progress=None) -> SmcAnswer:
-    """Answer ``query`` (parsed against the point's model) from runs at the point."""
+    """Answer ``query`` (parsed against the point's model) from runs at the point;
+    ``progress(n)`` is called with the runs done so far as they finish."""
     if query.kind not in (PROBABILITY, HYPOTHESIS, EXPECTATION):
         raise HyautoError(f"'{query.text}' is not a statistical query (hyauto verify answers it)")
     from hyauto.experiments.runs import Task, _model, _with
@@ -125,9 +129,7 @@ def answer(point: Point, query: Query, progress=None) -> SmcAnswer:
     if query.kind == HYPOTHESIS:
         rows, decision = _sequential(point, query, s.test(query), planned, progress)
     else:
-        rows, decision = point.runs(query, 0, planned), None
-        if progress is not None:
-            progress(len(rows))
+        rows, decision = point.runs(query, 0, planned, progress), None
     seconds = time.perf_counter() - start
     statuses = status_counts(rows)
     errors = statuses["error"]
@@ -173,7 +175,7 @@ def _sequential(point: Point, query: Query, test: Sprt, budget: int, progress) -
     batch = 1 if s.jobs == 1 and s.executor == "local" else FIRST_BATCH * s.jobs
     while len(rows) < budget:
         stop = min(budget, len(rows) + batch)
-        for row in point.runs(query, len(rows), stop):
+        for row in point.runs(query, len(rows), stop, progress):
             rows.append(row)
             value = row["value"] if row["value"] is not None else s.errors_as
             if value is not None:
@@ -182,8 +184,6 @@ def _sequential(point: Point, query: Query, test: Sprt, budget: int, progress) -
                 decision = test.decision(successes, counted)
                 if decision != UNDECIDED:
                     return rows, decision
-        if progress is not None:
-            progress(len(rows))
         batch = min(MAX_BATCH, batch * 2) if batch > 1 else 1
     return rows, UNDECIDED
 

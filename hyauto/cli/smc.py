@@ -112,7 +112,7 @@ def run(args) -> int:
     from hyauto.smc import open_store
     from hyauto.smc.answer import exit_code, format_answer
     from hyauto.smc.check import Point
-    from hyauto.verify.queries import parse_query, query_lines
+    from hyauto.verify.queries import HYPOTHESIS, parse_query, query_lines
 
     s = settings(args)
     texts = [(t, None) for t in args.queries]
@@ -133,6 +133,8 @@ def run(args) -> int:
             query = parse_query(q, model)
             if not query.statistical:
                 raise HyautoError(f"'{q}' is not a statistical query: hyauto verify answers it")
+            if query.kind == HYPOTHESIS:
+                s.test(query)  # its region and error bounds, checked before any run
             parsed.append((point, query, line))
     swept = len(grid) > 1
     store = open_store(s, text)

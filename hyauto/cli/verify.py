@@ -87,10 +87,14 @@ def _statistics(args, queries) -> tuple | None:
     from hyauto.cli.smc import settings
     from hyauto.lang.load import read_source
     from hyauto.smc import open_store
+    from hyauto.verify.queries import HYPOTHESIS
 
     if not any(q.statistical for q in queries):
         return None
     s = settings(args)
+    for q in queries:
+        if q.kind == HYPOTHESIS:
+            s.test(q)  # its region and error bounds, checked before any search or run
     text = read_source(args.file)
     return s, text, open_store(s, text)
 

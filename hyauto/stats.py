@@ -23,7 +23,8 @@ ESTIMATORS = ("clopper-pearson", "wilson")
 ACCEPT, REJECT, UNDECIDED = "accept", "reject", "undecided"  # of the hypothesis p >= θ
 
 
-def _confidence(confidence: float) -> float:
+def check_confidence(confidence: float) -> float:
+    """``confidence`` as a float, when it is a number strictly between 0 and 1."""
     if isinstance(confidence, bool) or not isinstance(confidence, (int, float)) or not 0 < confidence < 1:
         raise HyautoError(f"the confidence must be a number strictly between 0 and 1, not {confidence!r}")
     return float(confidence)
@@ -40,7 +41,7 @@ def clopper_pearson(successes: int, runs: int, confidence: float = 0.95) -> tupl
     from scipy.stats import beta
 
     _counts(successes, runs)
-    a = 1 - _confidence(confidence)
+    a = 1 - check_confidence(confidence)
     k, n = successes, runs
     lo = 0.0 if k == 0 else float(beta.ppf(a / 2, k, n - k + 1))
     hi = 1.0 if k == n else float(beta.ppf(1 - a / 2, k + 1, n - k))
@@ -52,7 +53,7 @@ def wilson(successes: int, runs: int, confidence: float = 0.95) -> tuple[float, 
     from scipy.stats import norm
 
     _counts(successes, runs)
-    z = float(norm.ppf(1 - (1 - _confidence(confidence)) / 2))
+    z = float(norm.ppf(1 - (1 - check_confidence(confidence)) / 2))
     n, p = runs, successes / runs
     centre = (p + z * z / (2 * n)) / (1 + z * z / n)
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
@@ -71,7 +72,7 @@ def chernoff_runs(epsilon: float, confidence: float = 0.95) -> int:
     """The runs n with 2 exp(−2 n ε²) ≤ 1 − confidence: n = ⌈ln(2 / (1 − confidence)) / (2 ε²)⌉."""
     if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float)) or not 0 < epsilon < 1:
         raise HyautoError(f"epsilon must be a number strictly between 0 and 1, not {epsilon!r}")
-    return math.ceil(math.log(2 / (1 - _confidence(confidence))) / (2 * epsilon * epsilon))
+    return math.ceil(math.log(2 / (1 - check_confidence(confidence))) / (2 * epsilon * epsilon))
 
 
 @dataclass(frozen=True)
@@ -131,7 +132,7 @@ def student_t(samples: list[float], confidence: float = 0.95) -> tuple[float, tu
     n = len(samples)
     if n == 0:
         raise HyautoError("a mean needs at least one sample")
-    a = 1 - _confidence(confidence)
+    a = 1 - check_confidence(confidence)
     mean = math.fsum(samples) / n
     if n < 2:
         return mean, None
@@ -140,5 +141,5 @@ def student_t(samples: list[float], confidence: float = 0.95) -> tuple[float, tu
     return mean, (mean - half, mean + half)
 
 
-__all__ = ["ACCEPT", "ESTIMATORS", "REJECT", "UNDECIDED", "Sprt", "chernoff_runs", "clopper_pearson", "interval",
-           "student_t", "wilson"]
+__all__ = ["ACCEPT", "ESTIMATORS", "REJECT", "UNDECIDED", "Sprt", "check_confidence", "chernoff_runs",
+           "clopper_pearson", "interval", "student_t", "wilson"]

@@ -135,6 +135,19 @@ def test_jobs_do_not_change_the_answers():
                [{k: v for k, v in a.to_json().items() if k not in drop} for a in two]
 
 
+@pytest.mark.slow
+def test_dask_gives_the_answers_of_one_job():
+    distributed = pytest.importorskip("distributed")
+    query = "Pr[<=3.5](<> delivered) <= 0.5"
+    one = estimate(LOSSY, query, params={"q": 0.8}, seed=9)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c:
+        with distributed.Client(c) as client:
+            remote = estimate(LOSSY, query, params={"q": 0.8}, seed=9, executor="dask", scheduler=client)
+    drop = ("seconds", "runs_per_second")
+    assert {k: v for k, v in one.to_json().items() if k not in drop} == \
+           {k: v for k, v in remote.to_json().items() if k not in drop}
+
+
 def test_settings_are_checked():
     with pytest.raises(HyautoError, match="not both"):
         estimate(RACE, "Pr[<=3](<> a_first)", runs=10, epsilon=0.1)

@@ -28,9 +28,10 @@ def add_options(p) -> None:
     g.add_argument("--delta", type=float, default=0.01, metavar="D",
                    help="a test's indifference region is [θ - D, θ + D] (default 0.01)")
     g.add_argument("--alpha", type=float, default=0.05, metavar="A",
-                   help="a test's probability of 'not satisfied' when p >= θ + D (default 0.05)")
+                   help="a test's probability of 'not satisfied' when the hypothesis holds with D to spare "
+                        "(p >= θ + D for >=, p <= θ - D for <=; default 0.05)")
     g.add_argument("--beta", type=float, default=0.05, metavar="B",
-                   help="a test's probability of 'satisfied' when p <= θ - D (default 0.05)")
+                   help="a test's probability of 'satisfied' when it fails by D (default 0.05)")
     g.add_argument("--errors-as", metavar="false|true",
                    help="count runs that end error as not satisfying / satisfying (default: left out, and the "
                         "answer is inconclusive)")

@@ -47,7 +47,7 @@ class Settings:
     resume: bool = False  # take the runs already in ``out``
 
     def __post_init__(self):
-        from hyauto.stats import _confidence
+        from hyauto.stats import check_confidence
 
         if self.runs is not None and (isinstance(self.runs, bool) or not isinstance(self.runs, int) or self.runs < 1):
             raise HyautoError(f"runs must be a positive integer, not {self.runs!r}")
@@ -55,7 +55,7 @@ class Settings:
             raise HyautoError("give the runs (--runs) or the precision (--epsilon), not both")
         if self.epsilon is not None:
             chernoff_runs(self.epsilon, self.confidence)
-        _confidence(self.confidence)
+        check_confidence(self.confidence)
         if self.estimator not in ESTIMATORS:
             raise HyautoError(f"unknown estimator '{self.estimator}': use {' or '.join(ESTIMATORS)}")
         if self.errors_as not in (None, True, False):
@@ -118,11 +118,9 @@ def answer(point: Point, query: Query, progress=None) -> SmcAnswer:
     ``progress(n)`` is called with the runs done so far as they finish."""
     if query.kind not in (PROBABILITY, HYPOTHESIS, EXPECTATION):
         raise HyautoError(f"'{query.text}' is not a statistical query (hyauto verify answers it)")
-    from hyauto.experiments.runs import Task, _model, _with
-    from hyauto.smc.runs import observation
+    from hyauto.smc.runs import prepared
 
-    model = _with(_model(Task(point.path, point.text, (), 0, 0, 1.0)), point.params)
-    exact = observation(model, query)[1]
+    exact = prepared(SmcTask(point.path, point.text, tuple(point.params.items()), query.text, 0, 0)).exact
     start = time.perf_counter()
     s = point.s
     planned = s.planned(query)

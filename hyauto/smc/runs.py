@@ -71,20 +71,33 @@ def observe(net, query: Query, trace, compiled=None) -> float | bool:
     return bool(truth.any()) if query.path == "<>" else bool(truth.all())
 
 
-def _prepared(task: SmcTask):
-    """The point's model and network, the parsed query, the variables to record, whether
-    the observation is exact and the compiled expression: the same for every run of the point."""
+@dataclass(frozen=True)
+class Prepared:
+    """What every run of a query at a point shares: the point's model and network, the
+    parsed query, the variables to record, whether the observation is exact, and the
+    query's expression compiled in the network."""
+
+    model: Any
+    net: Any
+    query: Query
+    names: list[str]
+    exact: bool
+    compiled: Any
+
+
+def prepared(task: SmcTask) -> Prepared:
+    """The :class:`Prepared` of the task's point and query (the same object for every run)."""
     model = _with(_model(task), dict(task.point))
     key = (id(model), task.query)
     hit = _QUERIES.get(key)
-    if hit is None or hit[0] is not model:
+    if hit is None or hit.model is not model:
         if len(_QUERIES) > 16:
             _QUERIES.clear()
         query = parse_query(task.query, model)
         names, exact = observation(model, query)
         net = network_of(model)
         compiled = compile_in(net, query.value if query.kind == EXPECTATION else query.p)
-        hit = _QUERIES[key] = (model, query, names, exact, compiled, net)
+        hit = _QUERIES[key] = Prepared(model, net, query, names, exact, compiled)
     return hit
 
 
@@ -93,13 +106,13 @@ def execute(task: SmcTask) -> dict:
     None for a run that ended ``error``, in the simulator or in the observation)."""
     row: dict[str, Any] = {"run": task.run, "seed": task.seed}
     try:
-        model, query, names, exact, compiled, net = _prepared(task)
+        p = prepared(task)
         options = dict(task.options)
         if "dt" not in options:
-            options["dt"] = 0.0 if exact else query.bound / SAMPLES
-        trace = simulate(model, t_end=query.bound, seed=task.seed, record=names, **options)
+            options["dt"] = 0.0 if p.exact else p.query.bound / SAMPLES
+        trace = simulate(p.model, t_end=p.query.bound, seed=task.seed, record=p.names, **options)
         row.update(status=trace.status, reason=trace.reason, t_end=trace.t_final, wall_time=trace.wall_time)
-        row["value"] = None if trace.status == "error" else observe(net, query, trace, compiled)
+        row["value"] = None if trace.status == "error" else observe(p.net, p.query, trace, p.compiled)
     except HyautoError as err:
         row.update(status="error", reason=str(err).splitlines()[0], value=None)
     except Exception as err:  # noqa: BLE001 - a failing run is data, the estimate goes on
@@ -108,4 +121,4 @@ def execute(task: SmcTask) -> dict:
     return row
 
 
-__all__ = ["SAMPLES", "SmcTask", "execute", "observation", "observe"]
+__all__ = ["SAMPLES", "Prepared", "SmcTask", "execute", "observation", "observe", "prepared"]

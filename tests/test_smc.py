@@ -138,11 +138,12 @@ def test_jobs_do_not_change_the_answers():
 @pytest.mark.slow
 def test_dask_gives_the_answers_of_one_job():
     distributed = pytest.importorskip("distributed")
-    query = "Pr[<=3.5](<> delivered) <= 0.5"
-    one = estimate(LOSSY, query, params={"q": 0.8}, seed=9)
+    query = "Pr[<=3.5](<> delivered) <= 0.5"  # q = 0.2: p = 0.992, rejected within a first batch
+    one = estimate(LOSSY, query, params={"q": 0.2}, seed=9)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c:
         with distributed.Client(c) as client:
-            remote = estimate(LOSSY, query, params={"q": 0.8}, seed=9, executor="dask", scheduler=client)
+            remote = estimate(LOSSY, query, params={"q": 0.2}, seed=9, executor="dask", scheduler=client)
+    assert one.answer == "not satisfied"
     drop = ("seconds", "runs_per_second")
     assert {k: v for k, v in one.to_json().items() if k not in drop} == \
            {k: v for k, v in remote.to_json().items() if k not in drop}

@@ -263,3 +263,14 @@ def test_an_interrupted_estimate_resumes(tmp_path, monkeypatch):
     drop = ("seconds", "runs_per_second")
     assert {k: v for k, v in resumed.to_json().items() if k not in drop} == \
            {k: v for k, v in whole.to_json().items() if k not in drop}
+
+
+def test_run_counts_are_bounded():
+    with pytest.raises(HyautoError, match="at most 1,000,000"):
+        estimate(RACE, "Pr[<=3](<> a_first)", runs=10 ** 7)
+    with pytest.raises(HyautoError, match="more than 1,000,000"):
+        estimate(RACE, "Pr[<=3](<> a_first)", epsilon=1e-4)
+    with pytest.raises(HyautoError, match="more than 1,000,000"):
+        estimate(RACE, "E[<=3; 100000000](a.c)")
+    with pytest.raises(HyautoError, match="from 1 to 256"):
+        estimate(RACE, "Pr[<=3](<> a_first)", runs=10, jobs=1000)

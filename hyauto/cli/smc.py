@@ -136,6 +136,7 @@ def run(args) -> int:
                 raise HyautoError(f"'{q}' is not a statistical query: hyauto verify answers it")
             if query.kind == HYPOTHESIS:
                 s.test(query)  # its region and error bounds, checked before any run
+            s.planned(query)  # (an expectation's N within the limit)
             parsed.append((point, query, line))
     swept = len(grid) > 1
     store = open_store(s, text)

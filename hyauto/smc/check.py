@@ -24,6 +24,8 @@ DEFAULT_EPSILON = 0.05
 DEFAULT_BUDGET = 10_000  # runs a sequential test may take without --runs
 FIRST_BATCH = 16  # runs per worker in a test's first batch; batches double up to MAX_BATCH
 MAX_BATCH = 4096
+MAX_RUNS = 1_000_000  # runs of one answer (each is a task held in memory, with its seed derived)
+MAX_JOBS = 256  # local worker processes
 
 
 @dataclass(frozen=True)
@@ -60,12 +62,19 @@ class Settings:
             raise HyautoError(f"unknown estimator '{self.estimator}': use {' or '.join(ESTIMATORS)}")
         if self.errors_as not in (None, True, False):
             raise HyautoError(f"errors_as is True, False or None, not {self.errors_as!r}")
-        if isinstance(self.jobs, bool) or not isinstance(self.jobs, int) or self.jobs < 1:
-            raise HyautoError(f"jobs must be a positive integer, not {self.jobs!r}")
+        if isinstance(self.jobs, bool) or not isinstance(self.jobs, int) or not 1 <= self.jobs <= MAX_JOBS:
+            raise HyautoError(f"jobs must be an integer from 1 to {MAX_JOBS}, not {self.jobs!r}")
+        if self.runs is not None and self.runs > MAX_RUNS:
+            raise HyautoError(f"runs must be at most {MAX_RUNS:,}, not {self.runs:,}")
+        if self.epsilon is not None and chernoff_runs(self.epsilon, self.confidence) > MAX_RUNS:
+            raise HyautoError(f"--epsilon {self.epsilon:g} needs {chernoff_runs(self.epsilon, self.confidence):,} "
+                              f"runs, more than {MAX_RUNS:,}")
 
     def planned(self, query: Query) -> int:
         """The runs an answer takes (at most, for a test)."""
         if query.kind == EXPECTATION:
+            if query.runs > MAX_RUNS:
+                raise HyautoError(f"'{query.text}' asks for {query.runs:,} runs, more than {MAX_RUNS:,}")
             return query.runs
         if query.kind == HYPOTHESIS:
             return self.runs or DEFAULT_BUDGET

@@ -6,6 +6,7 @@ from __future__ import annotations
 from hyauto import jsontext
 from hyauto.cli.common import param_pairs
 from hyauto.cli.deadlock import ABSTRACTIONS
+from hyauto.cli.smc import add_options
 from hyauto.errors import HyautoError
 from hyauto.verify import DEFAULT_MAX_STATES
 
@@ -34,6 +35,7 @@ def register(sub) -> None:
                    help="print a JSON list, one object per query: {query, kind, answer, states, abstraction, "
                         "witness, ...}")
     p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+    add_options(p)
     p.set_defaults(func=run)
 
 
@@ -42,6 +44,7 @@ def run(args) -> int:
     from hyauto.lang.load import load, read_source
     from hyauto.network import build_network
     from hyauto.progress import Bar
+    from hyauto.smc.answer import format_answer as smc_format
     from hyauto.verify.answers import exit_code, format_answer
     from hyauto.verify.queries import parse_queries, parse_query, query_lines
     from hyauto.verify.verifier import check_query
@@ -65,15 +68,47 @@ def run(args) -> int:
         if not in_file:
             raise HyautoError(f"{args.query_file}: no query in the file")
     net = build_network(model)
+    statistics = _statistics(args, queries)
     answers = []
     for query, line in zip(queries, lines):
-        progress = None if args.no_progress else Bar(None, "exploring", counts=False)
-        a = check_query(net, query, args.max_states, progress, model=args.file, params=params,
-                        abstraction=args.abstraction)
+        if query.statistical:
+            a = _statistical(args, query, params, statistics)
+        else:
+            progress = None if args.no_progress else Bar(None, "exploring", counts=False)
+            a = check_query(net, query, args.max_states, progress, model=args.file, params=params,
+                            abstraction=args.abstraction)
         a.line = line
         answers.append(a)
         if not args.json:
-            print(format_answer(a), flush=True)
+            print(smc_format(a) if query.statistical else format_answer(a), flush=True)
     if args.json:
         print(jsontext.dumps([a.to_json() for a in answers]))
     return exit_code(answers)
+
+
+def _statistics(args, queries) -> tuple | None:
+    """What the statistical queries are answered with: settings, the model's text and the
+    store of the runs (None without statistical queries)."""
+    from hyauto.cli.smc import settings
+    from hyauto.lang.load import read_source
+    from hyauto.smc import open_store
+    from hyauto.verify.queries import HYPOTHESIS
+
+    if not any(q.statistical for q in queries):
+        return None
+    s = settings(args)
+    for q in queries:
+        if q.kind == HYPOTHESIS:
+            s.test(q)  # its region and error bounds, checked before any search or run
+    text = read_source(args.file)
+    return s, text, open_store(s, text)
+
+
+def _statistical(args, query, params: dict, statistics: tuple):
+    """A statistical query's answer, from runs with the options of hyauto smc."""
+    from hyauto.cli.smc import announce, answered
+    from hyauto.smc.check import Point
+
+    s, text, store = statistics
+    announce(query, s)
+    return answered(args, query, s, Point(args.file, text, params, s, store))

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import socket
 import struct
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable
 
 from hyauto.errors import HyautoError
 from hyauto.experiments.runs import Task, execute
@@ -78,9 +78,9 @@ def connect(scheduler: str):
     return client
 
 
-def rows(tasks: list[Task], scheduler: str | Any) -> Iterable[dict]:
-    """The rows of ``tasks`` run on the cluster (``scheduler``: an address, or a Client,
-    which is left open), as they finish."""
+def rows(tasks: list[Task], scheduler: str | Any, work: Callable = execute) -> Iterable[dict]:
+    """The rows ``work(task)`` of ``tasks`` run on the cluster (``scheduler``: an address, or a
+    Client, which is left open), as they finish."""
     try:
         from distributed import KilledWorker, as_completed
         from distributed.client import FutureCancelledError
@@ -91,7 +91,7 @@ def rows(tasks: list[Task], scheduler: str | Any) -> Iterable[dict]:
     else:
         client, close, name = scheduler, False, "of the Client"
     try:
-        futures = client.map(execute, tasks, pure=False)
+        futures = client.map(work, tasks, pure=False)
         for f in as_completed(futures):
             try:
                 row = f.result()

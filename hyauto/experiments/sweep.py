@@ -182,10 +182,11 @@ def _check_run(t_end, options: dict, root_seed, executor: str, scheduler) -> Non
         raise HyautoError("a scheduler is for the Dask executor: add --executor dask")
 
 
-def _local(tasks: list[Task], jobs: int) -> Iterable[dict]:
+def _local(tasks: list, jobs: int, work: Callable = execute) -> Iterable[dict]:
+    """``work(task)`` of every task, in this process or in ``jobs`` worker processes, as they finish."""
     if jobs <= 1:
         for t in tasks:
-            yield execute(t)
+            yield work(t)
         return
     from concurrent.futures import ProcessPoolExecutor, as_completed
     import multiprocessing
@@ -193,7 +194,7 @@ def _local(tasks: list[Task], jobs: int) -> Iterable[dict]:
     ctx = multiprocessing.get_context("spawn" if sys.platform == "darwin" else "fork")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=worker_started,
                              initargs=(os.getpid(),)) as pool:
-        futures = [pool.submit(execute, t) for t in tasks]
+        futures = [pool.submit(work, t) for t in tasks]
         try:
             for f in as_completed(futures):
                 yield f.result()
@@ -309,13 +310,13 @@ def sweep(model: str | Path, grid: list[dict], runs: int, t_end: float, out: str
     return load_results(out)
 
 
-def _rows(tasks: list[Task], jobs: int, executor: str, scheduler) -> Iterable[dict]:
-    """The rows of ``tasks`` as the executor finishes them."""
+def _rows(tasks: list, jobs: int, executor: str, scheduler, work: Callable = execute) -> Iterable[dict]:
+    """``work(task)`` of every task (a row) on the executor, as they finish."""
     if executor == "local":
-        return _local(tasks, min(jobs, len(tasks)))
+        return _local(tasks, min(jobs, len(tasks)), work)
     from hyauto.experiments.cluster import rows
 
-    return rows(tasks, scheduler)
+    return rows(tasks, scheduler, work)
 
 
 def _in_memory(spec: Sweep, text: str, jobs: int, executor: str, scheduler, progress, on_row) -> list[dict]:

@@ -23,7 +23,7 @@ import numpy as np
 from hyauto.errors import HyautoError, Span
 from hyauto.model import expr as E
 from hyauto.model import ir
-from hyauto.model.compile import Getter, Scope, compile_expr, const_eval, constant, index_value
+from hyauto.model.compile import AbstractValue, Getter, Scope, compile_expr, const_eval, constant, index_value
 
 
 class Env:
@@ -182,12 +182,6 @@ class State:
 
     def copy(self) -> "State":
         return State(self.modes, self.v.copy())
-
-
-class AbstractValue:
-    """Base of values standing for a set of reals (the verifier's intervals); stored as they are."""
-
-    __slots__ = ()
 
 
 def check_value(net: Network, i: int, value, span: Span | None) -> float:

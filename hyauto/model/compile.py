@@ -118,9 +118,45 @@ def _is_array(x) -> bool:
     return isinstance(x, np.ndarray) and x.ndim > 0
 
 
-def _unary_math(scalar, vector):
+class AbstractValue:
+    """Base of values standing for a set of reals (the verifier's intervals).
+
+    Valuations store them as they are, and the closures' operators reach them through
+    Python's operator protocol.  The math functions below cannot (``math.sqrt`` wants one
+    float), so a math function given an abstract value among its arguments calls the
+    value's class instead: ``type(value).apply(name, args)``, which a subclass defines."""
+
+    __slots__ = ()
+
+
+def _abstract(xs) -> AbstractValue | None:
+    for x in xs:
+        if isinstance(x, AbstractValue):
+            return x
+    return None
+
+
+def _unary_math(name: str, scalar, vector):
     def apply(x):
-        return vector(x) if _is_array(x) else scalar(x)
+        if _is_array(x):
+            return vector(x)
+        if isinstance(x, AbstractValue):
+            return type(x).apply(name, (x,))
+        return scalar(x)
+
+    return apply
+
+
+def _math(name: str, scalar, vector):
+    """A function of several arguments: ``vector`` when one is an array, the abstract
+    value's ``apply`` when one is abstract, else ``scalar``."""
+    def apply(*xs):
+        if any(_is_array(x) for x in xs):
+            return vector(*xs)
+        value = _abstract(xs)
+        if value is not None:
+            return type(value).apply(name, xs)
+        return scalar(*xs)
 
     return apply
 
@@ -133,21 +169,15 @@ def _safe_sqrt(x):
     return math.sqrt(x) if x >= 0 else math.nan
 
 
-def _min(*xs):
-    if any(_is_array(x) for x in xs):
-        return np.minimum.reduce(np.broadcast_arrays(*xs))
-    return min(xs)
+def _vector_min(*xs):
+    return np.minimum.reduce(np.broadcast_arrays(*xs))
 
 
-def _max(*xs):
-    if any(_is_array(x) for x in xs):
-        return np.maximum.reduce(np.broadcast_arrays(*xs))
-    return max(xs)
+def _vector_max(*xs):
+    return np.maximum.reduce(np.broadcast_arrays(*xs))
 
 
 def _clip(x, lo, hi):
-    if _is_array(x) or _is_array(lo) or _is_array(hi):
-        return np.clip(x, lo, hi)
     return min(max(x, lo), hi)
 
 
@@ -164,20 +194,20 @@ def _exp(x):
 
 
 MATH: dict[str, Callable] = {
-    "sqrt": _unary_math(_safe_sqrt, np.sqrt),
-    "exp": _unary_math(_exp, np.exp),
-    "log": _unary_math(_safe_log, np.log),
-    "sin": _unary_math(math.sin, np.sin),
-    "cos": _unary_math(math.cos, np.cos),
-    "tan": _unary_math(math.tan, np.tan),
-    "atan2": lambda y, x: np.arctan2(y, x) if _is_array(y) or _is_array(x) else math.atan2(y, x),
-    "hypot": lambda a, b: np.hypot(a, b) if _is_array(a) or _is_array(b) else math.hypot(a, b),
-    "abs": abs,
-    "min": _min,
-    "max": _max,
-    "floor": _unary_math(_rounding(math.floor), np.floor),
-    "ceil": _unary_math(_rounding(math.ceil), np.ceil),
-    "clip": _clip,
+    "sqrt": _unary_math("sqrt", _safe_sqrt, np.sqrt),
+    "exp": _unary_math("exp", _exp, np.exp),
+    "log": _unary_math("log", _safe_log, np.log),
+    "sin": _unary_math("sin", math.sin, np.sin),
+    "cos": _unary_math("cos", math.cos, np.cos),
+    "tan": _unary_math("tan", math.tan, np.tan),
+    "atan2": _math("atan2", math.atan2, np.arctan2),
+    "hypot": _math("hypot", math.hypot, np.hypot),
+    "abs": abs,  # (abstract values have __abs__)
+    "min": _math("min", lambda *xs: min(xs), _vector_min),
+    "max": _math("max", lambda *xs: max(xs), _vector_max),
+    "floor": _unary_math("floor", _rounding(math.floor), np.floor),
+    "ceil": _unary_math("ceil", _rounding(math.ceil), np.ceil),
+    "clip": _math("clip", _clip, np.clip),
 }
 
 _CONSTANTS = {"pi": math.pi, "inf": math.inf}

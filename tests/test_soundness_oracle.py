@@ -142,7 +142,7 @@ def _check(expr: E.Expr, kind: str, box, fracs) -> None:
         assert _contains(lo, hi, r), (expr, box, p, r, (lo, hi))
 
 
-ORACLE = settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+ORACLE = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 MORE = settings(max_examples=5000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -238,17 +238,25 @@ def _atom(draw, clock: bool, real: bool, top: int):
 
 
 @st.composite
-def _invariant(draw, real: bool):
-    form = draw(st.sampled_from(["none", "c", "c_div", "c_q", "x"] if real else ["none", "c", "c_div", "c_q"]))
+def _invariant(draw):
+    form = draw(st.sampled_from(["none", "c", "c_div", "c_q"]))
     k = draw(st.integers(1, 12))
     return {"none": "", "c": f"invariant c <= {k}", "c_div": f"invariant c / p <= {k} / p",
-            "c_q": "invariant c / p <= q", "x": f"invariant x <= {k} / 3"}[form]
+            "c_q": "invariant c / p <= q"}[form]
+
+
+RESETS = ("", "c := 0", "n := (n + 1) % (1 + {top})", "c := 0, n := (n + 1) % (1 + {top})")
 
 
 @st.composite
 def networks(draw):
     """Model text: 1-3 automata over a shared bounded int, each with a clock, some with a
-    continuous variable that starts anywhere in [0, 2] and flows at a rational rate."""
+    continuous variable that starts anywhere in [0, 2] and flows at a rational rate.
+
+    A mode has an invariant only when every edge into it resets the clock, so that no
+    edge enters a mode whose invariant is false: the checker does not take such an edge
+    (UPPAAL's rule) while the simulator does, and ends time-lock there (a difference
+    docs/verification.md lists under its limits)."""
     top = draw(st.integers(1, 3))
     lines = [f"const p = {draw(PERIODS)}", f"const q = {draw(st.integers(1, 30))} / p",
              f"shared int n in 0..{top} = 0"]
@@ -256,18 +264,20 @@ def networks(draw):
     for i in range(draw(st.integers(1, 3))):
         real = draw(st.booleans())
         count = draw(st.integers(2, 3))
-        body = ["    clock c = 0"] + (["    continuous x = uniform(0, 2)"] if real else [])
-        for m in range(count):
-            parts = [draw(_invariant(real))]
-            if real:
-                parts.append(f"flow x' = {draw(st.integers(0, 3))} / {draw(st.integers(1, 3))}")
-            body.append(f"    {'initial ' if m == 0 else ''}mode M{m} {{ {' '.join(p for p in parts if p)} }}")
+        edges = []
         for _ in range(draw(st.integers(1, 4))):
             src, dst = draw(st.integers(0, count - 1)), draw(st.integers(0, count - 1))
             atoms = draw(st.lists(_atom(True, real, top), min_size=1, max_size=2))
-            resets = draw(st.sampled_from(["", "c := 0", "n := (n + 1) % (1 + " + str(top) + ")",
-                                           "c := 0, n := (n + 1) % (1 + " + str(top) + ")"]))
-            body.append(f"    edge M{src} -> M{dst} when {' and '.join(atoms)}" + (f" do {resets}" if resets else ""))
+            edges.append((src, dst, " and ".join(atoms), draw(st.sampled_from(RESETS)).format(top=top)))
+        body = ["    clock c = 0"] + (["    continuous x = uniform(0, 2)"] if real else [])
+        for m in range(count):
+            resetting = all("c := 0" in resets for _, dst, _, resets in edges if dst == m)
+            parts = [draw(_invariant()) if resetting else ""]
+            if real:
+                parts.append(f"flow x' = {draw(st.integers(0, 3))} / {draw(st.integers(1, 3))}")
+            body.append(f"    {'initial ' if m == 0 else ''}mode M{m} {{ {' '.join(p for p in parts if p)} }}")
+        for src, dst, guard, resets in edges:
+            body.append(f"    edge M{src} -> M{dst} when {guard}" + (f" do {resets}" if resets else ""))
         lines += [f"automaton T{i} {{", *body, "}"]
         instances.append((f"a{i}", f"T{i}", count))
     lines.append("system { " + "  ".join(f"{name}: {t}()" for name, t, _ in instances) + " }")

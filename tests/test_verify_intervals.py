@@ -49,7 +49,9 @@ def test_zero_times_infinity_is_zero():
 
 def test_comparisons_are_three_valued():
     a = Interval(0, 5)
-    assert (a < 6) is True and (a <= 5) is True and (a > 5) is False and (a >= -1) is True
+    assert (a < 6) is True and (a <= 5) is True and (a > 5.5) is False and (a >= -1) is True
+    # a strict comparison at an end is maybe: the simulator passes an invariant's bound by its slack
+    assert (a > 5) is MAYBE and (a < 0) is MAYBE and (a > 5 + 1e-6) is False
     assert (a < 3) is MAYBE and (a >= 5) is MAYBE
     assert (a == 7) is False and (a == 2) is MAYBE and (a != 7) is True
     assert (6 > a) is True  # reflected through Interval.__lt__

@@ -129,3 +129,80 @@ def test_exact_results_stay_exact():
 def hyauto_sqrt(x):
     from hyauto.model.compile import MATH
     return MATH["sqrt"](x)
+
+
+# the simulator passes the bound of c <= 5 by its slack and fires c > 5 at 5.000000005
+STRICT = """\
+automaton A {
+    clock c = 0
+    initial mode Run { invariant c <= 5 }
+    mode Bad {}
+    edge Run -> Bad when c > 5
+}
+system { a: A() }
+"""
+
+
+def test_a_strict_guard_at_an_invariant_bound_is_not_unreachable(tmp_path, capsys):
+    trace = simulate(hyauto.loads(STRICT), t_end=10)
+    assert trace.status == "deadlock" and "a.Bad" in trace.reason
+    path = _file(tmp_path, STRICT)
+    # the replay of the may move at c = 5 does not fire (5 > 5 is false): inconclusive, not unreachable
+    assert main(["reach", path, "a.Bad", "--json", "--no-progress"]) == 3
+    assert json.loads(capsys.readouterr().out)["verdict"] == "inconclusive"
+    assert main(["deadlock", path, "--json", "--no-progress"]) == 1
+    assert json.loads(capsys.readouterr().out)["checks"]["deadlock"] == "inconclusive"
+
+
+# the checker takes x's domain as an invariant of every mode: Done is unreachable
+DOMAIN = """\
+automaton A {
+    continuous x in [0, 10] = 0
+    initial mode Run { flow x' = 1 }
+    mode Done {}
+    edge Run -> Done when x >= 20
+}
+system { a: A()  goal: a.Done }
+"""
+
+
+def test_a_run_that_leaves_a_declared_domain_ends_error(tmp_path, capsys):
+    trace = simulate(hyauto.loads(DOMAIN), t_end=100)
+    assert trace.status == "error"
+    # located in closed form at x = 10, reported just beyond the slack, as an invariant's exit
+    assert trace.reason == ("t = 10.00000001: a.x = 10.00000001 is about to leave its domain [0, 10] in mode Run "
+                            "and no edge is enabled")
+    assert main(["reach", _file(tmp_path, DOMAIN), "a.Done", "--json", "--no-progress"]) == 0
+    assert json.loads(capsys.readouterr().out)["verdict"] == "free"
+
+
+def test_an_edge_at_the_domain_bound_fires_before_the_run_leaves_it():
+    text = DOMAIN.replace("x >= 20", "x >= 10")
+    trace = simulate(hyauto.loads(text), t_end=100)
+    assert trace.status == "completed" and trace.event_times("a").tolist() == [10.0]
+
+
+def test_a_falling_variable_leaves_its_lower_bound_at_the_closed_form_time():
+    # x = 7 - 2 t leaves [1, inf) at t = 3
+    text = DOMAIN.replace("in [0, 10] = 0", "in [1, inf) = 7").replace("x' = 1", "x' = -2")
+    trace = simulate(hyauto.loads(text), t_end=100)
+    assert trace.status == "error" and "a.x = 0.99999999" in trace.reason and "[1, inf]" in trace.reason
+    assert trace.t_final == pytest.approx(3, abs=1e-8)
+
+
+def test_array_elements_and_shared_variables_are_checked_at_events():
+    text = """\
+shared continuous s in [0, 3] = 0
+automaton A {
+    continuous x[2] in [0, 10] = 0
+    clock c = 0
+    initial mode Run { flow x[0]' = 1, x[1]' = 2  invariant c <= 4 }
+    mode Done {}
+    edge Run -> Done when c >= 4
+}
+system { a: A()  goal: a.Done }
+"""
+    assert simulate(hyauto.loads(text), t_end=100).status == "completed"  # x[1] = 8 at t = 4
+    late = simulate(hyauto.loads(text.replace("c <= 4", "c <= 6").replace("c >= 4", "c >= 6")), t_end=100)
+    # x[1] = 12 at the event t = 6: outside [0, 10]
+    assert late.status == "error" and late.reason == "t = 6: a.x[1] = 12 is outside its domain [0, 10] in mode a.Run"

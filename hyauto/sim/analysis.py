@@ -93,6 +93,9 @@ class ModePlan:
     invariant: Condition | None
     guards: tuple[tuple[int, Condition | None], ...]  # (edge index, guard) for the edges leaving the mode
     shared_reads: frozenset[str]  # shared variables read by flows, guards (but broadcast receivers') and the invariant
+    # (atom index in the invariant, variable): the atoms that are a declared domain's bound
+    # on a variable that flows in this mode (see domain_bounds)
+    domain_atoms: tuple[tuple[int, str], ...] = ()
 
 
 # ---------------------------------------------------------------------------
@@ -412,7 +415,13 @@ def plan_mode(model: ir.Model, a: ir.Automaton, index: int, shared_moving: froze
                 and all(classes[n] == RATE for n in read) and affine(fp.rhs, read, functions)):
             flows[k] = replace(fp, kind=QUADRATIC, deriv=derivative(fp.rhs, read, functions))
             classes[fp.name] = QUADRATIC
-    invariant = condition(m.invariant, moving, classes, functions)
+    watched, domain_atoms = m.invariant, ()
+    bounds = domain_bounds(a, m)
+    if bounds is not None:
+        own = len(split(m.invariant, functions)[1]) if m.invariant is not None else 0
+        watched = bounds[0] if m.invariant is None else E.Binary("and", m.invariant, bounds[0])
+        domain_atoms = tuple((own + k, name) for k, name in enumerate(bounds[1]))
+    invariant = condition(watched, moving, classes, functions)
     guards = tuple(
         (k, condition(e.guard, moving, classes, functions)) for k, e in enumerate(a.edges) if e.source == m.name
     )
@@ -425,4 +434,35 @@ def plan_mode(model: ir.Model, a: ir.Automaton, index: int, shared_moving: froze
     shared_reads = set()
     for x in exprs:
         shared_reads |= reads(x, frozenset(shared) - frozenset(local), functions)
-    return ModePlan(a.name, m.name, index, moving, classes, tuple(flows), invariant, guards, frozenset(shared_reads))
+    return ModePlan(a.name, m.name, index, moving, classes, tuple(flows), invariant, guards, frozenset(shared_reads),
+                    domain_atoms)
+
+
+def _infinite(e: E.Expr) -> bool:
+    return (isinstance(e, E.Name) and e.id == "inf") or (isinstance(e, E.Unary) and e.op == "-" and _infinite(e.operand))
+
+
+def domain_bounds(a: ir.Automaton, m: ir.Mode) -> tuple[E.Expr, tuple[str, ...]] | None:
+    """The declared domains of the scalar continuous variables of ``a`` that flow in
+    ``m``, as the conjunction ``x >= lo and x <= hi`` (infinite ends left out) and the
+    variable of each of its comparisons, in order; None when there is none.  The
+    simulator watches them with the invariant: a run whose variable leaves its domain
+    ends ``error`` (docs/semantics.md)."""
+    flowing = {fl.target.id for fl in m.flows if isinstance(fl.target, E.Name)}
+    parts, names = [], []
+    for v in a.variables:
+        if v.kind != "continuous" or v.size is not None or v.domain is None or v.name not in flowing:
+            continue
+        x = E.Name(v.name)
+        if not _infinite(v.domain.lo):
+            parts.append(E.Binary(">=", x, v.domain.lo))
+            names.append(v.name)
+        if not _infinite(v.domain.hi):
+            parts.append(E.Binary("<=", x, v.domain.hi))
+            names.append(v.name)
+    if not parts:
+        return None
+    conj = parts[0]
+    for part in parts[1:]:
+        conj = E.Binary("and", conj, part)
+    return conj, tuple(names)

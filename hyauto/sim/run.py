@@ -116,6 +116,7 @@ class Run:
         self.receiver_reads: dict[tuple[int, int], frozenset[int]] = net.derived("receiver reads", dict)
         # entries that may not be infinite (a discrete real may hold inf)
         self.flowing = np.array([k in ("continuous", "clock") for k in net.kinds], dtype=bool)
+        self.unwatched = _unwatched_domains(net)
 
     # -- the loop
 
@@ -187,6 +188,8 @@ class Run:
                     self.progress.update(ev.t, f"t = {ev.t:.6g} / {self.opts.t_end:g}  {self.j} steps")
                 self.t, self.v = float(ev.t), ev.v
                 self._check_finite()
+                if len(self.unwatched):
+                    self._check_unwatched()
                 if ev.timeout:
                     self.recorder.row(self.t, self.j, self.modes, self.v)
                     raise Stop("timeout", f"t_end = {self.opts.t_end:g} reached after {self.j} discrete steps")
@@ -567,6 +570,18 @@ class Run:
             i = int(where[np.flatnonzero(bad)[0]])
             raise Stop("error", f"{_at(self.t)}: {self.net.names[i]} is {self.v[i]} in {self._where(i)}")
 
+    def _check_unwatched(self) -> None:
+        """The continuous entries whose domain the invariants do not watch (array elements,
+        shared variables) are checked at every event: outside it, the run ends ``error``."""
+        net, where = self.net, self.unwatched
+        x, lo, hi = self.v[where], net.lower[where], net.upper[where]
+        slack = ir.DOMAIN_SLACK * np.maximum(1.0, np.abs(np.where(x < lo, lo, hi)))
+        out = (x < lo - slack) | (x > hi + slack)
+        if out.any():
+            i = int(where[np.flatnonzero(out)[0]])
+            raise Stop("error", f"{_at(self.t)}: {net.names[i]} = {self.v[i]:.10g} is outside its domain "
+                                f"[{net.lower[i]:g}, {net.upper[i]:g}] in {self._where(i)}")
+
     def _urgent_now(self) -> bool:
         """Whether a component is in an urgent mode."""
         return any(self.modes[c.index] in c.urgent for c in self.urgent)
@@ -582,10 +597,23 @@ class Run:
     def _check_exits(self, exits) -> None:
         c = self._left(exits)
         if c is not None:
+            self._check_domains(c, exits)
             comp = self.net.components[c]
             inv = comp.template.modes[self.modes[c]].invariant
             raise Stop("time-lock", f"{_at(self.t)}: {self._leaving(exits)} ({self._text(inv)}) and no edge is "
                                     f"enabled; {self._values(comp)}")
+
+    def _check_domains(self, c: int, exits) -> None:
+        """A run whose variable is about to leave its declared domain (beyond the slack of
+        the invariants), with no edge enabled, ends ``error``."""
+        domains = dict(self.fams[int(self.fam_of[c])].modes[self.modes[c]].plan.domain_atoms)
+        name = next((domains[atom] for d, atom in exits if d == c and atom in domains), None)
+        if name is not None:
+            comp = self.net.components[c]
+            i = comp.slots[name].start
+            raise Stop("error", f"{_at(self.t)}: {self.net.names[i]} = {self.v[i]:.10g} is about to leave its "
+                                f"domain [{self.net.lower[i]:g}, {self.net.upper[i]:g}] in mode "
+                                f"{comp.modes[self.modes[c]]} and no edge is enabled")
 
     def _left(self, exits) -> int | None:
         """The first component of ``exits`` whose invariant is about to be left."""
@@ -711,6 +739,16 @@ class Run:
         from hyauto.lang.printer import format_expr
 
         return format_expr(e) if e is not None else "true"
+
+
+def _unwatched_domains(net: Network) -> np.ndarray:
+    """The continuous entries with a bounded domain that no invariant watches: the
+    elements of arrays and shared variables (a scalar variable of a template has its
+    domain watched with each mode's invariant: analysis.domain_bounds)."""
+    slots = [s for s in net.shared.values()] + [s for c in net.components for s in c.slots.values() if s.size is not None]
+    out = [i for s in slots if s.var.kind == "continuous" for i in range(s.start, s.stop)
+           if math.isfinite(net.lower[i]) or math.isfinite(net.upper[i])]
+    return np.array(out, dtype=int)
 
 
 def _digest(state: bytes) -> bytes:

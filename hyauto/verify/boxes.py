@@ -481,7 +481,7 @@ def _narrow(v: np.ndarray, modes: tuple, b: Bound, ci: int, binding: tuple) -> b
         hi = min(hi, khi)
     if b.op in (">", ">=", "=="):
         lo = max(lo, klo)
-    if lo > hi or (b.op == "<" and lo >= khi) or (b.op == ">" and hi <= klo):
+    if lo > hi:  # (a strict bound is read as non-strict: the simulator passes a bound by its slack)
         return False
     v[pos] = interval(lo, hi)
     return True

@@ -347,12 +347,14 @@ class Interval(AbstractValue):
             raise Undecided(f"{name} of a value that is not a number")
         return _FUNCTIONS[name](*ends)
 
-    # ---- comparisons: True, False or MAYBE
+    # ---- comparisons: True, False or MAYBE.  A strict one is false only when the
+    # non-strict one is: an interval's end is often an invariant's bound, which the
+    # simulator lets a run pass by its slack (``x > 5`` fires at 5.000000005 in ``x <= 5``)
     def __lt__(self, other):
         b = _bounds(other)
         if b is None:
             return NotImplemented
-        return True if self.hi < b[0] else (False if self.lo >= b[1] else MAYBE)
+        return True if self.hi < b[0] else (False if self.lo > b[1] else MAYBE)
 
     def __le__(self, other):
         b = _bounds(other)
@@ -364,7 +366,7 @@ class Interval(AbstractValue):
         b = _bounds(other)
         if b is None:
             return NotImplemented
-        return True if self.lo > b[1] else (False if self.hi <= b[0] else MAYBE)
+        return True if self.lo > b[1] else (False if self.hi < b[0] else MAYBE)
 
     def __ge__(self, other):
         b = _bounds(other)

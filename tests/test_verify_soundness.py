@@ -206,3 +206,16 @@ system { a: A()  goal: a.Done }
     late = simulate(hyauto.loads(text.replace("c <= 4", "c <= 6").replace("c >= 4", "c >= 6")), t_end=100)
     # x[1] = 12 at the event t = 6: outside [0, 10]
     assert late.status == "error" and late.reason == "t = 6: a.x[1] = 12 is outside its domain [0, 10] in mode a.Run"
+
+
+def test_a_domain_bound_that_the_invariant_states_is_watched_as_the_invariant():
+    from hyauto.network import build_network
+    from hyauto.sim.family import families
+
+    text = DOMAIN.replace("{ flow x' = 1 }", "{ flow x' = 1  invariant x <= 10 }")
+    trace = simulate(hyauto.loads(text), t_end=100)
+    assert trace.status == "time-lock" and "about to leave the invariant of mode Run (x <= 10)" in trace.reason
+    fams, _, _ = families(build_network(hyauto.loads(text)), True)
+    plan = fams[0].modes[0].plan
+    # only the lower end is added: x >= 0 (atom 1, after the invariant's own x <= 10)
+    assert plan.domain_atoms == ((1, "x"),) and plan.invariant.text == "x <= 10 and x >= 0"

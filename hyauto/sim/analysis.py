@@ -438,6 +438,14 @@ def plan_mode(model: ir.Model, a: ir.Automaton, index: int, shared_moving: froze
                     domain_atoms)
 
 
+def _conjuncts(e: E.Expr):
+    if isinstance(e, E.Binary) and e.op == "and":
+        yield from _conjuncts(e.left)
+        yield from _conjuncts(e.right)
+    else:
+        yield e
+
+
 def _infinite(e: E.Expr) -> bool:
     return (isinstance(e, E.Name) and e.id == "inf") or (isinstance(e, E.Unary) and e.op == "-" and _infinite(e.operand))
 
@@ -449,17 +457,16 @@ def domain_bounds(a: ir.Automaton, m: ir.Mode) -> tuple[E.Expr, tuple[str, ...]]
     simulator watches them with the invariant: a run whose variable leaves its domain
     ends ``error`` (docs/semantics.md)."""
     flowing = {fl.target.id for fl in m.flows if isinstance(fl.target, E.Name)}
+    stated = set(_conjuncts(m.invariant)) if m.invariant is not None else set()
     parts, names = [], []
     for v in a.variables:
         if v.kind != "continuous" or v.size is not None or v.domain is None or v.name not in flowing:
             continue
         x = E.Name(v.name)
-        if not _infinite(v.domain.lo):
-            parts.append(E.Binary(">=", x, v.domain.lo))
-            names.append(v.name)
-        if not _infinite(v.domain.hi):
-            parts.append(E.Binary("<=", x, v.domain.hi))
-            names.append(v.name)
+        for end, bound in ((v.domain.lo, E.Binary(">=", x, v.domain.lo)), (v.domain.hi, E.Binary("<=", x, v.domain.hi))):
+            if not _infinite(end) and bound not in stated:  # (a bound the invariant states is watched already)
+                parts.append(bound)
+                names.append(v.name)
     if not parts:
         return None
     conj = parts[0]

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from hyauto.errors import HyautoError, Span
 from hyauto.formats.spaceex_cfg import read_cfg
-from hyauto.formats.spaceex_expr import Assign, Chain, Clause, Flow, Truth, parse_clauses
+from hyauto.formats.spaceex_expr import Assign, Chain, Clause, Flow, Truth, constant, number, parse_clauses
 from hyauto.formats.spaceex_xml import Node, read_xml
 from hyauto.model import expr as E
 from hyauto.model import ir
@@ -125,8 +125,8 @@ class _Flattener:
     def _fresh(self, p: Param, path: str) -> Target:
         full = f"{path}.{p.name}" if path else p.name
         if p.kind == "const":
-            raise HyautoError(f"{p.node.describe()}: const '{p.name}' (in {full or 'the system'}) has no value",
-                              p.node.span)
+            raise HyautoError(f"{p.node.describe()}: const '{p.name}' of {path or 'the system'} has no value "
+                              "(map it to a number in the bind)", p.node.span)
         if p.kind == "label":
             return Label(full)
         self.declared.setdefault(full, p.node)
@@ -153,7 +153,7 @@ class _Flattener:
                 if p.kind != "const":
                     raise HyautoError(f"<map {p.name}>: a number ({text}) bound to {p.kind} '{p.name}' "
                                       "(only consts take values)", m.span)
-                env[p.name] = Const(E.Num(float(text)) if any(c in text for c in ".eE") else E.Num(int(text)))
+                env[p.name] = Const(number(text))
             elif text in parent:
                 target = parent[text]
                 got = {Label: "label", Var: "var", Const: "const"}[type(target)]
@@ -323,7 +323,7 @@ def _init_value(dotted: str, init: _Initial | None, span: Span) -> E.Expr:
     lo, hi = init.bounds[dotted]
     if lo > hi:
         raise HyautoError(f"cfg 'initially': the bounds of '{dotted}' are empty ({lo} > {hi})", span)
-    return E.Num(lo) if lo == hi else E.Call("uniform", (E.Num(lo), E.Num(hi)))
+    return constant(lo) if lo == hi else E.Call("uniform", (constant(lo), constant(hi)))
 
 
 def _evaluate(e: E.Expr, values: dict[str, float]):
@@ -413,7 +413,7 @@ class _Translation:
         for c in _clauses(node, what):
             if isinstance(c, Truth) and c.value:
                 continue
-            if not isinstance(c, Flow):
+            if not isinstance(c, Flow) or c.op != "==":
                 raise HyautoError(f"{what}: only equations x' == expression are supported in a flow "
                                   "(differential inclusions and constraints are not)", span)
             target = lookup(c.var)
@@ -431,7 +431,7 @@ def _resets(node: Node, lookup, what: str) -> dict[str, E.Expr]:
     for c in _clauses(node, what):
         if isinstance(c, Truth) and c.value:
             continue
-        if isinstance(c, Flow):  # SpaceEx also writes an assignment as x' == e (x' the value after)
+        if isinstance(c, Flow) and c.op == "==":  # SpaceEx also writes x' == e (x' the value after)
             c = Assign(c.var, c.rhs)
         if not isinstance(c, Assign):
             raise HyautoError(f"{what}: only assignments x := expression are supported "
@@ -497,11 +497,13 @@ def translate(data: bytes, filename: str, cfg_text: str | None = None, cfg_name:
                   if all(map(math.isfinite, (lo, hi)))}
     owners: dict[str, list[int]] = {}
     built = []
+    mode_names: dict[str, dict[str, str]] = {}  # instance path -> SpaceEx location name -> mode name
     template_names: set[str] = set(names.taken)
     for k, inst in enumerate(flat.instances):
         consts = {p.name: _identifier(p.name, set(names.taken)) for p in _params(inst.component) if p.kind == "const"}
         lookup = tr.lookup(inst, consts)
         locs = tr.locations(inst, lookup)
+        mode_names[inst.path] = {loc.node.attrs.get("name", ""): loc.name for loc in locs.values()}
         owned = {v for loc in locs.values() for v in loc.flows}
         for v in owned:
             owners.setdefault(v, []).append(k)
@@ -538,7 +540,7 @@ def translate(data: bytes, filename: str, cfg_text: str | None = None, cfg_name:
     instances = [B.instance(_identifier(inst.path or f"{a.name}_0", instance_names), a.name) for a, inst in built]
     properties = {}
     if "forbidden" in cfg:
-        properties["forbidden"] = _forbidden(cfg["forbidden"], flat, names, instances)
+        properties["forbidden"] = _forbidden(cfg["forbidden"], flat, names, instances, mode_names)
     system = B.system(instances=instances, properties=properties)
     return B.build(shared=shared, channels=channels, automata=[a for a, _ in built], system=system)
 
@@ -588,9 +590,18 @@ def _edge(t: Node, inst: BaseInstance, locs, lookup, alphabet, users, names, k):
             c.tag == "uncontrolled" for c in t.children):
         raise HyautoError("<transition>: urgent/time-driven transitions are not supported", t.span)
     target = locs[t.attrs["target"]].invariant
-    if target is not None:  # a jump must land inside the target's invariant (SpaceEx's semantics)
+    # A jump must land inside the target's invariant (SpaceEx's semantics). A self-loop that
+    # resets none of its invariant's variables lands where the invariant already holds.
+    same = t.attrs["source"] == t.attrs["target"] and not (_names(target) & set(resets)) if target else True
+    if not same:
         guard = _conjunction([g for g in (guard, _substitute(target, resets)) if g is not None])
     return B.edge(ends[0], ends[1], when=guard, on=sync, do=resets or None)
+
+
+def _names(e: E.Expr) -> set[str]:
+    if isinstance(e, E.Name):
+        return {e.id}
+    return set().union(*map(_names, E.children(e)))
 
 
 def _substitute(e: E.Expr, values: dict[str, E.Expr]) -> E.Expr:
@@ -607,8 +618,10 @@ def _substitute(e: E.Expr, values: dict[str, E.Expr]) -> E.Expr:
     return e
 
 
-def _forbidden(setting, flat: _Flattener, names: _Names, instances) -> E.Expr:
-    by_path = {inst.path: i for inst, i in zip(flat.instances, instances)}
+def _forbidden(setting, flat: _Flattener, names: _Names, instances, mode_names) -> E.Expr:
+    by_path = {inst.path: (i, mode_names[inst.path]) for inst, i in zip(flat.instances, instances)}
+    if len(instances) == 1:
+        by_path[""] = by_path[flat.instances[0].path]
 
     def lookup(name: str):
         return E.Name(names.vars[name]) if name in names.vars else None
@@ -620,10 +633,14 @@ def _forbidden(setting, flat: _Flattener, names: _Names, instances) -> E.Expr:
         for comp in clause.comparisons():
             loc = _loc_call(comp.left)
             if loc is not None:
-                inst = by_path.get(loc) or (instances[0] if loc == "" and len(instances) == 1 else None)
-                if inst is None or comp.op != "==" or not isinstance(comp.right, E.Name):
-                    raise HyautoError(f"cfg 'forbidden': loc({loc}) names no component", setting.span)
-                parts.append(E.Member(E.Name(inst.name), comp.right.id))
+                if loc not in by_path or comp.op != "==" or not isinstance(comp.right, E.Name):
+                    raise HyautoError(f"cfg 'forbidden': loc({loc}) == NAME names no component's location",
+                                      setting.span)
+                inst, modes = by_path[loc]
+                if comp.right.id not in modes:
+                    raise HyautoError(f"cfg 'forbidden': component '{loc}' has no location '{comp.right.id}'",
+                                      setting.span)
+                parts.append(E.Member(E.Name(inst.name), modes[comp.right.id]))
             else:
                 parts.append(_rename(comp, lookup, "cfg 'forbidden'", setting.span))
     return _conjunction(parts) or E.BoolLit(True)
@@ -638,7 +655,13 @@ def import_spaceex(xml_path: str | Path, cfg_path: str | Path | None = None) -> 
         raise HyautoError(f"{err.filename}: cannot read ({err.strerror})", file=str(err.filename)) from None
     except UnicodeDecodeError as err:
         raise HyautoError(f"{cfg_path}: not UTF-8 text ({err.reason})", file=str(cfg_path)) from None
-    return translate(data, str(xml_path), cfg_text, str(cfg_path))
+    try:
+        return translate(data, str(xml_path), cfg_text, str(cfg_path))
+    except HyautoError as err:  # give the error its source line, for the caret
+        if err.source is None and err.span is not None:
+            texts = {str(xml_path): data.decode("latin-1"), str(cfg_path): cfg_text}
+            err.source = texts.get(err.span.file)
+        raise
 
 
 def to_ha(model: ir.Model) -> str:

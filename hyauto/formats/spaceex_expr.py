@@ -19,7 +19,7 @@ from hyauto.model import expr as E
 _GRAMMAR = r"""
 start: clause ("&" clause)*
 ?clause: chain | flow | assign | TRUE -> true_ | FALSE -> false_
-flow: NAME "'" "==" sum
+flow: NAME "'" COMP sum
 assign: NAME ":=" sum
 chain: sum (COMP sum)+
 ?sum: product | sum ADD product -> binop
@@ -45,6 +45,7 @@ NAME: /[A-Za-z_][A-Za-z_0-9]*(\.[A-Za-z_][A-Za-z_0-9]*)*/
 @dataclass(frozen=True)
 class Flow:
     var: str
+    op: str  # == for an equation; SpaceEx also allows inequalities (inclusions)
     rhs: E.Expr
 
 
@@ -84,8 +85,8 @@ class _ToClauses(Transformer):
     def false_(self, _):
         return Truth(False)
 
-    def flow(self, name, rhs):
-        return Flow(str(name), rhs)
+    def flow(self, name, op, rhs):
+        return Flow(str(name), str(op), rhs)
 
     def assign(self, name, rhs):
         return Assign(str(name), rhs)
@@ -103,14 +104,27 @@ class _ToClauses(Transformer):
         return E.Binary("^", base, exponent)
 
     def number(self, tok):
-        text = str(tok)
-        return E.Num(int(text)) if text.isdigit() else E.Num(float(text))
+        return number(str(tok))
 
     def name(self, tok):
         return E.Name(str(tok))
 
     def call(self, name, *args):
         return E.Call(str(name), tuple(a for a in args if a is not None))
+
+
+def number(text: str) -> E.Expr:
+    """The expression of a numeral, a negative one as ``-`` applied to a number (as the
+    .ha parser reads ``-5``), so that printing and parsing give the same model back."""
+    text = text.strip()
+    negative = text.startswith("-")
+    digits = text.lstrip("+-")
+    value = int(digits) if digits.isdigit() else float(digits)
+    return E.Unary("-", E.Num(value)) if negative else E.Num(value)
+
+
+def constant(value: float) -> E.Expr:
+    return number(repr(value)) if isinstance(value, float) else number(str(value))
 
 
 @lru_cache(maxsize=1)

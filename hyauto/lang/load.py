@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Mapping
 
 from hyauto.errors import HyautoError, HyautoWarning, ModelErrors
+from hyauto.formats import FOREIGN_SUFFIXES, foreign_source
 from hyauto.lang.check import check_model
 from hyauto.lang.params import override_params
 from hyauto.lang.parser import parse_tree
@@ -74,6 +75,8 @@ def read_source(path: str | Path) -> str:
     if isinstance(path, str) and "\n" in path:
         raise HyautoError("expected the path of a .ha file, but this is several lines of text: "
                           "to read a model from a string, use hyauto.loads(text)")
+    if Path(path).suffix.lower() in FOREIGN_SUFFIXES:  # an import: translated into .ha on load
+        return foreign_source(path)
     try:
         return Path(path).read_text(encoding="utf-8-sig")
     except FileNotFoundError:

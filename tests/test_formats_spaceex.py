@@ -1,0 +1,278 @@
+"""The SpaceEx importer: hyauto's own fixtures (tests/data/spaceex), the public peer
+models (../shared/peers/spaceex, skipped when absent), hostile XML and refused constructs.
+
+Truth: closed forms (ball impact times, the oscillator's exponential flows, the timer's
+switch) and the README's statements about the peer files."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import hyauto
+from hyauto.errors import HyautoError
+from hyauto.formats.spaceex import import_spaceex, to_ha, translate
+from hyauto.lang.printer import format_source
+from hyauto.model import expr as E
+
+DATA = Path(__file__).parent / "data" / "spaceex"
+PEERS = Path(__file__).resolve().parents[2] / "shared" / "peers" / "spaceex"
+peers = pytest.mark.skipif(not PEERS.is_dir(), reason=f"the peer models are not here ({PEERS} is absent)")
+
+
+def peer(name: str, cfg: str | None = None):
+    return import_spaceex(PEERS / f"{name}.xml", PEERS / (cfg or f"{name}.cfg"))
+
+
+# ---------------------------------------------------------------- own fixtures
+
+def test_bball_impact_times_match_the_closed_form():
+    m = import_spaceex(DATA / "bball.xml", DATA / "bball.cfg")
+    trace = hyauto.simulate(m, 30.0, dt=0)
+    g, c, h = 1.0, 0.75, 10.0
+    speed = math.sqrt(2 * g * h)  # at the first impact
+    expected, t = [], speed / g
+    while t < 30:
+        expected.append(t)
+        speed *= c
+        t += 2 * speed / g
+    got = [e.t for e in trace.events]
+    assert len(got) == len(expected) == 11
+    assert got == pytest.approx(expected, rel=1e-7)
+    assert [a.name for a in m.automata] == ["ball_template"]
+    assert {p.name: p.default for p in m.automata[0].params} == {"g": E.Num(1), "c": E.Num(0.75), "eps": E.Num(0)}
+
+
+def test_a_label_of_two_components_is_a_binary_channel():
+    m = import_spaceex(DATA / "sync.xml", DATA / "sync.cfg")
+    assert [ch.name for ch in m.channels] == ["go"]
+    trace = hyauto.simulate(m, 2.0, dt=0.25)
+    moves = [(e.t, e.component, e.sync) for e in trace.events]
+    assert moves == [(pytest.approx(1.0), "tm", "go!"), (pytest.approx(1.0), "lp", "go?")]
+    # b = 0.5 until the switch at t = 1, then b' = 2
+    t, b = trace.t, trace.values("b")
+    after = t > 1.0 + 1e-9
+    assert np.allclose(b[~after & (t < 1.0 - 1e-9)], 0.5)
+    assert np.allclose(b[after], 0.5 + 2 * (t[after] - 1.0))
+    # loc(lp)==on in the forbidden set names the mode 'on_' ('on' is a .ha keyword)
+    prop = m.system.properties[0]
+    assert prop.name == "forbidden" and E.Member(E.Name("lp"), "on_") == prop.expr.left
+
+
+def test_without_a_cfg_variables_start_at_zero_in_the_first_location():
+    m = import_spaceex(DATA / "sync.xml")
+    assert all(v.init == E.Num(0) for v in m.shared)
+    assert m.system.properties == ()
+
+
+@pytest.mark.parametrize("name", ["bball", "sync"])
+def test_round_trip_import_fmt_parse_gives_the_same_model(name):
+    m = import_spaceex(DATA / f"{name}.xml", DATA / f"{name}.cfg")
+    text = to_ha(m)
+    assert format_source(text) == text
+    assert hyauto.loads(text) == m
+
+
+# ---------------------------------------------------------------- the peer models
+
+@peers
+def test_circle_imports_with_its_two_half_planes():
+    m = peer("circle")
+    (a,) = m.automata
+    assert [mo.name for mo in a.modes] == ["p", "n"] and len(a.edges) == 2
+    assert {v.name: v.init for v in m.shared} == {"x": E.Num(1), "y": E.Num(0)}
+    # no loc() in the cfg: the first location whose invariant holds at the initial point
+    assert [mo.name for mo in a.modes if mo.initial] == ["p"]
+    # both guards hold at y = 0: the eager simulator takes them at once, a zeno cycle (docs/formats.md)
+    assert hyauto.simulate(m, 4.0).status == "zeno"
+
+
+@peers
+def test_filtered_oscillator_switches_where_the_closed_form_says():
+    m = peer("filtered_oscillator", "filtered_oscillator.4th_order.cfg")
+    assert [i.name for i in m.system.instances] == ["osc_osci", "f4_f1", "f4_f2", "f4_f3", "f4_f4"]
+    inits = {v.name: v.init for v in m.shared}
+    assert inits["x"] == E.Call("uniform", (E.Num(0.2), E.Num(0.3)))
+    assert inits["osc_osci_y"] == E.Call("uniform", (E.Unary("-", E.Num(0.1)), E.Num(0.1)))
+    assert inits["f4_x1"] == inits["z"] == E.Num(0)
+    trace = hyauto.simulate(m, 2.0, seed=3, dt=0.01)
+    x0, y0 = trace.values("x")[0], trace.values("osc_osci_y")[0]
+    # in pp: x' = -2x + 1.4, y' = -y - 0.7; the switch to pn when y = -(0.5/0.7) x
+    x = lambda t: 0.7 + (x0 - 0.7) * math.exp(-2 * t)
+    y = lambda t: -0.7 + (y0 + 0.7) * math.exp(-t)
+    switch = brentq(lambda t: y(t) + 0.5 / 0.7 * x(t), 0.0, 2.0)
+    first = trace.events[0]
+    assert (first.source, first.target) == ("pp", "pn")
+    assert first.t == pytest.approx(switch, rel=1e-6)
+    before = trace.t < switch - 1e-6
+    assert np.allclose(trace.values("x")[before], [x(t) for t in trace.t[before]], rtol=1e-6)
+
+
+@peers
+def test_van_der_pol_cannot_leave_its_initial_point():
+    m = peer("van_der_pol_fourth_quadrant")
+    assert m.system.properties[0].name == "forbidden"
+    # README, by inspection: x' = 1 > 0 at x = 0 while the invariant needs x <= 0
+    trace = hyauto.simulate(m, 9.0)
+    assert trace.status == "time-lock" and trace.t_final < 1e-6
+
+
+@peers
+@pytest.mark.parametrize("name, line, var", [("bball_nondet", 33, "w1"), ("motor", 13, "u1")])
+def test_uncontrolled_inputs_are_refused_naming_the_param(name, line, var):
+    with pytest.raises(HyautoError) as err:
+        peer(name)
+    assert err.value.line == line and f"variable '{var}'" in err.value.message
+    assert "uncontrolled input" in err.value.message and err.value.file.endswith(f"{name}.xml")
+
+
+@peers
+@pytest.mark.parametrize("name, cfg", [("circle", None), ("filtered_oscillator", "filtered_oscillator.4th_order.cfg"),
+                                       ("van_der_pol_fourth_quadrant", None)])
+def test_peer_round_trip(name, cfg):
+    m = peer(name, cfg)
+    text = to_ha(m)
+    assert format_source(text) == text and hyauto.loads(text) == m
+
+
+# ---------------------------------------------------------------- hostile XML
+
+LAUGHS = b"""<?xml version="1.0"?>
+<!DOCTYPE lolz [<!ENTITY lol "lol"><!ENTITY lol2 "&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;">
+<!ENTITY lol3 "&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;">]>
+<sspaceex><component id="a">&lol3;</component></sspaceex>"""
+EXTERNAL = b"""<?xml version="1.0"?>
+<!DOCTYPE s [<!ENTITY xxe SYSTEM "file:///etc/passwd">]><sspaceex>&xxe;</sspaceex>"""
+PARAM_ENTITY = b"""<?xml version="1.0"?>
+<!DOCTYPE s [<!ENTITY % p SYSTEM "http://example.invalid/x.dtd"> %p;]><sspaceex/>"""
+BARE_DOCTYPE = b"""<?xml version="1.0"?><!DOCTYPE sspaceex SYSTEM "sspaceex.dtd"><sspaceex/>"""
+
+
+@pytest.mark.parametrize("data", [LAUGHS, EXTERNAL, PARAM_ENTITY, BARE_DOCTYPE],
+                         ids=["billion-laughs", "external-entity", "parameter-entity", "doctype"])
+def test_dtds_and_entities_are_refused(data):
+    with pytest.raises(HyautoError, match="DOCTYPE declarations are refused") as err:
+        translate(data, "evil.xml")
+    assert err.value.line == 2 or err.value.line == 1
+
+
+def test_an_undefined_entity_is_not_well_formed():
+    with pytest.raises(HyautoError, match="not well-formed XML: undefined entity") as err:
+        translate(b"<sspaceex>\n<component id='a'>&nope;</component></sspaceex>", "bad.xml")
+    assert (err.value.file, err.value.line) == ("bad.xml", 2)
+
+
+# ---------------------------------------------------------------- refused constructs
+
+def _base(location: str = "", extra: str = "", params: str = "") -> bytes:
+    return f"""<sspaceex>
+<component id="c">
+<param name="x" type="real" local="false" d1="1" d2="1" dynamics="any" />
+<param name="a" type="label" local="false" />
+{params}
+<location id="1" name="p">
+{location or "<flow>x' == 1</flow>"}
+</location>
+{extra}
+</component>
+</sspaceex>""".encode()
+
+
+REFUSED = [
+    (_base("<flow>x' &lt;= 1</flow>"), 7, "only equations x' == expression"),
+    (_base("<flow>x' == foo(x)</flow>"), 7, "function 'foo' is not supported"),
+    (_base("<flow>x' == y</flow>"), 7, "unknown name 'y'"),
+    (_base("<flow>x' == 1 | x' == 2</flow>"), 7, "syntax not understood at '|'"),
+    (_base(params='<param name="m" type="real" d1="2" d2="1" dynamics="any" />'), 5, "matrix-valued parameter 'm'"),
+    (_base(params='<param name="i" type="int" dynamics="any" />'), 5, "of type 'int' is not supported"),
+    (_base(extra='<location id="2" name="q"><flow>true</flow></location>'), 9, "gives no flow for 'x'"),
+    (_base(extra='<transition source="1" target="9"><label>a</label></transition>'), 9, "target '9' is not a location"),
+    (_base(extra='<transition source="1" target="1"><label>b</label></transition>'), 9, "'b' is not a label parameter"),
+    (_base(extra='<transition source="1" target="1"><assignment>x := 1 &amp; x &lt;= 2</assignment></transition>'),
+     9, "only assignments x := expression"),
+]
+
+
+@pytest.mark.parametrize("data, line, message", REFUSED, ids=[m for _, _, m in REFUSED])
+def test_a_construct_outside_the_subset_names_its_place(data, line, message):
+    with pytest.raises(HyautoError) as err:
+        translate(data, "m.xml")
+    assert message in err.value.message and (err.value.file, err.value.line) == ("m.xml", line)
+
+
+NETWORK = """<sspaceex>
+<component id="t"><param name="x" type="real" dynamics="any" /><param name="k" type="real" dynamics="const" />
+<param name="go" type="label" />
+<location id="1" name="p"><flow>x' == k</flow></location>
+<transition source="1" target="1"><label>go</label></transition></component>
+<component id="u"><param name="y" type="real" dynamics="any" /><param name="go" type="label" />
+<location id="1" name="p"><flow>y' == 1</flow></location></component>
+<component id="sys"><param name="x" type="real" dynamics="any" /><param name="go" type="label" />
+{binds}
+</component></sspaceex>"""
+
+
+@pytest.mark.parametrize("binds, line, message", [
+    ('<bind component="t" as="a"><map key="x">x</map><map key="go">go</map></bind>', 2, "const 'k' of a has no value"),
+    ('<bind component="t" as="a"><map key="x">2</map><map key="k">1</map></bind>', 9, "a number (2) bound to var 'x'"),
+    ('<bind component="t" as="a"><map key="x">x+1</map><map key="k">1</map></bind>', 9, "expressions in maps"),
+    ('<bind component="t" as="a"><map key="q">x</map></bind>', 9, "map key 'q' is not a parameter"),
+    ('<bind component="zz" as="a"></bind>', 9, "binds unknown component 'zz'"),
+    ('<bind component="t" as="a"><map key="k">1</map></bind><bind component="t" as="b"><map key="k">1</map></bind>',
+     8, "'x' has flows in 2 components"),
+    ('<bind component="t" as="a"><map key="k">1</map></bind><bind component="u" as="b"></bind>'
+     '<bind component="u" as="c"></bind>', 2, "label 'go' is shared by 3 components"),
+])
+def test_network_constructs_outside_the_subset(binds, line, message):
+    with pytest.raises(HyautoError) as err:
+        translate(NETWORK.format(binds=binds).encode(), "n.xml")
+    assert message in err.value.message and err.value.line == line
+
+
+def test_an_unbounded_initial_variable_is_refused_naming_the_cfg():
+    with pytest.raises(HyautoError, match="does not bound 'b' on both sides"):
+        translate((DATA / "sync.xml").read_bytes(), "sync.xml", 'system = net\ninitially = "t==0 & b>=1"', "s.cfg")
+    with pytest.raises(HyautoError, match="general sets are not supported") as err:
+        translate((DATA / "sync.xml").read_bytes(), "sync.xml", 'system = net\ninitially = "t+b==0"', "s.cfg")
+    assert (err.value.file, err.value.line) == ("s.cfg", 2)
+
+
+# ---------------------------------------------------------------- the command line
+
+def _hyauto(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "hyauto", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def test_cli_import_writes_the_printed_model(tmp_path):
+    out = tmp_path / "bball.ha"
+    run = _hyauto("import", str(DATA / "bball.xml"), "--cfg", str(DATA / "bball.cfg"), "-o", str(out))
+    assert run.returncode == 0, run.stderr
+    assert out.read_text() == to_ha(import_spaceex(DATA / "bball.xml", DATA / "bball.cfg"))
+    assert _hyauto("check", str(out)).returncode == 0
+
+
+def test_cli_reads_a_spaceex_file_directly_with_the_cfg_beside_it(tmp_path):
+    run = _hyauto("simulate", str(DATA / "bball.xml"), "--t-end", "5", "--dt", "0", "--no-progress",
+                  "--out", str(tmp_path))
+    assert run.returncode == 0, run.stderr
+    rows = (tmp_path / "events.csv").read_text().splitlines()
+    assert len(rows) == 2 and float(rows[1].split(",")[0]) == pytest.approx(math.sqrt(20), rel=1e-7)
+    assert _hyauto("check", str(DATA / "sync.xml")).returncode == 0
+
+
+def test_cli_import_refuses_unsupported_input_with_exit_2(tmp_path):
+    bad = tmp_path / "bad.xml"
+    bad.write_bytes(_base("<flow>x' == foo(x)</flow>"))
+    run = _hyauto("import", str(bad))
+    assert run.returncode == 2
+    assert f"{bad}:7:" in run.stderr and "function 'foo' is not supported" in run.stderr
+    evil = tmp_path / "evil.xml"
+    evil.write_bytes(LAUGHS)
+    assert _hyauto("import", str(evil)).returncode == 2
+    assert _hyauto("import", "--help").returncode == 0

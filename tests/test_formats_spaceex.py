@@ -276,3 +276,9 @@ def test_cli_import_refuses_unsupported_input_with_exit_2(tmp_path):
     evil.write_bytes(LAUGHS)
     assert _hyauto("import", str(evil)).returncode == 2
     assert _hyauto("import", "--help").returncode == 0
+
+
+def test_the_docs_example_is_the_importers_output():
+    doc = (Path(__file__).parent.parent / "docs" / "formats.md").read_text()
+    shown = doc.split("```ha\n", 1)[1].split("```", 1)[0]
+    assert shown == to_ha(import_spaceex(DATA / "bball.xml", DATA / "bball.cfg"))

@@ -16,8 +16,9 @@ def register(sub) -> None:
                                    "was translated, 2 when it uses a construct outside the supported subset "
                                    "(the error names the XML element, its line and the construct).")
     p.add_argument("file", metavar="MODEL.xml")
-    p.add_argument("--cfg", metavar="FILE", help="the SpaceEx configuration (system, initially, forbidden)")
-    p.add_argument("--no-cfg", action="store_true", help="do not look for a .cfg next to the XML")
+    cfg = p.add_mutually_exclusive_group()
+    cfg.add_argument("--cfg", metavar="FILE", help="the SpaceEx configuration (system, initially, forbidden)")
+    cfg.add_argument("--no-cfg", action="store_true", help="do not look for a .cfg next to the XML")
     p.add_argument("-o", "--output", metavar="FILE", help="write the .ha text to FILE (default: standard output)")
     p.set_defaults(func=run)
 

@@ -282,3 +282,20 @@ def test_the_docs_example_is_the_importers_output():
     doc = (Path(__file__).parent.parent / "docs" / "formats.md").read_text()
     shown = doc.split("```ha\n", 1)[1].split("```", 1)[0]
     assert shown == to_ha(import_spaceex(DATA / "bball.xml", DATA / "bball.cfg"))
+
+
+SWITCH = b"""<sspaceex>
+<component id="s">
+<param name="x" type="real" dynamics="any" />
+<location id="1" name="a"><invariant>x &lt;= 1</invariant><flow>x' == 1</flow></location>
+<location id="2" name="b"><invariant>x &gt;= 1</invariant><flow>x' == 2</flow></location>
+<transition source="1" target="2"></transition>
+</component></sspaceex>"""
+
+
+def test_an_unguarded_jump_waits_for_the_target_invariant():
+    # SpaceEx: a -> b may only land where b's invariant x >= 1 holds: the switch is at t = 1
+    m = translate(SWITCH, "s.xml", 'initially = "loc()==a & x==0"', "s.cfg")
+    trace = hyauto.simulate(m, 2.0, dt=0.5)
+    assert [(e.t, e.source, e.target) for e in trace.events] == [(pytest.approx(1.0), "a", "b")]
+    assert trace.values("x")[-1] == pytest.approx(3.0)  # 1 + 2 * (2 - 1)

@@ -371,8 +371,8 @@ class _Location:
 
 
 class _Translation:
-    def __init__(self, flat: _Flattener, names: _Names):
-        self.flat, self.names = flat, names
+    def __init__(self, names: _Names):
+        self.names = names
 
     def lookup(self, inst: BaseInstance, consts: dict[str, str]):
         def find(name: str) -> E.Expr | None:
@@ -471,7 +471,7 @@ def translate(data: bytes, filename: str, cfg_text: str | None = None, cfg_name:
     names = _Names()
     for dotted in flat.declared:
         names.var(dotted)
-    tr = _Translation(flat, names)
+    tr = _Translation(names)
     initial = _initially(cfg["initially"], set(flat.declared)) if "initially" in cfg else None
 
     # labels: who has each in its alphabet

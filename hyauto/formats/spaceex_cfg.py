@@ -7,8 +7,6 @@ from dataclasses import dataclass
 
 from hyauto.errors import HyautoError, Span
 
-MODEL_KEYS = ("system", "initially", "forbidden")
-
 
 @dataclass(frozen=True)
 class Setting:

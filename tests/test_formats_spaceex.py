@@ -299,3 +299,17 @@ def test_an_unguarded_jump_waits_for_the_target_invariant():
     trace = hyauto.simulate(m, 2.0, dt=0.5)
     assert [(e.t, e.source, e.target) for e in trace.events] == [(pytest.approx(1.0), "a", "b")]
     assert trace.values("x")[-1] == pytest.approx(3.0)  # 1 + 2 * (2 - 1)
+
+
+@pytest.mark.parametrize("flow", ["x' == " + "1 + (" * 100_000 + "1" + ")" * 100_000, "x' == " + " + ".join(["1"] * 5000),
+                                  "x' == " + "-" * 100_000 + "1"],
+                         ids=["100000-nested-sums", "5000-term-sum", "100000-minus-signs"])
+def test_a_deeply_nested_expression_is_an_error_not_a_crash(flow):
+    with pytest.raises(HyautoError, match="nested more than 200 levels deep") as err:
+        translate(_base(f"<flow>{flow}</flow>"), "deep.xml")
+    assert err.value.line == 7
+
+
+def test_redundant_parentheses_are_no_nesting():
+    m = translate(_base("<flow>x' == " + "(" * 100_000 + "1" + ")" * 100_000 + "</flow>"), "p.xml")
+    assert m.automata[0].modes[0].flows[0].rhs == E.Num(1)

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import lru_cache
 
-from lark import Lark, Token, Transformer, v_args
+from lark import Lark, Token, Transformer, Tree, v_args
 from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedInput
 
 from hyauto.errors import HyautoError, Span
@@ -144,12 +144,29 @@ def parse_clauses(text: str, span: Span, what: str) -> tuple[Clause, ...]:
     """The clauses of the SpaceEx expression ``text`` (the content of ``what``, which
     starts at ``span``); a syntax error is a :class:`HyautoError` at its place."""
     try:
-        return _ToClauses().transform(_parser().parse(text))
+        tree = _parser().parse(text)
     except UnexpectedInput as err:
         at = _offset_position(text, err.pos_in_stream or 0, span) if err.pos_in_stream is not None else span
         found = repr(text[err.pos_in_stream]) if isinstance(err, UnexpectedCharacters) else (
             repr(str(err.token)) if isinstance(getattr(err, "token", None), Token) and str(err.token) else "the end")
-        raise HyautoError(f"{what}: SpaceEx expression syntax not understood at {found} in {text.strip()!r}",
-                          at) from None
+        raise HyautoError(f"{what}: SpaceEx expression syntax not understood at {found} in "
+                          f"{text.strip()[:60]!r}", at) from None
     except LarkError as err:
-        raise HyautoError(f"{what}: SpaceEx expression not understood ({err}) in {text.strip()!r}", span) from None
+        raise HyautoError(f"{what}: SpaceEx expression not understood ({err}) in {text.strip()[:60]!r}",
+                          span) from None
+    _reject_deep_nesting(tree, span, what)
+    return _ToClauses().transform(tree)
+
+
+def _reject_deep_nesting(tree: Tree, span: Span, what: str) -> None:
+    """Refuse trees deeper than the .ha parser's limit: the passes after this recurse,
+    and the printed model would not parse."""
+    from hyauto.lang.parser import MAX_DEPTH
+
+    stack = [(tree, 1)]
+    while stack:
+        node, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            raise HyautoError(f"{what}: the expression is nested more than {MAX_DEPTH} levels deep "
+                              "(each operator of a chain a + b + ... is a level)", span)
+        stack.extend((c, depth + 1) for c in node.children if isinstance(c, Tree))

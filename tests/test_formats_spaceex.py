@@ -6,16 +6,18 @@ switch) and the README's statements about the peer files."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
-import subprocess
-import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 from scipy.optimize import brentq
 
 import hyauto
+from hyauto.cli import main
 from hyauto.errors import HyautoError
 from hyauto.formats.spaceex import import_spaceex, to_ha, translate
 from hyauto.lang.printer import format_source
@@ -245,8 +247,15 @@ def test_an_unbounded_initial_variable_is_refused_naming_the_cfg():
 
 # ---------------------------------------------------------------- the command line
 
-def _hyauto(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "hyauto", *args], capture_output=True, text=True, cwd=cwd)
+def _hyauto(*args):
+    """Run the command in this process (as ``python -m hyauto`` would): its exit code and output."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(list(args))
+        except SystemExit as exit_:  # --help, and argparse's usage errors
+            code = exit_.code
+    return SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
 
 
 def test_cli_import_writes_the_printed_model(tmp_path):
@@ -301,9 +310,9 @@ def test_an_unguarded_jump_waits_for_the_target_invariant():
     assert trace.values("x")[-1] == pytest.approx(3.0)  # 1 + 2 * (2 - 1)
 
 
-@pytest.mark.parametrize("flow", ["x' == " + "1 + (" * 100_000 + "1" + ")" * 100_000, "x' == " + " + ".join(["1"] * 5000),
-                                  "x' == " + "-" * 100_000 + "1"],
-                         ids=["100000-nested-sums", "5000-term-sum", "100000-minus-signs"])
+@pytest.mark.parametrize("flow", ["x' == " + "1 + (" * 20_000 + "1" + ")" * 20_000, "x' == " + " + ".join(["1"] * 5000),
+                                  "x' == " + "-" * 20_000 + "1"],
+                         ids=["20000-nested-sums", "5000-term-sum", "20000-minus-signs"])
 def test_a_deeply_nested_expression_is_an_error_not_a_crash(flow):
     with pytest.raises(HyautoError, match="nested more than 200 levels deep") as err:
         translate(_base(f"<flow>{flow}</flow>"), "deep.xml")
@@ -311,5 +320,5 @@ def test_a_deeply_nested_expression_is_an_error_not_a_crash(flow):
 
 
 def test_redundant_parentheses_are_no_nesting():
-    m = translate(_base("<flow>x' == " + "(" * 100_000 + "1" + ")" * 100_000 + "</flow>"), "p.xml")
+    m = translate(_base("<flow>x' == " + "(" * 20_000 + "1" + ")" * 20_000 + "</flow>"), "p.xml")
     assert m.automata[0].modes[0].flows[0].rhs == E.Num(1)

@@ -322,3 +322,18 @@ def test_a_deeply_nested_expression_is_an_error_not_a_crash(flow):
 def test_redundant_parentheses_are_no_nesting():
     m = translate(_base("<flow>x' == " + "(" * 20_000 + "1" + ")" * 20_000 + "</flow>"), "p.xml")
     assert m.automata[0].modes[0].flows[0].rhs == E.Num(1)
+
+
+def test_the_forbidden_set_is_a_property_the_verifier_answers():
+    # b = 0.5 + 2 (t - 1) after the switch at t = 1 reaches 3 at t = 2.25: reachable
+    m = import_spaceex(DATA / "sync.xml", DATA / "sync.cfg")
+    answer = hyauto.verify(m, "E<> forbidden")
+    assert answer.answer == "satisfied" and answer.confirmed
+    assert answer.end_state["modes"] == {"tm": "done", "lp": "on_"} and answer.end_state["values"]["b"] >= 3
+
+
+@peers
+def test_van_der_pol_never_reaches_its_forbidden_set():
+    # README, by inspection: the reachable set is the initial point (0, 1), outside x^2 + y^2 > 10
+    answer = hyauto.verify(peer("van_der_pol_fourth_quadrant"), "A[] not forbidden")
+    assert answer.answer == "satisfied"

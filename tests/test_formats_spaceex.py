@@ -14,6 +14,8 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 import hyauto
@@ -337,3 +339,50 @@ def test_van_der_pol_never_reaches_its_forbidden_set():
     # README, by inspection: the reachable set is the initial point (0, 1), outside x^2 + y^2 > 10
     answer = hyauto.verify(peer("van_der_pol_fourth_quadrant"), "A[] not forbidden")
     assert answer.answer == "satisfied"
+
+
+# ---------------------------------------------------------------- generated models
+
+_VARS = ("x", "y")
+_coefficient = st.one_of(st.integers(-50, 50), st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False, width=32))
+_term = st.tuples(_coefficient, st.sampled_from(_VARS)).map(lambda p: f"{p[0]!r}*{p[1]}")
+_linear = st.lists(_term, min_size=1, max_size=3).map(lambda ts: " + ".join(ts).replace("+ -", "- "))
+_bound = st.tuples(st.sampled_from(_VARS), st.sampled_from(["<=", ">=", "<", ">"]), _coefficient).map(
+    lambda b: f"{b[0]} {b[1]} {b[2]!r}")
+
+
+def _xml_escape(text: str) -> str:
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+@st.composite
+def spaceex_models(draw):
+    n = draw(st.integers(1, 3))
+    locations = []
+    for k in range(1, n + 1):
+        flows = " & ".join(f"{v}' == {draw(_linear)}" for v in _VARS)
+        inv = draw(st.lists(_bound, max_size=2))
+        invariant = f"<invariant>{_xml_escape(' & '.join(inv))}</invariant>" if inv else ""
+        locations.append(f'<location id="{k}" name="l{k}">{invariant}<flow>{_xml_escape(flows)}</flow></location>')
+    transitions = []
+    for _ in range(draw(st.integers(0, 3))):
+        s, t = draw(st.integers(1, n)), draw(st.integers(1, n))
+        guard = " & ".join(draw(st.lists(_bound, max_size=2)))
+        reset = draw(st.one_of(st.none(), _linear))
+        transitions.append(f'<transition source="{s}" target="{t}">'
+                           + (f"<guard>{_xml_escape(guard)}</guard>" if guard else "")
+                           + (f"<assignment>x := {_xml_escape(reset)}</assignment>" if reset else "")
+                           + "</transition>")
+    params = "".join(f'<param name="{v}" type="real" dynamics="any" />' for v in _VARS)
+    return f'<sspaceex><component id="g">{params}{"".join(locations)}{"".join(transitions)}</component></sspaceex>', n
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(spaceex_models())
+def test_generated_models_round_trip_through_fmt(case):
+    xml, n = case
+    m = translate(xml.encode(), "g.xml")
+    assert len(m.automata[0].modes) == n
+    text = to_ha(m)
+    assert format_source(text) == text
+    assert hyauto.loads(text) == m

@@ -386,3 +386,18 @@ def test_generated_models_round_trip_through_fmt(case):
     text = to_ha(m)
     assert format_source(text) == text
     assert hyauto.loads(text) == m
+
+
+def test_a_loc_of_no_instance_is_an_error():
+    with pytest.raises(HyautoError, match=r"loc\(lamp\) names no component instance \(the instances: lp, tm\)"):
+        translate((DATA / "sync.xml").read_bytes(), "sync.xml",
+                  'system = net\ninitially = "loc(lamp)==on & t==0 & b==0"', "s.cfg")
+
+
+def test_loc_without_a_name_picks_the_location_of_the_only_component():
+    xml = SWITCH.replace(
+        b"</component></sspaceex>",
+        b'</component><component id="top"><param name="x" type="real" dynamics="any" />'
+        b'<bind component="s" as="only"><map key="x">x</map></bind></component></sspaceex>')
+    m = translate(xml, "s.xml", 'system = top\ninitially = "loc()==b & x==2"', "s.cfg")
+    assert [mo.name for mo in m.automata[0].modes if mo.initial] == ["b"]

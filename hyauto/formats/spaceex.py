@@ -473,6 +473,11 @@ def translate(data: bytes, filename: str, cfg_text: str | None = None, cfg_name:
         names.var(dotted)
     tr = _Translation(names)
     initial = _initially(cfg["initially"], set(flat.declared)) if "initially" in cfg else None
+    paths = {inst.path for inst in flat.instances} | ({""} if len(flat.instances) == 1 else set())
+    for path, (_, span) in (initial.locations.items() if initial is not None else ()):
+        if path not in paths:
+            raise HyautoError(f"cfg 'initially': loc({path}) names no component instance "
+                              f"(the instances: {', '.join(sorted(p for p in paths if p)) or 'one, loc()'})", span)
 
     # labels: who has each in its alphabet
     alphabets: list[set[str]] = []
@@ -514,7 +519,7 @@ def translate(data: bytes, filename: str, cfg_text: str | None = None, cfg_name:
                                       "arbitrarily there; hyauto would hold it constant)", loc.node.span)
         values = dict(centre)
         values.update({consts[p]: _number_of(inst.env[p].value) for p in consts})
-        start = _start_location(inst, locs, initial, values)
+        start = _start_location(inst, locs, initial, values, single=len(flat.instances) == 1)
         edges = []
         for t in inst.component.find("transition"):
             edges.append(_edge(t, inst, locs, lookup, alphabets[k], users, names, k))
@@ -545,9 +550,10 @@ def translate(data: bytes, filename: str, cfg_text: str | None = None, cfg_name:
     return B.build(shared=shared, channels=channels, automata=[a for a, _ in built], system=system)
 
 
-def _start_location(inst: BaseInstance, locs: dict[str, _Location], initial: _Initial | None, values) -> str:
+def _start_location(inst: BaseInstance, locs: dict[str, _Location], initial: _Initial | None, values,
+                    single: bool) -> str:
     if initial is not None:
-        given = initial.locations.get(inst.path) or (initial.locations.get("") if inst.path == "" else None)
+        given = initial.locations.get(inst.path) or (initial.locations.get("") if single else None)
         if given is not None:
             name, span = given
             for lid, loc in locs.items():

@@ -62,7 +62,7 @@ def test_cli_reach_and_deadlock_agree_with_the_simulation(tmp_path, capsys, text
     path = _file(tmp_path, text)
     assert main(["reach", path, "a.Bad", "--json", "--no-progress"]) == 1
     data = json.loads(capsys.readouterr().out)
-    assert (data["verdict"], data["confirmed"]) == ("found", True)
+    assert (data["verdict"], data["confirmed"]) == ("reachable", True)
     assert main(["deadlock", path, "--json", "--no-progress"]) == 1
     data = json.loads(capsys.readouterr().out)
     assert (data["verdict"], data["kind"], data["confirmed"]) == ("found", "deadlock", True)
@@ -152,6 +152,10 @@ def test_a_strict_guard_at_an_invariant_bound_is_not_unreachable(tmp_path, capsy
     assert json.loads(capsys.readouterr().out)["verdict"] == "inconclusive"
     assert main(["deadlock", path, "--json", "--no-progress"]) == 1
     assert json.loads(capsys.readouterr().out)["checks"]["deadlock"] == "inconclusive"
+    # zones would decide the edge exactly (never taken), which the simulator's run contradicts:
+    # they do not apply, and the report says why
+    assert main(["reach", path, "a.Bad", "--abstraction", "zones", "--no-progress"]) == 2
+    assert "the guard a.c > 5 of a.Run->Bad holds only past the bound" in capsys.readouterr().err
 
 
 # the checker takes x's domain as an invariant of every mode: Done is unreachable
@@ -173,7 +177,7 @@ def test_a_run_that_leaves_a_declared_domain_ends_error(tmp_path, capsys):
     assert trace.reason == ("t = 10.00000001: a.x = 10.00000001 is about to leave its domain [0, 10] in mode Run "
                             "and no edge is enabled")
     assert main(["reach", _file(tmp_path, DOMAIN), "a.Done", "--json", "--no-progress"]) == 0
-    assert json.loads(capsys.readouterr().out)["verdict"] == "free"
+    assert json.loads(capsys.readouterr().out)["verdict"] == "unreachable"
 
 
 def test_an_edge_at_the_domain_bound_fires_before_the_run_leaves_it():

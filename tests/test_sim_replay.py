@@ -183,8 +183,9 @@ def test_a_witness_at_the_initial_state_replays_without_a_step(tmp_path, capsys)
     model, w = found(tmp_path, "bin", NO_RECEIVER)
     assert (w["kind"], w["steps"]) == ("deadlock", [])
     tr = simulate(model, t_end=20, replay=w)
-    # nobody can ever receive on c: the simulator's deadlock at t = 0, as the witness says
-    assert (tr.status, tr.t_final, tr.transitions) == ("deadlock", 0.0, 0)
+    # nobody can ever receive on c: the simulator's deadlock, after the witness's end_wait
+    # (zones: the stuck valuation it chose; the run lets time pass that long first)
+    assert (tr.status, tr.t_final, tr.transitions) == ("deadlock", w["end_wait"], 0)
     assert tr.replay == {"confirmed": True, "steps": 0, "diverged_at": None,
                          "reason": "the witness has no step, and the run ends deadlock without a discrete step"}
     path = tmp_path / "bin.json"
@@ -235,7 +236,10 @@ def test_the_witness_draws_decide_the_replay_whatever_the_seed(tmp_path, seed):
     model, w = found(tmp_path, "drawn", DRAWN)
     assert w["initial"]["draws"] == [["int", 2]]
     tr = simulate(model, t_end=20, seed=seed, replay=w)
-    assert (tr.status, tr.t_final, [e.edge for e in tr.events]) == ("deadlock", 1.0, ["stuck"])
+    # stuck fires at c = 1 (its wait), then the run lets the witness's end_wait pass in G
+    assert w["steps"][0]["wait"] == 1.0
+    assert (tr.status, tr.t_final, [e.edge for e in tr.events]) == ("deadlock", 1.0 + w["end_wait"], ["stuck"])
+    assert [e.t for e in tr.events] == [1.0]
     assert tr.values("a.k")[0] == 2
     assert tr.replay["confirmed"] is True
 
@@ -250,7 +254,7 @@ def test_a_refuted_draw_lets_the_run_go_on_under_the_usual_rules(tmp_path, seed)
     assert tr.status == "completed" and [e.edge for e in tr.events] == ["go"]
     assert tr.t_final == pytest.approx(1.0, abs=1e-6)
     assert tr.replay["confirmed"] is False and (tr.replay["diverged_at"], tr.replay["steps"]) == (1, 0)
-    assert tr.replay["reason"].startswith("step 1 (a.stuck) never became enabled")
+    assert tr.replay["reason"] == "step 1 (a.stuck) is not enabled after the witness's wait of 1 (t = 1)"
 
 
 @pytest.mark.parametrize("seed", range(6))

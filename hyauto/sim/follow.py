@@ -3,7 +3,12 @@
 A witness file (``hyauto deadlock --witness-out``, format ``hyauto-witness``) lists the
 moves of a path from an initial state, with the random draws of the initial state and of
 each move.  While steps remain, the run fires only the witness's next move, at the
-earliest instant it is enabled; other enabled moves wait.  The run's random generator
+earliest instant it is enabled; other enabled moves wait.  A step with a ``wait`` (zone
+witnesses: the delay before the move, after the previous move or the start) is fired
+exactly that long after the previous one, not earlier (the eager rule does not apply):
+the replay is refuted at that step when time cannot pass that long (an invariant would be
+left, an urgent or committed mode) or when the move is not enabled then.  After the last
+move, an ``end_wait`` holds every move back for that long.  The run's random generator
 (:meth:`Follower.generator`) gives the witness's draws instead of the seeded ones: the
 initial state's, then each followed move's.  The replay **diverges** at step k when that
 move can never become enabled along the flows (the run would end without it) or when the
@@ -84,14 +89,25 @@ def _bound(b) -> bool:
     return _value(b) or (isinstance(b, list) and len(b) == 2 and all(map(_value, b)))
 
 
+def _wait(record, where: str) -> float | None:
+    """A recorded delay (``wait``, ``end_wait``): a number >= 0, or absent."""
+    if record is None:
+        return None
+    if isinstance(record, bool) or not isinstance(record, (int, float)) or not record >= 0:
+        raise HyautoError(f"malformed witness: {where} is a delay (a number >= 0), not {shown(record)}")
+    return float(record)
+
+
 @dataclass(frozen=True)
 class _Step:
-    """A move step of the witness: its number (delays included), move, record and draws."""
+    """A move step of the witness: its number (delays included), move, record, draws, and
+    the delay before it (None: at the earliest instant)."""
 
     number: int
     move: Move
     record: dict
     draws: list[tuple]
+    wait: float | None
 
 
 class Follower:
@@ -105,8 +121,11 @@ class Follower:
             records = data["steps"] + data["cycle"]
             self.initial_draws = read_draws(data["initial"]["draws"])
             self.initial_state = _state(data["initial"].get("state") or {}, "the initial state")
+            waits = []
             for k, r in enumerate(records, 1):
                 _state(r.get("state") or {}, f"the state of step {k}")
+                waits.append(_wait(r.get("wait"), f"the wait of step {k}"))
+            self.end_wait = _wait(data.get("end_wait"), "end_wait")
         except (KeyError, TypeError, ValueError, AttributeError) as err:
             raise HyautoError(f"malformed witness: {type(err).__name__} {err}") from None
         self.net = net
@@ -116,12 +135,14 @@ class Follower:
         if self.real_draws not in PICKS:
             raise HyautoError(f"malformed witness: real_draws is {self.real_draws!r}, not one of {', '.join(PICKS)}")
         self.total = len(records)  # the witness's steps, delays included
-        self.steps = [_Step(k, m, r, d) for k, ((m, d), r) in enumerate(zip(moves, records), 1) if m is not None]
+        self.steps = [_Step(k, m, r, d, w) for k, ((m, d), r, w) in enumerate(zip(moves, records, waits), 1)
+                      if m is not None]
         self.done = 0  # moves followed
         self.diverged: tuple[int, str] | None = None
         self.draws: ReplayRng | None = None
         # the run's discrete step count when the last move was followed (0: the witness has none)
         self.end_j: int | None = None if self.steps else 0
+        self.last_t = 0.0  # when the last move was followed (the start before the first)
 
     def generator(self, rng: np.random.Generator) -> ReplayRng:
         """The run's random generator: the witness's draws, then ``rng``'s."""
@@ -134,6 +155,22 @@ class Follower:
 
     def next_move(self) -> Move:
         return self.steps[self.done].move
+
+    def due(self) -> float | None:
+        """The time before which no move may fire: the witness's next move's (the previous
+        move's time plus its ``wait``), or after the last move the end of ``end_wait``;
+        None when the witness says nothing (eager firing)."""
+        if self.diverged is not None:
+            return None
+        wait = self.steps[self.done].wait if self.done < len(self.steps) else self.end_wait
+        return None if wait is None else self.last_t + wait
+
+    def late(self, t: float) -> None:
+        """The witness's next move is not enabled at ``t``, its due time: refuted there."""
+        self._release()
+        step = self.steps[self.done]
+        self.diverged = (step.number, f"{self.label()} is not enabled after the witness's wait of "
+                                      f"{step.wait:.10g} (t = {t:.10g})")
 
     def pick(self, moves: list[Move]) -> Move | None:
         """The witness's next move if it is among ``moves``; the run fires it next, and
@@ -169,6 +206,7 @@ class Follower:
             self.diverged = (step.number, f"after step {step.number} at t = {t:.10g}: {wrong}")
             return
         self.done += 1
+        self.last_t = t
         if self.done == len(self.steps):
             self.end_j = j
 

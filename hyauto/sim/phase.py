@@ -80,6 +80,7 @@ class Phase:
         self.sample = sample  # sample(phase, t): the trace rows of the --dt grid up to t
         self.t_lo = t0
         self.t_last = t0  # the last event: events never go back
+        self.due: float | None = None  # a time the run must stop at (a followed witness's delay)
         self.dense = None
         self.t_hi = t0
         self.found = False  # the earliest numeric crossing of (t_lo, t_hi], once searched
@@ -376,6 +377,8 @@ class Phase:
         # the earliest closed-form crossing (the table does not change while this looks)
         first = int(np.argmin(eng.next_t)) if len(eng.next_t) else -1
         closed = float(eng.next_t[first]) if first >= 0 else INF
+        if self.due is not None and self.due <= closed:
+            first, closed = -1, max(self.due, self.t_lo)
         while True:
             if self.t_lo < self.t_hi:
                 if closed <= self.t_hi and self.found is False:
@@ -432,8 +435,14 @@ class Phase:
         return best
 
     def _closed_event(self, t_c: float, c: int) -> Crossing:
-        """The crossing at ``t_c`` of component ``c`` (the earliest in the table)."""
+        """The crossing at ``t_c`` of component ``c`` (the earliest in the table), or the
+        due time (``c`` = -1: an event for every component)."""
         eng = self.eng
+        if c < 0:
+            self.due = None
+            ev = self._event(max(t_c, self.t_last), "due")
+            ev.candidates = None
+            return ev
         eng.stats["closed events"] += 1
         hit = eng.guard_hit[c] if eng.guard_hit[c].t <= eng.exit_hit[c].t else eng.exit_hit[c]
         t_n = t_c

@@ -165,6 +165,8 @@ class Run:
             if stale:
                 self.eng.refresh(sorted(stale), self.t, self.v, self.modes)
             phase = self._begin(phase, dirty)
+            due = self._due()
+            phase.due = due if due is not None and (due > self.t or self._following()) else None
             self.changed.clear()
             if self.released is not None:
                 candidates, moves, self.released = None, self.released, None
@@ -187,8 +189,13 @@ class Run:
                     raise Stop("timeout", f"t_end = {self.opts.t_end:g} reached after {self.j} discrete steps")
                 ask = self._ask(ev.candidates)
                 moves = self._admissible(compose.enabled_moves(net, State(self.modes, self.v), ask, self._edges(ask, ev)))
-                if self._following():
+                if self._holding():
+                    moves = []
+                elif self._following():
                     moves = [m for m in moves if m == self.follow.next_move()]
+                    if not moves and ev.path == "due":
+                        self.follow.late(self.t)
+                        moves = self._admissible(compose.enabled_moves(net, State(self.modes, self.v)))
                 if moves:
                     candidates = set(ev.candidates) if ev.candidates is not None else None
                     break
@@ -221,6 +228,8 @@ class Run:
                 moves = self._admissible(compose.enabled_moves(net, State(self.modes, self.v), ask,
                                                                self._fresh_edges(ask)))
             if not moves:
+                return dirty, stale
+            if self._holding():
                 return dirty, stale
             following = self._following()
             move, tie = (self.follow.pick(moves), None) if following else self._choose(moves)
@@ -305,6 +314,15 @@ class Run:
     def _following(self) -> bool:
         return self.follow is not None and self.follow.active
 
+    def _due(self) -> float | None:
+        """When a followed witness lets the next move fire (its delay), if it says."""
+        return None if self.follow is None else self.follow.due()
+
+    def _holding(self) -> bool:
+        """A followed witness's delay is not over: no move fires yet."""
+        due = self._due()
+        return due is not None and self.t < due
+
     def _ask(self, candidates) -> list[int] | range:
         """The components whose moves to look for: every one in a run that follows a
         witness (a move may have waited enabled while the witness had another one next),
@@ -370,6 +388,8 @@ class Run:
         (``_may_become_enabled``), in a network with a discrete behaviour to be stuck in.  A
         network without any edge and without a goal (``x' = -x`` alone) is a continuous
         system: time passes to t_end."""
+        if self._holding():
+            return False  # (the phase stops at the witness's due time)
         return not self._may_become_enabled(phase) and (self.has_goal or self.has_edges)
 
     def _may_become_enabled(self, phase: Phase) -> bool:

@@ -3,7 +3,10 @@
 // the gate, which lets it cross when the crossing is free and otherwise stops it (within
 // 10 time units of its approach) and queues it, sending the first train of the queue on
 // when the crossing is left.  The tutorial's committed location (the gate stopping the
-// train it just queued) is an urgent mode here.  Queries: models/train_gate.q.
+// train it just queued) is an urgent mode here, and so is Next: the tutorial's go channel
+// is urgent (the gate sends the first queued train on as soon as the crossing is left; a
+// gate that could wait in Free with a train queued would keep it stopped for ever, and
+// trains[0].Appr --> trains[0].Cross would not hold).  Queries: models/train_gate.q.
 param N = 3
 
 // The queue: a ring buffer of train ids, len of them from q[head] on.
@@ -67,15 +70,20 @@ automaton Gate {
 
     urgent mode Stopping {}
 
+    urgent mode Next {}
+
     edge admit: Free -> Occ
         select e in 0..N - 1
         when len == 0
         on appr[e]?
         do q[(head + len) % N] := e, len := len + 1
 
-    edge send: Free -> Occ
+    edge send: Next -> Occ
         when len > 0
         on go[q[head]]!
+
+    edge rest: Next -> Free
+        when len == 0
 
     edge queue: Occ -> Stopping
         select e in 0..N - 1
@@ -85,7 +93,7 @@ automaton Gate {
     edge hold: Stopping -> Occ
         on stop[q[(head + len - 1) % N]]!
 
-    edge release: Occ -> Free
+    edge release: Occ -> Next
         select e in 0..N - 1
         when q[head] == e
         on leave[e]?

@@ -157,7 +157,9 @@ def test_exit_codes(queries, code, capsys):
 
 
 def test_exit_code_3_and_2(tmp_path, capsys):
-    assert main(["verify", TIMER, "A[] t.c >= 0", "E[] t.c >= 0", "--no-progress"]) == 3
+    # (zones certify E[] t.c >= 0: ring at c = 5, then Ring for ever)
+    assert main(["verify", TIMER, "A[] t.c >= 0", "E[] t.c >= 0", "--no-progress"]) == 0
+    assert main(["verify", TIMER, "A[] t.c >= 0", "E[] t.c >= 0", "--no-progress", "--max-states", "1"]) == 3
     assert main(["verify", TIMER, "E[] t.c >= 0", "A[] not t.Ring", "--no-progress"]) == 1
     capsys.readouterr()
     assert main(["verify", LAMP, "A[] lamp.m > 0"]) == 2

@@ -59,6 +59,7 @@ class Answer:
     cycle: list[dict] = field(default_factory=list)
     end: str | None = None
     end_state: dict | None = None
+    end_wait: float | None = None  # zones: the delay after the last move (into the stuck valuations)
     explanation: list[dict] = field(default_factory=list)
     time: str | None = None
     confirmed: bool = False
@@ -90,7 +91,7 @@ class Answer:
             "states": self.states, "transitions": self.transitions, "capped": self.capped,
             "max_states": self.max_states, "seconds": round(self.seconds, 6),
             "trace": self.trace, "witness": self.steps, "cycle": self.cycle, "end": self.end,
-            "end_state": self.end_state, "explanation": self.explanation, "time": self.time,
+            "end_wait": self.end_wait, "end_state": self.end_state, "explanation": self.explanation, "time": self.time,
             "confirmed": self.confirmed, "replay": self.replay, "reason": self.reason,
         }
 

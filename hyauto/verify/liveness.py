@@ -120,13 +120,14 @@ class Paths:
                     todo.append(m)
 
 
-def staying(g: Graph, inside: set[int], end_of=ending, edge_ok=None) -> Paths:
+def staying(g: Graph, inside: set[int], end_of=ending, edge_ok=None, cycles: bool = True) -> Paths:
     """The states of ``inside`` from which a maximal path stays in ``inside``, following the
-    steps ``edge_ok`` accepts (all by default) and ending where ``end_of`` says."""
+    steps ``edge_ok`` accepts (all by default) and ending where ``end_of`` says, or going
+    round a cycle (unless ``cycles`` is False: finite maximal paths only)."""
     inside = {n for n in inside if g.status[n] == EXPANDED}
     sub = _subgraph(g, inside, edge_ok)
     on_cycle = set()
-    for comp in nx.strongly_connected_components(sub):
+    for comp in (nx.strongly_connected_components(sub) if cycles else ()):
         n = next(iter(comp))
         if len(comp) > 1 or sub.has_edge(n, n):
             on_cycle |= comp

@@ -210,6 +210,20 @@ def reach_search(net: Network, predicate, text: str, max_states: int = DEFAULT_M
     return Outcome(report, g, f)
 
 
+def state_graph(net: Network, predicates=(), max_states: int = DEFAULT_MAX_STATES,
+                progress: Bar | bool | None = None, model: str = "", params: dict | None = None,
+                abstraction: str | None = None) -> Graph:
+    """The reachable state graph of ``net`` with what the liveness queries read in each
+    state: whether every valuation has a move now or after a delay (``Graph.sure``, as
+    the deadlock search computes it: under zones, Extra_M, which keeps the valuations
+    without a move), and the time information.  ``predicates`` are ``(label, expr,
+    compiled)`` triples the zones decide exactly; the other arguments are those of
+    :func:`deadlock_search`."""
+    progress = _arguments("state_graph", net, max_states, progress, model, params)
+    return explore(abstraction_for(net, abstraction, deadlock=True, predicates=_goal(net) + list(predicates)),
+                   max_states, progress)
+
+
 _EXPRS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # compiled predicate -> its expression (for zones)
 
 

@@ -8,17 +8,23 @@
 * ``A[] not deadlock`` / ``E<> deadlock``: :func:`deadlock_search` with the deadlock and
   time-lock checks.
 * ``E[] p``, ``A<> p`` (= not ``E[] not p``) and ``p --> q`` (= ``A[] (p imply A<> q)``):
-  maximal paths over the state graph the searches explore (:mod:`liveness`).  No
-  maximal path in the states where the predicate may hold decides the query; a path in
-  the states where it surely holds is shown when it exists concretely: on an exact graph
-  any path, under intervals one whose moves every valuation can take and whose end
-  holds for every valuation.  Anything else leaves the answer inconclusive.
+  maximal paths over the state graph (:func:`~hyauto.verify.search.state_graph`, with
+  the deadlock search's information on valuations without a move; :mod:`liveness`).
+  No maximal path in the states where the predicate may hold decides the query; a path
+  in the states where it surely holds is shown when it exists concretely: on an exact
+  graph any path, under intervals one whose moves every valuation can take and whose end
+  holds for every valuation, under zones a finite maximal path (ending stuck, or idle:
+  time passes for ever, no invariant bounds a clock from above and no mode is urgent or
+  committed) that concrete replay confirms with delays back-propagated through the zones.
+  A cycle of the zone graph is not certified (subsumption and extrapolation may join
+  valuations no single run passes through).  Anything else leaves the answer inconclusive.
 
 A search that hit its state cap answers only what the explored part proves.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 from hyauto.errors import HyautoError, SearchLimit
@@ -27,23 +33,31 @@ from hyauto.model import ir
 from hyauto.network import Network, build_network, compile_in
 from hyauto.verify import DEFAULT_MAX_STATES
 from hyauto.verify.answers import INCONCLUSIVE, NOT_SATISFIED, SATISFIED, Answer, answer_of
-from hyauto.verify.checks import DEADLOCK, TIMELOCK
+from hyauto.verify.checks import DEADLOCK, REACHABLE as REACHED, TIMELOCK, Finding
 from hyauto.verify.explore import Graph
-from hyauto.verify.liveness import certain_move, certain_paths, ending, initial_states, staying, surely_ending
+from hyauto.verify.liveness import (
+    IDLE, certain_move, certain_paths, ending, initial_states, staying, surely_ending,
+)
 from hyauto.verify.queries import (
     ALWAYS, EVENTUALLY, POSSIBLY_ALWAYS, REACHABLE, Query, negation, parse_query,
 )
-from hyauto.verify.search import deadlock_search, reach_search
+from hyauto.verify.replay import replay
+from hyauto.verify.search import deadlock_search, reach_search, state_graph
 from hyauto.verify.witness import state_record, step_records
 
 EXACT_ABSTRACTIONS = ("discrete",)  # abstractions whose graph is the network's exact state graph
 TIME_ABSTRACT = ("intervals",)  # over-approximations whose certain moves and time information hold for every valuation
-CONFIRMED = {True: "on the exact state graph",
-             False: "it exists concretely: every valuation of its states can follow it"}
+REPLAYED = ("zones",)  # abstractions whose finite paths are certified by concrete replay (their cycles are not)
+CONFIRMED = {"discrete": "on the exact state graph",
+             "intervals": "it exists concretely: every valuation of its states can follow it",
+             "zones": "confirmed by concrete replay"}
 STUCK_CHECKS = (DEADLOCK, TIMELOCK)
+MAX_REPLAYS = 20  # candidate paths replayed for one leads-to query (breadth-first order of their start)
 
 OVER_APPROXIMATE = ("a candidate path rests on the over-approximation of {name}: not every valuation of its "
                     "states is known to follow it")
+UNCERTIFIED = ("a candidate maximal path goes round a cycle of the zone graph, or concrete replay did not "
+               "confirm it: zones certify finite maximal paths only")
 
 
 def check_query(net: Network, query: Query, max_states: int = DEFAULT_MAX_STATES, progress=None,
@@ -78,14 +92,14 @@ def _decide(net: Network, query: Query, options: dict) -> Answer:
         not_p = negation(query.p)
         r = reach_search(net, compile_in(net, not_p), text, expr=not_p, **options).report
         return Answer.from_report(text, kind, answer_of(r.verdict, NOT_SATISFIED), r, "counterexample")
-    # the state graph, as the searches explore it (a reach search for false checks nothing else)
-    g = reach_search(net, compile_in(net, E.BoolLit(False)), "false", expr=E.BoolLit(False), **options).graph
+    exprs = {POSSIBLY_ALWAYS: [query.p], EVENTUALLY: [negation(query.p)]}.get(kind) or [query.p, negation(query.q)]
+    getters = [compile_in(net, e) for e in exprs]
+    g = state_graph(net, [(f"the query {text}", e, f) for e, f in zip(exprs, getters)], **options)
     if kind == POSSIBLY_ALWAYS:
-        return _possibly_always(g, query, compile_in(net, query.p), options, SATISFIED, "witness")
+        return _possibly_always(g, query, getters[0], options, SATISFIED, "witness")
     if kind == EVENTUALLY:
-        return _possibly_always(g, query, compile_in(net, negation(query.p)), options, NOT_SATISFIED,
-                                "counterexample")
-    return _leads_to(g, query, compile_in(net, query.p), compile_in(net, negation(query.q)), options)
+        return _possibly_always(g, query, getters[0], options, NOT_SATISFIED, "counterexample")
+    return _leads_to(g, query, getters[0], getters[1], options)
 
 
 def _values(g: Graph, getter) -> tuple[set[int], set[int]]:
@@ -101,16 +115,46 @@ def _values(g: Graph, getter) -> tuple[set[int], set[int]]:
     return may, sure
 
 
-def _sure_rules(g: Graph):
-    """How to find paths that exist concretely: ``(end_of, edge_ok)`` for :func:`staying`, and
-    the paths from an initial state to each state that exist concretely; None when the
-    abstraction gives no such guarantee."""
+@dataclass(frozen=True)
+class _Rules:
+    """How to find the paths of a graph that exist concretely: where they may end
+    (``end_of``) and which steps they may take (``edge_ok``) for :func:`staying`; the
+    paths from an initial state that exist concretely (``reached``; None: the graph's
+    shortest paths); whether cycles count; whether a path must be confirmed by replay."""
+
+    end_of: object
+    edge_ok: object
+    reached: dict | None
+    cycles: bool
+    replayed: bool
+
+
+def _sure_rules(g: Graph) -> _Rules | None:
+    """The rules of the graph's abstraction, None when it gives no such guarantee."""
     name = g.abstraction.name
     if name in EXACT_ABSTRACTIONS:
-        return (ending, None), None
+        return _Rules(ending, None, None, True, False)
     if name in TIME_ABSTRACT:
-        return (surely_ending, certain_move), certain_paths(g)
+        return _Rules(surely_ending, certain_move, certain_paths(g), True, False)
+    if name in REPLAYED:
+        return _Rules(ending, None, None, False, True)
     return None
+
+
+def _concrete(g: Graph, rules: _Rules, prefix: list[int], stay):
+    """The replay confirming the maximal path ``prefix`` + ``stay`` (None: not confirmed;
+    True when the abstraction needs no replay)."""
+    if not rules.replayed:
+        return True
+    edges = prefix + stay.path
+    if (g.src[edges[0]] if edges else stay.target) != g.root(stay.target):
+        return None  # (the delays are chosen from the initial state the target's shortest path starts at)
+    if stay.end == IDLE:
+        kind, predicate = REACHED, compile_in(g.abstraction.net, E.BoolLit(True))
+    else:
+        kind, predicate = (TIMELOCK if g.bounded[stay.target] else DEADLOCK), None
+    r = replay(g, Finding(kind, stay.target, edges), predicate)
+    return r if r.confirmed else None
 
 
 def _answer(g: Graph, query: Query, answer: str, options: dict, reason: str | None = None) -> Answer:
@@ -123,20 +167,39 @@ def _answer(g: Graph, query: Query, answer: str, options: dict, reason: str | No
 def _undecided(g: Graph, query: Query, options: dict) -> Answer:
     if g.capped:
         reason = f"the search stopped at --max-states {options['max_states']:,}"
+    elif g.abstraction.name in REPLAYED:
+        reason = UNCERTIFIED
     else:
         reason = OVER_APPROXIMATE.format(name=g.abstraction.name)
     return _answer(g, query, INCONCLUSIVE, options, reason)
 
 
-def _with_trace(a: Answer, g: Graph, trace: str, prefix: list[int], stay) -> Answer:
+def _with_trace(a: Answer, g: Graph, trace: str, prefix: list[int], stay, replayed) -> Answer:
+    """The path on the answer; ``replayed``: the replay that confirmed it (or True)."""
+    abst = g.abstraction
     a.trace = trace
     a.steps = step_records(g, prefix + stay.path)
     a.cycle = step_records(g, stay.cycle, len(a.steps) + 1)
     a.end = stay.end
-    a.end_state = state_record(g.abstraction, g.states[stay.target])
+    a.end_state = state_record(abst, g.states[stay.target])
+    if replayed is not True:
+        for record, c, wait in zip(a.steps, replayed.states[1:], replayed.waits):
+            record["concrete"], record["wait"] = abst.values(abst.lift(c)), wait
+        a.end_wait = replayed.end_wait
+        a.end_state = state_record(abst, abst.lift(replayed.states[-1]))
     a.confirmed = True
-    a.replay = CONFIRMED[g.abstraction.name in EXACT_ABSTRACTIONS]
+    a.replay = CONFIRMED[abst.name]
     return a
+
+
+def _first_concrete(g: Graph, rules: _Rules, paths, starts, prefix_of):
+    """The first start (in order) whose maximal path is confirmed: (start, stay, replay), or None."""
+    for start in starts:
+        stay = paths.stay_from(g, start)
+        replayed = _concrete(g, rules, prefix_of(start), stay)
+        if replayed is not None:
+            return start, stay, replayed
+    return None
 
 
 def _possibly_always(g: Graph, query: Query, getter, options: dict, found_means: str, trace: str) -> Answer:
@@ -146,10 +209,11 @@ def _possibly_always(g: Graph, query: Query, getter, options: dict, found_means:
     starts = initial_states(g)
     rules = _sure_rules(g)
     if rules is not None:
-        paths = staying(g, sure, *rules[0])
-        start = next((n for n in starts if n in paths.found), None)
-        if start is not None:
-            return _with_trace(_answer(g, query, found_means, options), g, trace, [], paths.stay_from(g, start))
+        paths = staying(g, sure, rules.end_of, rules.edge_ok, rules.cycles)
+        found = _first_concrete(g, rules, paths, [n for n in starts if n in paths.found], lambda n: [])
+        if found is not None:
+            _, stay, replayed = found
+            return _with_trace(_answer(g, query, found_means, options), g, trace, [], stay, replayed)
     if not g.capped and not any(n in staying(g, may).found for n in starts):
         return _answer(g, query, NOT_SATISFIED if found_means == SATISFIED else SATISFIED, options)
     return _undecided(g, query, options)
@@ -162,14 +226,16 @@ def _leads_to(g: Graph, query: Query, p, not_q, options: dict) -> Answer:
     nq_may, nq_sure = _values(g, not_q)
     rules = _sure_rules(g)
     if rules is not None:
-        (end_of, edge_ok), reached = rules
-        paths = staying(g, nq_sure, end_of, edge_ok)
+        reached = rules.reached
+        paths = staying(g, nq_sure, rules.end_of, rules.edge_ok, rules.cycles)
         starts = [n for n in sorted(paths.found & p_sure) if reached is None or n in reached]
-        if starts:
-            start = starts[0]
+        found = _first_concrete(g, rules, paths, starts[:MAX_REPLAYS],
+                                lambda n: g.path(n) if reached is None else reached[n])
+        if found is not None:
+            start, stay, replayed = found
             prefix = g.path(start) if reached is None else reached[start]
-            return _with_trace(_answer(g, query, NOT_SATISFIED, options), g, "counterexample", prefix,
-                               paths.stay_from(g, start))
+            return _with_trace(_answer(g, query, NOT_SATISFIED, options), g, "counterexample", prefix, stay,
+                               replayed)
     if not g.capped and not staying(g, nq_may).found & p_may:
         return _answer(g, query, SATISFIED, options)
     return _undecided(g, query, options)

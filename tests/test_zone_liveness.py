@@ -1,0 +1,136 @@
+"""Liveness queries (``A<> p``, ``E[] p``, ``p --> q``) under zones, against hand-computed truth.
+
+* TIMER without its invariant: the clock may run for ever in Wait, so ``A<> t.Ring`` is
+  violated by the path that never moves (a finite maximal path: time diverges in Wait,
+  no invariant bounds c); with the invariant c <= 5 the ring is forced.  Two zone states
+  either way: (Wait, c >= 0 within the invariant), (Ring, c >= 5).
+* LOCKED: p enters A at some x in [0, 5] and must be done by x <= 2 while A's invariant
+  stops time at x = 5: entering A, or waiting there, past x = 2 is a time-lock, a finite
+  maximal path that never reaches B.  Three zone states: C, A, B.
+* Fischer (the UPPAAL demo): ``p[0].req --> p[0].wait`` holds (req's invariant x <= k
+  forces the move to wait, and no other process can go round a cycle in that time).
+* Train-gate (the UPPAAL tutorial, whose go channel is urgent: here the gate's urgent
+  mode Next): ``trains[0].Appr --> trains[0].Cross`` holds.  Without the urgency (the
+  gate sends go from Free whenever it likes) a train queued behind another is stopped for
+  ever while the gate idles in Free: the counterexample the verifier must show.
+* TICK goes round a cycle for ever; zones do not certify cycles (subsumption and
+  extrapolation may join valuations of different runs), so ``E[] t.A`` (true) stays
+  inconclusive.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+import hyauto
+from hyauto.network import build_network
+from hyauto.verify.queries import parse_query
+from hyauto.verify.search import deadlock_search
+from hyauto.verify.verifier import UNCERTIFIED, check_query
+
+ROOT = Path(__file__).resolve().parents[1]
+TIMER = (ROOT / "tests" / "data" / "timer.ha").read_text()
+FISCHER = (ROOT / "models" / "fischer.ha").read_text()
+TRAIN_GATE = (ROOT / "models" / "train_gate.ha").read_text()
+
+LOCKED = """\
+automaton P {
+    clock x = 0
+    initial mode C { invariant x <= 5 }
+    mode A { invariant x <= 5 }
+    mode B {}
+    edge enter: C -> A
+    edge done: A -> B when x <= 2
+}
+system { p: P() }
+"""
+
+TICK = """\
+automaton Tick {
+    clock x = 0
+    initial mode A { invariant x <= 1 }
+    edge tick: A -> A when x >= 1 do x := 0
+}
+system { t: Tick() }
+"""
+
+
+def ask(text: str, query: str, params=None):
+    model = hyauto.loads(text, params=params or {})
+    return check_query(build_network(model), parse_query(query, model))
+
+
+def without_timer_invariant() -> str:
+    assert "initial mode Wait { invariant c <= 5 }" in TIMER
+    return TIMER.replace("initial mode Wait { invariant c <= 5 }", "initial mode Wait {}")
+
+
+def test_a_clock_that_may_run_for_ever_violates_eventually_with_an_idle_counterexample():
+    a = ask(without_timer_invariant(), "A<> t.Ring")
+    assert (a.answer, a.abstraction_name, a.states) == ("not satisfied", "zones", 2)
+    assert (a.trace, a.steps, a.end, a.confirmed) == ("counterexample", [], "idle", True)
+    assert a.replay == "confirmed by concrete replay"
+    assert a.end_state["modes"] == {"t": "Wait"}
+
+
+def test_possibly_always_and_leads_to_on_the_timer_without_invariant():
+    text = without_timer_invariant()
+    e = ask(text, "E[] t.Wait")
+    assert (e.answer, e.trace, e.end) == ("satisfied", "witness", "idle")
+    assert ask(text, "t.Wait --> t.Ring").answer == "not satisfied"
+    assert ask(text, "A<> t.Wait").answer == "satisfied"  # (the initial state)
+
+
+def test_the_timer_with_its_invariant_rings():
+    a = ask(TIMER, "A<> t.Ring")
+    assert (a.answer, a.states) == ("satisfied", 2)
+    # ring at c = 5, then time passes for ever in Ring with c >= 0
+    e = ask(TIMER, "E[] t.c >= 0")
+    assert (e.answer, e.end, [s["wait"] for s in e.steps]) == ("satisfied", "stuck", [5.0])
+
+
+def test_a_time_lock_is_a_maximal_path_that_violates_eventually():
+    # (before the liveness graph kept the valuations without a move, this was 'satisfied')
+    a = ask(LOCKED, "A<> p.B")
+    assert (a.answer, a.abstraction_name, a.states, a.end) == ("not satisfied", "zones", 3, "stuck")
+    [step] = a.steps
+    assert step["moves"][0]["edge"] == "enter" and 0 <= step["wait"] <= 5
+    assert a.end_state["modes"] == {"p": "A"}
+    assert 2 < a.end_state["values"]["p.x"] <= 5  # done is disabled, time stops at 5
+    assert ask(LOCKED, "p.C --> p.B").answer == "not satisfied"
+    assert ask(LOCKED, "E[] not p.B").answer == "satisfied"
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_fischer_request_leads_to_wait(n):
+    a = ask(FISCHER, "p[0].req --> p[0].wait", {"N": n})
+    assert (a.answer, a.abstraction_name) == ("satisfied", "zones")
+    model = hyauto.loads(FISCHER, params={"N": n})
+    assert a.states == deadlock_search(build_network(model)).report.states  # the same zone graph
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_train_gate_approach_leads_to_cross(n):
+    a = ask(TRAIN_GATE, "trains[0].Appr --> trains[0].Cross", {"N": n})
+    assert (a.answer, a.abstraction_name) == ("satisfied", "zones")
+
+
+def test_a_gate_that_may_idle_with_a_train_queued_violates_leads_to():
+    lazy = (TRAIN_GATE.replace("edge send: Next -> Occ", "edge send: Free -> Occ")
+            .replace("edge release: Occ -> Next", "edge release: Occ -> Free"))
+    assert lazy != TRAIN_GATE
+    a = ask(lazy, "trains[0].Appr --> trains[0].Cross", {"N": 2})
+    assert (a.answer, a.trace, a.end, a.confirmed) == ("not satisfied", "counterexample", "idle", True)
+    last = a.end_state
+    assert (last["modes"]["trains[0]"], last["modes"]["gate"], last["values"]["len"]) == ("Stop", "Free", 1)
+    edges = [(m["component"], m["edge"]) for s in a.steps for m in s["moves"]]
+    assert ("trains[0]", "halt") in edges and ("gate", "release") in edges
+    assert all(s["wait"] >= 0 for s in a.steps)
+
+
+def test_a_cycle_of_the_zone_graph_is_not_certified():
+    a = ask(TICK, "E[] t.A")
+    assert (a.answer, a.reason) == ("inconclusive", UNCERTIFIED)
+    assert ask(TICK, "A<> not t.A").answer == "inconclusive"

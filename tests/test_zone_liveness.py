@@ -20,11 +20,13 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
 
 import hyauto
+from hyauto.cli import main
 from hyauto.network import build_network
 from hyauto.verify.queries import parse_query
 from hyauto.verify.search import deadlock_search
@@ -99,6 +101,7 @@ def test_a_time_lock_is_a_maximal_path_that_violates_eventually():
     assert step["moves"][0]["edge"] == "enter" and 0 <= step["wait"] <= 5
     assert a.end_state["modes"] == {"p": "A"}
     assert 2 < a.end_state["values"]["p.x"] <= 5  # done is disabled, time stops at 5
+    assert step["wait"] + a.end_wait == a.end_state["values"]["p.x"]  # (x is never reset)
     assert ask(LOCKED, "p.C --> p.B").answer == "not satisfied"
     assert ask(LOCKED, "E[] not p.B").answer == "satisfied"
 
@@ -134,3 +137,16 @@ def test_a_cycle_of_the_zone_graph_is_not_certified():
     a = ask(TICK, "E[] t.A")
     assert (a.answer, a.reason) == ("inconclusive", UNCERTIFIED)
     assert ask(TICK, "A<> not t.A").answer == "inconclusive"
+
+
+def test_the_cli_prints_the_zone_counterexample_with_its_delays(tmp_path, capsys):
+    path = tmp_path / "locked.ha"
+    path.write_text(LOCKED)
+    assert main(["verify", str(path), "A<> p.B", "--no-progress"]) == 1
+    out = capsys.readouterr().out
+    assert "counterexample: 1 step from the initial state (confirmed by concrete replay)" in out
+    assert "then time passes" in out and "no move is possible, now or after any delay" in out
+    assert main(["verify", str(path), "A<> p.B", "--no-progress", "--json"]) == 1
+    [answer] = json.loads(capsys.readouterr().out)
+    assert (answer["answer"], answer["end"], answer["confirmed"]) == ("not satisfied", "stuck", True)
+    assert answer["witness"][0]["wait"] + answer["end_wait"] == answer["end_state"]["values"]["p.x"]

@@ -79,6 +79,7 @@ class Answer:
         if r.verdict == FOUND:
             a.trace, a.steps, a.cycle, a.end_state = trace, r.witness, r.cycle, r.end_state
             a.explanation, a.time, a.confirmed, a.replay = r.explanation, r.time, r.confirmed, r.replay
+            a.end_wait = r.end_wait
         elif r.verdict == INCONCLUSIVE_VERDICT:
             a.reason = inconclusive_reason(r.capped, r.max_states, r.unconfirmed)
         return a
@@ -121,6 +122,8 @@ def format_answer(a: Answer) -> str:
     lines.append(f"  {a.trace}: {counted(len(a.steps), 'step')} from the initial state{how}")
     if a.steps:
         lines += step_table(a.steps)
+    if a.end_wait:
+        lines.append(f"  then time passes {a.end_wait:g}")
     if a.end is not None:
         lines.append("  " + ENDS[a.end])
         if a.cycle:

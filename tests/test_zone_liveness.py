@@ -13,9 +13,14 @@
   mode Next): ``trains[0].Appr --> trains[0].Cross`` holds.  Without the urgency (the
   gate sends go from Free whenever it likes) a train queued behind another is stopped for
   ever while the gate idles in Free: the counterexample the verifier must show.
-* TICK goes round a cycle for ever; zones do not certify cycles (subsumption and
-  extrapolation may join valuations of different runs), so ``E[] t.A`` (true) stays
-  inconclusive.
+* TICK goes round a cycle for ever, and every valuation of A (x in [0, 1]) can take
+  tick into A again: the cycle is certified, ``E[] t.A`` holds, ``A<> not t.A`` does not.
+* WOBBLE: from A (x in [0, 2]) 'early' needs x <= 1, 'late' x > 1 (then back through
+  the urgent B).  Every valuation can take 'late' after a delay, so the cycle late, back
+  is certified (``E[] true``).  ``E[] w.A`` holds too (early at x = 0 for ever, a Zeno
+  cycle, as UPPAAL counts it) and ``A<> w.B`` does not, but 'early' is not taken by
+  every valuation of A's zone: zones do not certify that cycle (subsumption and
+  extrapolation may join valuations of different runs), and both stay inconclusive.
 """
 
 from __future__ import annotations
@@ -56,6 +61,18 @@ automaton Tick {
     edge tick: A -> A when x >= 1 do x := 0
 }
 system { t: Tick() }
+"""
+
+WOBBLE = """\
+automaton W {
+    clock x = 0
+    initial mode A { invariant x <= 2 }
+    urgent mode B {}
+    edge early: A -> A when x <= 1 do x := 0
+    edge late: A -> B when x > 1
+    edge back: B -> A do x := 0
+}
+system { w: W() }
 """
 
 
@@ -133,10 +150,21 @@ def test_a_gate_that_may_idle_with_a_train_queued_violates_leads_to():
     assert all(s["wait"] >= 0 for s in a.steps)
 
 
-def test_a_cycle_of_the_zone_graph_is_not_certified():
+def test_a_cycle_every_valuation_follows_is_certified():
     a = ask(TICK, "E[] t.A")
-    assert (a.answer, a.reason) == ("inconclusive", UNCERTIFIED)
-    assert ask(TICK, "A<> not t.A").answer == "inconclusive"
+    assert (a.answer, a.trace, a.end, a.states) == ("satisfied", "witness", "cycle", 1)
+    assert [m["edge"] for s in a.cycle for m in s["moves"]] == ["tick"]
+    b = ask(TICK, "A<> not t.A")
+    assert (b.answer, b.end, b.confirmed) == ("not satisfied", "cycle", True)
+
+
+def test_a_cycle_not_every_valuation_follows_is_not_certified():
+    a = ask(WOBBLE, "E[] true")
+    assert (a.answer, a.end) == ("satisfied", "cycle")
+    assert [m["edge"] for s in a.cycle for m in s["moves"]] == ["late", "back"]
+    for query in ("E[] w.A", "A<> w.B"):
+        b = ask(WOBBLE, query)
+        assert (b.answer, b.reason) == ("inconclusive", UNCERTIFIED)
 
 
 def test_the_cli_prints_the_zone_counterexample_with_its_delays(tmp_path, capsys):

@@ -74,6 +74,23 @@ def certain_move(g: Graph, e: int) -> bool:
     return step.move is not None and g.certain[e] and not step.may
 
 
+def never_ending(g: Graph, n: int) -> None:
+    """No state ends a path: only cycles make maximal paths (see :func:`certain_alone`)."""
+    return None
+
+
+def certain_alone(g: Graph, e: int) -> bool:
+    """Under zones: every valuation of the edge's source can take its move, now or after a
+    delay within the invariants, and every valuation it leads to lies in the edge's target
+    (no other edge leaves the source with the same step: the zone after it was not split
+    on a difference constraint).  A cycle of such edges is followed for ever from any
+    valuation of its states."""
+    step = g.steps[e]
+    if step.move is None or not g.certain[e]:
+        return False
+    return sum(1 for f in g.out_edges(g.src[e]) if g.steps[f] == step) == 1
+
+
 def _subgraph(g: Graph, inside: set[int], edge_ok) -> nx.DiGraph:
     """The expanded states of ``inside`` and every step (move or delay) between them that ``edge_ok`` accepts."""
     sub = nx.DiGraph()
@@ -173,5 +190,5 @@ def initial_states(g: Graph) -> list[int]:
     return [n for n in range(g.size) if g.parent[n] < 0]
 
 
-__all__ = ["CYCLE", "IDLE", "STUCK", "Paths", "Stay", "certain_move", "certain_paths", "ending", "initial_states",
-           "staying", "surely_ending"]
+__all__ = ["CYCLE", "IDLE", "STUCK", "Paths", "Stay", "certain_alone", "certain_move", "certain_paths", "ending",
+           "initial_states", "never_ending", "staying", "surely_ending"]

@@ -15,9 +15,11 @@
   graph any path, under intervals one whose moves every valuation can take and whose end
   holds for every valuation, under zones a finite maximal path (ending stuck, or idle:
   time passes for ever, no invariant bounds a clock from above and no mode is urgent or
-  committed) that concrete replay confirms with delays back-propagated through the zones.
-  A cycle of the zone graph is not certified (subsumption and extrapolation may join
-  valuations no single run passes through).  Anything else leaves the answer inconclusive.
+  committed) that concrete replay confirms with delays back-propagated through the zones,
+  or a path to a cycle whose moves every valuation of their source zone takes into their
+  target (:func:`~hyauto.verify.liveness.certain_alone`).  Other cycles of the zone graph
+  are not certified (subsumption and extrapolation may join valuations no single run
+  passes through).  Anything else leaves the answer inconclusive.
 
 A search that hit its state cap answers only what the explored part proves.
 """
@@ -36,7 +38,8 @@ from hyauto.verify.answers import INCONCLUSIVE, NOT_SATISFIED, SATISFIED, Answer
 from hyauto.verify.checks import DEADLOCK, REACHABLE as REACHED, TIMELOCK, Finding
 from hyauto.verify.explore import Graph
 from hyauto.verify.liveness import (
-    IDLE, certain_move, certain_paths, ending, initial_states, staying, surely_ending,
+    CYCLE, IDLE, certain_alone, certain_move, certain_paths, ending, initial_states, never_ending, staying,
+    surely_ending,
 )
 from hyauto.verify.queries import (
     ALWAYS, EVENTUALLY, POSSIBLY_ALWAYS, REACHABLE, Query, negation, parse_query,
@@ -56,8 +59,9 @@ MAX_REPLAYS = 20  # candidate paths replayed for one leads-to query (breadth-fir
 
 OVER_APPROXIMATE = ("a candidate path rests on the over-approximation of {name}: not every valuation of its "
                     "states is known to follow it")
-UNCERTIFIED = ("a candidate maximal path goes round a cycle of the zone graph, or concrete replay did not "
-               "confirm it: zones certify finite maximal paths only")
+UNCERTIFIED = ("no candidate maximal path is certified: each passes states where the predicate holds for some "
+               "valuations only, or goes round a cycle of the zone graph that not every valuation of its zones "
+               "can follow, or concrete replay did not confirm it")
 
 
 def check_query(net: Network, query: Query, max_states: int = DEFAULT_MAX_STATES, progress=None,
@@ -129,16 +133,19 @@ class _Rules:
     replayed: bool
 
 
-def _sure_rules(g: Graph) -> _Rules | None:
-    """The rules of the graph's abstraction, None when it gives no such guarantee."""
+def _sure_rules(g: Graph) -> list[_Rules]:
+    """The rules of the graph's abstraction, tried in order (none when it gives no such
+    guarantee).  Under zones: finite maximal paths, confirmed by replay; then cycles of
+    edges every valuation of their source takes into their target (:func:`certain_alone`),
+    the path to the cycle confirmed by replay."""
     name = g.abstraction.name
     if name in EXACT_ABSTRACTIONS:
-        return _Rules(ending, None, None, True, False)
+        return [_Rules(ending, None, None, True, False)]
     if name in TIME_ABSTRACT:
-        return _Rules(surely_ending, certain_move, certain_paths(g), True, False)
+        return [_Rules(surely_ending, certain_move, certain_paths(g), True, False)]
     if name in REPLAYED:
-        return _Rules(ending, None, None, False, True)
-    return None
+        return [_Rules(ending, None, None, False, True), _Rules(never_ending, certain_alone, None, True, True)]
+    return []
 
 
 def _concrete(g: Graph, rules: _Rules, prefix: list[int], stay):
@@ -149,7 +156,7 @@ def _concrete(g: Graph, rules: _Rules, prefix: list[int], stay):
     edges = prefix + stay.path
     if (g.src[edges[0]] if edges else stay.target) != g.root(stay.target):
         return None  # (the delays are chosen from the initial state the target's shortest path starts at)
-    if stay.end == IDLE:
+    if stay.end in (IDLE, CYCLE):
         kind, predicate = REACHED, compile_in(g.abstraction.net, E.BoolLit(True))
     else:
         kind, predicate = (TIMELOCK if g.bounded[stay.target] else DEADLOCK), None
@@ -207,8 +214,7 @@ def _possibly_always(g: Graph, query: Query, getter, options: dict, found_means:
     not p (a maximal path staying in not p is its counterexample)."""
     may, sure = _values(g, getter)
     starts = initial_states(g)
-    rules = _sure_rules(g)
-    if rules is not None:
+    for rules in _sure_rules(g):
         paths = staying(g, sure, rules.end_of, rules.edge_ok, rules.cycles)
         found = _first_concrete(g, rules, paths, [n for n in starts if n in paths.found], lambda n: [])
         if found is not None:
@@ -224,8 +230,7 @@ def _leads_to(g: Graph, query: Query, p, not_q, options: dict) -> Answer:
     stays where q does not hold (that state included)."""
     p_may, p_sure = _values(g, p)
     nq_may, nq_sure = _values(g, not_q)
-    rules = _sure_rules(g)
-    if rules is not None:
+    for rules in _sure_rules(g):
         reached = rules.reached
         paths = staying(g, nq_sure, rules.end_of, rules.edge_ok, rules.cycles)
         starts = [n for n in sorted(paths.found & p_sure) if reached is None or n in reached]

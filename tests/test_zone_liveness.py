@@ -123,7 +123,7 @@ def test_a_time_lock_is_a_maximal_path_that_violates_eventually():
     assert ask(LOCKED, "E[] not p.B").answer == "satisfied"
 
 
-@pytest.mark.parametrize("n", [2, 3])
+@pytest.mark.parametrize("n", [2, 3, 4])
 def test_fischer_request_leads_to_wait(n):
     a = ask(FISCHER, "p[0].req --> p[0].wait", {"N": n})
     assert (a.answer, a.abstraction_name) == ("satisfied", "zones")
@@ -131,10 +131,12 @@ def test_fischer_request_leads_to_wait(n):
     assert a.states == deadlock_search(build_network(model)).report.states  # the same zone graph
 
 
-@pytest.mark.parametrize("n", [2, 3])
+@pytest.mark.parametrize("n", [2, 3, 4])
 def test_train_gate_approach_leads_to_cross(n):
     a = ask(TRAIN_GATE, "trains[0].Appr --> trains[0].Cross", {"N": n})
     assert (a.answer, a.abstraction_name) == ("satisfied", "zones")
+    model = hyauto.loads(TRAIN_GATE, params={"N": n})
+    assert a.states == deadlock_search(build_network(model)).report.states  # the same zone graph
 
 
 def test_a_gate_that_may_idle_with_a_train_queued_violates_leads_to():

@@ -50,7 +50,7 @@ from hyauto.verify.witness import state_record, step_records
 
 EXACT_ABSTRACTIONS = ("discrete",)  # abstractions whose graph is the network's exact state graph
 TIME_ABSTRACT = ("intervals",)  # over-approximations whose certain moves and time information hold for every valuation
-REPLAYED = ("zones",)  # abstractions whose finite paths are certified by concrete replay (their cycles are not)
+REPLAYED = ("zones",)  # abstractions whose paths are certified by concrete replay (see _sure_rules)
 CONFIRMED = {"discrete": "on the exact state graph",
              "intervals": "it exists concretely: every valuation of its states can follow it",
              "zones": "confirmed by concrete replay"}

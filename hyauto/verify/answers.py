@@ -60,6 +60,7 @@ class Answer(AnswerView):
     cycle: list[dict] = field(default_factory=list)
     end: str | None = None
     end_state: dict | None = None
+    end_wait: float | None = None  # zones: the delay after the last move (into the stuck valuations)
     explanation: list[dict] = field(default_factory=list)
     time: str | None = None
     confirmed: bool = False
@@ -79,6 +80,7 @@ class Answer(AnswerView):
         if r.verdict == FOUND:
             a.trace, a.steps, a.cycle, a.end_state = trace, r.witness, r.cycle, r.end_state
             a.explanation, a.time, a.confirmed, a.replay = r.explanation, r.time, r.confirmed, r.replay
+            a.end_wait = r.end_wait
         elif r.verdict == INCONCLUSIVE_VERDICT:
             a.reason = inconclusive_reason(r.capped, r.max_states, r.unconfirmed)
         return a
@@ -91,7 +93,7 @@ class Answer(AnswerView):
             "states": self.states, "transitions": self.transitions, "capped": self.capped,
             "max_states": self.max_states, "seconds": round(self.seconds, 6),
             "trace": self.trace, "witness": self.steps, "cycle": self.cycle, "end": self.end,
-            "end_state": self.end_state, "explanation": self.explanation, "time": self.time,
+            "end_wait": self.end_wait, "end_state": self.end_state, "explanation": self.explanation, "time": self.time,
             "confirmed": self.confirmed, "replay": self.replay, "reason": self.reason,
         }
 
@@ -121,6 +123,8 @@ def format_answer(a: Answer) -> str:
     lines.append(f"  {a.trace}: {counted(len(a.steps), 'step')} from the initial state{how}")
     if a.steps:
         lines += step_table(a.steps)
+    if a.end_wait:
+        lines.append(f"  then time passes {a.end_wait:g}")
     if a.end is not None:
         lines.append("  " + ENDS[a.end])
         if a.cycle:

@@ -26,22 +26,8 @@ MODELS = Path(__file__).resolve().parent.parent / "models"
 SPACEEX = Path(__file__).resolve().parent / "data" / "spaceex"
 CASE_SECONDS = 30
 
-COIN = """\
-param tau = 0.5
-automaton A {
-    clock c = 0
-    discrete real d = uniform(0, 1)
-    initial mode S { invariant c <= 1 }
-    final mode Won {}
-    mode Lost {}
-    edge S -> Won when c >= 1 and d > tau
-    edge S -> Lost when c >= 1 and d <= tau
-}
-system {
-    a: A()
-    metric drawn: a.d
-}
-"""
+COIN = (Path(__file__).resolve().parent / "data" / "coin.ha").read_text().replace(
+    "system { a: A() }", "system { a: A()  metric drawn: a.d }")
 
 # Values that any option may be given. {dir}, {binary}, {empty}, {missing} and {model}
 # are paths made for each case.

@@ -23,20 +23,8 @@ MODELS = ROOT / "models"
 BALL = str(MODELS / "bouncing_ball.ha")
 PHILOSOPHERS = str(MODELS / "dining_philosophers.ha")
 
-# One draw per run: completes at t = 1 when the draw is above tau, else deadlocks at t = 1.
-COIN = """\
-param tau = 0.5
-automaton A {
-    clock c = 0
-    discrete real d = uniform(0, 1)
-    initial mode S { invariant c <= 1 }
-    final mode Won {}
-    mode Lost {}
-    edge S -> Won when c >= 1 and d > tau
-    edge S -> Lost when c >= 1 and d <= tau
-}
-system { a: A() }
-"""
+# tests/data/coin.ha: one draw per run, completed or deadlocked at t = 1
+COIN = (Path(__file__).resolve().parent / "data" / "coin.ha").read_text()
 
 
 @pytest.fixture

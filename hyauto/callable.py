@@ -1,26 +1,29 @@
 """Modules that are also functions of the top-level API.
 
-``hyauto.render`` and ``hyauto.compose`` are modules (the engines' code) and, called,
-the functions of :mod:`hyauto.api` of the same name: a module imported as
+``hyauto.render``, ``hyauto.compose`` (modules: the engines' code) and the package
+``hyauto.verify`` are, called, the API functions of their names: a module imported as
 ``hyauto.NAME`` is bound to that attribute of the package, so the module itself has to
-be the function (as the package ``hyauto.verify`` is).
+be the function.
 """
 
 from __future__ import annotations
 
+import importlib
 import sys
 import types
 
 
 class _CallableModule(types.ModuleType):
-    """A module whose call is ``hyauto.api.<its last name>``."""
+    """A module whose call is the function its ``_api_function`` names (imported then)."""
 
     def __call__(self, *args, **kwargs):
-        from hyauto import api
+        module, name = self.__dict__["_api_function"]
+        return getattr(importlib.import_module(module), name)(*args, **kwargs)
 
-        return getattr(api, self.__name__.rsplit(".", 1)[1])(*args, **kwargs)
 
-
-def make_callable(module_name: str) -> None:
-    """Make the module ``module_name`` (``hyauto.render``) callable as its API function."""
-    sys.modules[module_name].__class__ = _CallableModule
+def make_callable(module_name: str, function: str) -> None:
+    """Make the module ``module_name`` (``hyauto.render``) callable as ``function``
+    (``"hyauto.api:render"``), which is imported on the first call."""
+    module = sys.modules[module_name]
+    module._api_function = tuple(function.split(":"))
+    module.__class__ = _CallableModule

@@ -416,4 +416,4 @@ def describe(net: Network, t: Transition) -> dict:
     }
 
 
-make_callable(__name__)  # hyauto.compose(model_or_path, ...) is hyauto.api.compose
+make_callable(__name__, "hyauto.api:compose")  # hyauto.compose(model_or_path, ...) is hyauto.api.compose

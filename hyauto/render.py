@@ -222,4 +222,4 @@ def render(model: Model, out_path: str | Path, automaton: str | None = None, det
     return write_dot(model_dot(model, automaton, detail), out_path)
 
 
-make_callable(__name__)  # hyauto.render(model_or_path, ...) is hyauto.api.render
+make_callable(__name__, "hyauto.api:render")  # hyauto.render(model_or_path, ...) is hyauto.api.render

@@ -12,19 +12,8 @@ The package is also a function: ``hyauto.verify(model_or_path, query, **options)
 inconclusive).
 """
 
-import sys
-import types
+from hyauto.callable import make_callable
 
 DEFAULT_MAX_STATES = 200_000
 
-
-class _Package(types.ModuleType):
-    """This package, callable: ``hyauto.verify(...)`` answers a query."""
-
-    def __call__(self, model_or_path, query, **options):
-        from hyauto.verify.verifier import verify
-
-        return verify(model_or_path, query, **options)
-
-
-sys.modules[__name__].__class__ = _Package
+make_callable(__name__, "hyauto.verify.verifier:verify")  # hyauto.verify(model_or_path, query, **options)

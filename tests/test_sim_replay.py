@@ -388,7 +388,7 @@ def test_a_witness_draw_outside_the_model_s_range_is_refuted_at_step_0(witness):
 
 
 def test_a_recorded_int_outside_the_draw_s_range_is_a_misfit():
-    from hyauto.verify.choices import ReplayRng
+    from hyauto.witnessfile import ReplayRng
 
     rng = ReplayRng([("int", 7), ("int", 2)], fallback=np.random.default_rng(0))
     assert 0 <= rng.integers(0, 5) < 5  # 7 does not fit: the seeded generator's draw

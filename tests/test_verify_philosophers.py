@@ -18,9 +18,10 @@ import pytest
 import hyauto
 from hyauto.compose import describe, enabled_moves, fire
 from hyauto.network import build_network
-from hyauto.verify.choices import ReplayRng
+from hyauto.witnessfile import ReplayRng
 from hyauto.verify.search import deadlock_search
-from hyauto.verify.witness import read_moves, witness_file
+from hyauto.verify.witness import witness_file
+from hyauto.witnessfile import read_moves
 
 PLAIN = """\
 param N = 3

@@ -31,7 +31,7 @@ import numpy as np
 from hyauto.compose import Move
 from hyauto.errors import HyautoError, shown
 from hyauto.network import Network, State
-from hyauto.verify.choices import PICKS, ReplayRng
+from hyauto.witnessfile import PICKS, ReplayRng, read_draws, read_moves
 
 STUCK = ("deadlock", "time-lock")
 SLACK = 1e-9  # relative slack of the interval check of a value
@@ -114,8 +114,6 @@ class Follower:
     """The witness's moves, and how far the run followed them."""
 
     def __init__(self, net: Network, data: dict):
-        from hyauto.verify.witness import read_draws, read_moves
-
         try:
             moves = read_moves(net, data)
             records = data["steps"] + data["cycle"]

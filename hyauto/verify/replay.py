@@ -26,7 +26,7 @@ import numpy as np
 from hyauto.compose import enabled_moves, fire
 from hyauto.network import Env, State
 from hyauto.verify.checks import DEADLOCK, NON_PROGRESS, REACHABLE, TIMELOCK, ZENO, Finding
-from hyauto.verify.choices import PICKS, ReplayRng
+from hyauto.witnessfile import PICKS, ReplayRng
 from hyauto.verify.explore import Graph
 from hyauto.verify.intervals import Interval, Undecided, bounds, interval
 

@@ -24,9 +24,8 @@ from hyauto.network import Network, State, compile_in
 from hyauto.verify.abstraction import slot_of
 from hyauto.verify.explore import Graph
 from hyauto.verify.intervals import Interval, Undecided, bounds
+from hyauto.witnessfile import FORMAT, VERSION
 
-FORMAT = "hyauto-witness"
-VERSION = 1
 
 
 def state_record(abst, state: State) -> dict:
@@ -266,57 +265,4 @@ def write_witness(data: dict, path: str | Path) -> Path:
         raise HyautoError(f"{p}: cannot write ({err.strerror})") from None
     return p
 
-
-def read_moves(net: Network, data: dict) -> list[tuple[Move | None, list[tuple]]]:
-    """The moves of a replay file (steps, then cycle) for ``net``, with their draws."""
-    if data.get("format") != FORMAT:
-        raise HyautoError(f"not a hyauto witness file (format {data.get('format')!r})")
-    index = {c.name: c.index for c in net.components}
-
-    def transition(r: dict) -> Transition:
-        if not isinstance(r, dict):
-            raise HyautoError(f"malformed witness: a transition is an object, not {shown(r)}")
-        name, edge, binding = r["component"], r["edge_index"], r["binding"]
-        if not isinstance(name, str) or name not in index:
-            raise HyautoError(f"witness names component {shown(name)}, which the network does not have")
-        edges = len(net.components[index[name]].edges)
-        if not _integer(edge) or not 0 <= edge < edges:
-            raise HyautoError(f"malformed witness: {name} has {edges} edges, no edge_index {shown(edge)}")
-        if not isinstance(binding, list) or not all(map(_integer, binding)):
-            raise HyautoError(f"malformed witness: a binding is a list of integers, not {shown(binding)}")
-        return Transition(index[name], edge, tuple(binding))
-
-    steps, cycle = data["steps"], data["cycle"]
-    if not (isinstance(steps, list) and isinstance(cycle, list) and all(isinstance(s, dict) for s in steps + cycle)):
-        raise HyautoError("malformed witness: steps and cycle are lists of step objects")
-    out = []
-    for step in steps + cycle:
-        m = step["move"]
-        if m is not None and not isinstance(m, dict):
-            raise HyautoError(f"malformed witness: a move is an object or null, not {shown(m)}")
-        move = None if m is None else Move(m["kind"], transition(m["first"]),
-                                           None if m["partner"] is None else transition(m["partner"]),
-                                           m["channel"], m["channel_index"])
-        out.append((move, read_draws(step["draws"])))
-    return out
-
-
-def read_draws(records: list) -> list[tuple]:
-    """A replay file's draws as events: ``("int", value)`` or ``("real", lo, hi)``."""
-    if not isinstance(records, list):
-        raise HyautoError(f"malformed witness: draws are a list, not {shown(records)}")
-    out = []
-    for r in records:
-        kind = r[0] if isinstance(r, (list, tuple)) and r else None
-        if kind == "int" and len(r) == 2 and _integer(r[1]):
-            out.append(("int", r[1]))
-        elif kind == "real" and len(r) == 3 and all(_integer(x) or isinstance(x, float) for x in r[1:]):
-            out.append(("real", float(r[1]), float(r[2])))
-        else:
-            raise HyautoError(f"malformed witness: a draw is [\"int\", value] or [\"real\", lo, hi], not {shown(r)}")
-    return out
-
-
-def _integer(x) -> bool:
-    return isinstance(x, int) and not isinstance(x, bool)
 

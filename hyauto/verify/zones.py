@@ -33,7 +33,8 @@ from hyauto.network import Env, Network, State, compile_in
 from hyauto.verify import dbm
 from hyauto.verify.abstraction import NO_DRAWS, REAL_DRAWS, Expansion, Step, Successor, slot_of
 from hyauto.verify.boxes import Intervals
-from hyauto.verify.choices import ReplayRng, every_run
+from hyauto.verify.choices import every_run
+from hyauto.witnessfile import ReplayRng
 from hyauto.verify.intervals import Interval
 
 MAX_DOUBLINGS = 40  # finer scales tried when choosing a witness's delays

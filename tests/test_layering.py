@@ -1,0 +1,46 @@
+"""The layering of design.md: the simulator and the checker share only compose and
+neutral modules (witness files, replay choices: hyauto.witnessfile), never each other;
+the IR imports nothing of the language, the engines or the renderer.
+
+Every import statement of a package's modules is read with ast, those inside functions
+included (a lazy import crosses the layer too)."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parent.parent / "hyauto"
+
+# package -> the hyauto packages its modules may not import
+FORBIDDEN = {
+    "sim": ("hyauto.verify",),
+    "verify": ("hyauto.sim",),
+    "model": ("hyauto.lang", "hyauto.sim", "hyauto.verify", "hyauto.render"),
+}
+
+
+def imports(path: Path) -> list[tuple[int, str]]:
+    out = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            out += [(node.lineno, a.name) for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            out.append((node.lineno, node.module))
+    return out
+
+
+@pytest.mark.parametrize("package", sorted(FORBIDDEN))
+def test_no_module_imports_across_the_layers(package):
+    crossing = [f"{path.relative_to(PACKAGE.parent)}:{line}: imports {name}"
+                for path in sorted((PACKAGE / package).rglob("*.py")) for line, name in imports(path)
+                if any(name == f or name.startswith(f + ".") for f in FORBIDDEN[package])]
+    assert crossing == []
+
+
+def test_the_walk_sees_a_lazy_import(tmp_path):
+    module = tmp_path / "m.py"
+    module.write_text("def f():\n    from hyauto.verify.choices import every_run\n")
+    assert imports(module) == [(2, "hyauto.verify.choices")]
